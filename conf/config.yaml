@@ -1,0 +1,21 @@
+# clamber's primary config. Strategy groups are filled from the plugins' Config
+# dataclasses (Hydra ConfigStore); YAML here holds only presets and top-level keys.
+defaults:
+  - robot: talos
+  - search: ana_star
+  - heuristic: euclidean
+  - edge_cost: distance
+  - transition: contact_projection
+  - feasibility: [quasistatic]
+  - planner: pfs
+  - _self_
+
+env: flat            # builtin scene name (see `clamber envs`) or an environment file path
+seed: 0              # seeds the scene generator and the search
+time_limit: 30.0     # seconds; the search stops and returns its best plan
+max_expansions: null
+out: plan.json
+plot: plan.png       # PNG picture of the plan; null for none
+progress: true       # progress line on stderr
+plugins:
+  block: []          # plugin names not to load

@@ -1,0 +1,133 @@
+"""Planning from Scratch (Ch. III): contact planning as a graph search.
+
+The pipeline is composed once: a transition model proposes the candidates of
+one expansion, the feasibility checkers filter them as a batch (cheapest
+first, each rejection counted by reason), the edge cost prices the survivors
+and the heuristic scores the new states. The search (ANA* by default) runs on
+that graph.
+"""
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any, Hashable, Sequence
+
+import numpy as np
+
+from clamber.interfaces import (
+    Edge,
+    EdgeCost,
+    FeasibilityChecker,
+    Heuristic,
+    PlanOutcome,
+    Planner,
+    PlanningContext,
+    PlanStep,
+    SearchAlgorithm,
+    SearchLimits,
+    StrategyConfig,
+    TransitionModel,
+)
+from clamber.types import State, Transition
+
+
+@dataclass
+class PfsConfig(StrategyConfig):
+    name: str = "pfs"
+
+
+class ContactGraph:
+    """The :class:`~clamber.interfaces.SearchProblem` of PFS, built from the strategies."""
+
+    def __init__(self, context: PlanningContext, transitions: TransitionModel,
+                 checkers: Sequence[FeasibilityChecker], edge_cost: EdgeCost, heuristic: Heuristic) -> None:
+        self.environment = context.environment
+        self.start = State(context.environment.start)
+        self.transitions = transitions
+        self.checkers = sorted(checkers, key=lambda c: c.cost_rank)
+        self.edge_cost = edge_cost
+        self.heuristic_model = heuristic
+        self.rejections: Counter[str] = Counter()
+        self.candidates = 0
+
+    def key(self, state: State) -> Hashable:
+        return state.key()
+
+    def is_goal(self, state: State) -> bool:
+        return self.environment.reached_goal(state.stance)
+
+    def feasible(self, candidates: list[Transition]) -> list[Transition]:
+        """Run the checkers cheapest first; a candidate stops at its first rejection."""
+        alive = candidates
+        for checker in self.checkers:
+            if not alive:
+                break
+            verdicts = checker.reject(alive)
+            kept = []
+            for transition, reason in zip(alive, verdicts):
+                if reason is None:
+                    kept.append(transition)
+                else:
+                    self.rejections[reason] += 1
+            alive = kept
+        return alive
+
+    def expand(self, state: State) -> list[Edge]:
+        candidates = self.transitions.candidates(state)
+        self.candidates += len(candidates)
+        alive = self.feasible(candidates)
+        if not alive:
+            return []
+        terms = self.edge_cost.terms(alive)
+        total = np.sum(np.vstack(list(terms.values())), axis=0) if terms else np.zeros(len(alive))
+        edges = []
+        for i, transition in enumerate(alive):
+            step_terms = {name: float(values[i]) for name, values in terms.items()}
+            edges.append(Edge(transition.child, float(total[i]), PlanStep(transition, step_terms)))
+        return edges
+
+    def heuristic(self, states: Sequence[State]) -> np.ndarray:
+        return np.asarray(self.heuristic_model.estimate(states), dtype=float)
+
+
+class Pfs(Planner):
+    """Plain PFS: one search from the start stance to the goal region (Ch. III)."""
+
+    Config = PfsConfig
+    components = ("search", "transition", "feasibility", "edge_cost", "heuristic")
+
+    def __init__(self, config: PfsConfig, context: PlanningContext, *, search: SearchAlgorithm,
+                 transition: TransitionModel, feasibility: Sequence[FeasibilityChecker],
+                 edge_cost: EdgeCost, heuristic: Heuristic) -> None:
+        super().__init__(config, context)
+        self.search = search
+        self.graph = ContactGraph(context, transition, feasibility, edge_cost, heuristic)
+
+    def plan(self, limits: SearchLimits) -> PlanOutcome:
+        result = self.search.search(self.graph, limits)
+        best = result.best
+        stats: dict[str, Any] = {
+            "planning_time_s": result.elapsed_s, "expansions": result.expansions,
+            "generated": result.generated, "candidates": self.graph.candidates,
+            "expansions_per_s": result.expansions / max(result.elapsed_s, 1e-9),
+            "rejections": dict(sorted(self.graph.rejections.items())), "end_reason": result.reason,
+        }
+        solutions = [{"time_s": s.time_s, "cost": s.cost} for s in result.solutions]
+        if best is None:
+            stance = self.graph.start.stance
+            if result.reason == "interrupted":
+                return PlanOutcome("timeout", "interrupted before any plan was found", [stance], [],
+                                   solutions, stats)
+            messages = {
+                "exhausted": "search exhausted: no contact sequence reaches the goal in this transition model",
+                "time_limit": f"time limit of {limits.time_limit:g} s reached before any plan was found",
+                "expansion_limit": f"expansion limit of {limits.max_expansions} reached before any plan",
+            }
+            return PlanOutcome("no_plan", messages.get(result.reason, result.reason), [stance], [],
+                               solutions, stats)
+        steps = [edge.info for edge in best.edges]
+        stances = [state.stance for state in best.states]
+        message = {"exhausted": "optimal: search space exhausted",
+                   "time_limit": "time limit reached; best plan so far",
+                   "interrupted": "interrupted; best plan so far"}.get(result.reason, "")
+        return PlanOutcome("success", message, stances, steps, solutions, stats)

@@ -1,0 +1,266 @@
+"""The ``clamber`` command (SPEC §3): plan, validate, plugins, envs, bench.
+
+Exit status: 0 a plan was found (or the command succeeded), 1 none was found
+(the plan file is still written), 2 bad input or configuration — a one-line
+``clamber: error: …`` naming the file, key or value, never a traceback.
+"""
+from __future__ import annotations
+
+import json
+import math
+import re
+import signal
+import sys
+import threading
+from pathlib import Path
+from typing import Any, Callable, Sequence
+
+from clamber.errors import InputError
+
+USAGE = """usage: clamber <command> [options]
+
+commands:
+  plan [key=value ...]          plan on a scene (Hydra overrides: env=, out=, plot=, time_limit=, seed=,
+                                search=, heuristic=, edge_cost=, feasibility=[..], transition=, robot=);
+                                --cfg job prints the config, -m runs a sweep
+  validate PLAN [env=PATH]      re-check a plan file independently of the planner
+  plugins                       list installed plugins and the strategies they provide
+  envs                          list the builtin scenes
+  bench [key=value ...]         benchmark over scenes and seeds (see docs/benchmarks.md)
+"""
+
+
+def _fail(message: str) -> int:
+    print(f"clamber: error: {' '.join(message.split())}", file=sys.stderr)
+    return 2
+
+
+def _block_list(overrides: Sequence[str]) -> list[str]:
+    for item in overrides:
+        match = re.fullmatch(r"\+?plugins\.block=\[?([^\]]*)\]?", item)
+        if match:
+            return [name.strip() for name in match.group(1).split(",") if name.strip()]
+    return []
+
+
+def prepare_registry(overrides: Sequence[str]):  # type: ignore[no-untyped-def]
+    """Build the registry (honouring ``plugins.block``) and store every Config in the ConfigStore."""
+    from clamber.registry import build_registry
+
+    registry = build_registry(block=_block_list(overrides))
+    registry.store_configs()
+    return registry
+
+
+def _hydra_error(exc: Exception, registry) -> InputError:  # type: ignore[no-untyped-def]
+    text = str(exc)
+    missing = re.search(r"Could not find '([\w]+)/([^']+)'", text)
+    if missing and missing.group(1) in registry.strategies:
+        try:
+            registry.get(missing.group(1), missing.group(2))
+        except InputError as error:
+            return error
+    missing = re.search(r"Could not find '([\w]+)/([^']+)'", text) or re.search(r"Could not find '([^']+)'", text)
+    if "Could not find" in text and "robot" in text:
+        from clamber.robot import CONF_DIR
+
+        available = sorted(p.stem for p in (CONF_DIR / "robot").glob("*.yaml"))
+        return InputError(f"{text.splitlines()[0]}; available robots: {available}")
+    lines = [line.strip() for line in text.splitlines() if line.strip()]
+    return InputError("; ".join(lines[:3]) or type(exc).__name__)
+
+
+def compose(overrides: Sequence[str], config_name: str = "config"):  # type: ignore[no-untyped-def]
+    """Compose the config with Hydra's compose API; errors become one-line :class:`InputError`."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    from clamber.robot import CONF_DIR
+
+    registry = prepare_registry(overrides)
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            cfg = hydra_compose(config_name=config_name, overrides=list(overrides))
+    except Exception as exc:  # Hydra raises several unrelated types for bad overrides
+        raise _hydra_error(exc, registry) from None
+    return cfg, registry
+
+
+def _install_interrupt(stop: threading.Event) -> Callable[[], None]:
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+    previous = signal.getsignal(signal.SIGINT)
+
+    def handler(signum, frame):  # type: ignore[no-untyped-def]
+        stop.set()
+
+    signal.signal(signal.SIGINT, handler)
+    return lambda: signal.signal(signal.SIGINT, previous)
+
+
+def _progress(info: dict[str, Any]) -> None:
+    best = info["best_cost"]
+    best_text = f"{best:.2f}" if math.isfinite(best) else "-"
+    print(f"clamber: {info['elapsed_s']:6.1f} s  {info['expansions']:7d} expansions  "
+          f"{info['generated']:8d} generated  solutions {info['solutions']}  best {best_text}",
+          file=sys.stderr, flush=True)
+
+
+def run_plan(cfg, registry) -> tuple[int, dict[str, Any]]:  # type: ignore[no-untyped-def]
+    """Plan with a composed config; write the plan and picture; return (exit status, document)."""
+    from omegaconf import OmegaConf
+
+    from clamber.compose import build_planner, load_env, robot_of
+    from clamber.interfaces import SearchLimits
+    from clamber.plan import check_writable, plan_document, write_json_atomic
+    from clamber.validate import validate_plan
+
+    time_limit = cfg.time_limit
+    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0:
+        raise InputError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
+    if cfg.max_expansions is not None and int(cfg.max_expansions) <= 0:
+        raise InputError(f"max_expansions must be positive, got {cfg.max_expansions!r}")
+    out = check_writable(cfg.out, "out")
+    picture = check_writable(cfg.plot, "plot") if cfg.plot else None
+    environment = load_env(str(cfg.env), int(cfg.seed))
+    robot = robot_of(cfg)
+    planner = build_planner(cfg, registry, environment, robot)
+    limits = SearchLimits(time_limit=float(time_limit),
+                          max_expansions=None if cfg.max_expansions is None else int(cfg.max_expansions),
+                          on_progress=_progress if cfg.progress else None)
+    restore = _install_interrupt(limits.stop)
+    try:
+        outcome = planner.plan(limits)
+    finally:
+        restore()
+    document = plan_document(outcome, environment, robot, OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
+    report = validate_plan(document, environment, robot)
+    document["stats"]["validation"] = "passed" if report.ok else report.summary().splitlines()
+    write_json_atomic(document, out)
+    if picture is not None:
+        from clamber.plot import plot_plan
+
+        plot_plan(document, environment, picture)
+    steps = len(document["transitions"])
+    cost = document["solutions"][-1]["cost"] if document["solutions"] else None
+    print(f"clamber: {document['status']}: {steps} transitions, cost {cost}, "
+          f"{outcome.stats.get('planning_time_s', 0.0):.2f} s, validation "
+          f"{'passed' if report.ok else 'FAILED'} -> {out}" + (f", {picture}" if picture else ""),
+          file=sys.stderr)
+    if not report.ok:
+        print(report.summary(), file=sys.stderr)
+    return (0 if outcome.status == "success" and report.ok else 1), document
+
+
+def _multirun(argv: Sequence[str], task: Callable[[Any, Any], int]) -> int:
+    import hydra
+
+    from clamber.robot import CONF_DIR
+
+    registry = prepare_registry(argv)
+    codes: list[int] = []
+
+    @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
+    def app(cfg) -> None:  # type: ignore[no-untyped-def]
+        codes.append(task(cfg, registry))
+
+    saved = sys.argv
+    sys.argv = ["clamber", *argv]
+    try:
+        app()
+    finally:
+        sys.argv = saved
+    return max(codes) if codes else 2
+
+
+def cmd_plan(argv: Sequence[str]) -> int:
+    if "-m" in argv or "--multirun" in argv:
+        return _multirun(argv, lambda cfg, registry: run_plan(cfg, registry)[0])
+    if "--cfg" in argv:
+        from omegaconf import OmegaConf
+
+        rest = [a for a in argv if a not in ("--cfg", "job", "all", "hydra")]
+        cfg, _ = compose(rest)
+        print(OmegaConf.to_yaml(cfg))
+        return 0
+    cfg, registry = compose(argv)
+    return run_plan(cfg, registry)[0]
+
+
+def cmd_validate(argv: Sequence[str]) -> int:
+    from clamber.compose import load_env
+    from clamber.validate import load_plan_document, validate_plan
+
+    paths = [a for a in argv if "=" not in a]
+    options = dict(a.split("=", 1) for a in argv if "=" in a)
+    unknown = set(options) - {"env"}
+    if len(paths) != 1 or unknown:
+        raise InputError("usage: clamber validate PLAN.json [env=PATH]")
+    document = load_plan_document(paths[0])
+    environment = load_env(options["env"]) if "env" in options else None
+    report = validate_plan(document, environment, source=paths[0])
+    if report.ok:
+        print(f"{paths[0]}: valid ({len(document['stances'])} stances, {sum(report.checked.values())} checks)")
+        return 0
+    print(f"{paths[0]}: INVALID")
+    print(report.summary())
+    return 1
+
+
+def cmd_plugins(argv: Sequence[str]) -> int:
+    registry = prepare_registry(argv)
+    by_plugin: dict[str, dict[str, list[str]]] = {}
+    for group, provided in registry.strategies.items():
+        for name, entry in provided.items():
+            by_plugin.setdefault(entry.plugin, {}).setdefault(group, []).append(name)
+    for plugin in sorted(by_plugin):
+        version = registry.versions.get(plugin, "")
+        print(f"{plugin} {version}".rstrip())
+        for group, names in sorted(by_plugin[plugin].items()):
+            print(f"  {group}: {', '.join(sorted(names))}")
+    for plugin, cause in sorted(registry.broken.items()):
+        print(f"{plugin} (failed to load: {cause})")
+    return 0
+
+
+def cmd_envs(argv: Sequence[str]) -> int:
+    from clamber.scenes import list_scenes
+
+    if "--json" in argv:
+        print(json.dumps([{"name": s.name, "chapter": s.chapter, "description": s.description}
+                          for s in list_scenes()], indent=1))
+        return 0
+    for scene in list_scenes():
+        print(f"{scene.name:22s} {scene.chapter:18s} {scene.description}")
+    return 0
+
+
+def cmd_bench(argv: Sequence[str]) -> int:
+    from clamber.bench import run_bench
+
+    return run_bench(argv)
+
+
+COMMANDS: dict[str, Callable[[Sequence[str]], int]] = {
+    "plan": cmd_plan, "validate": cmd_validate, "plugins": cmd_plugins, "envs": cmd_envs, "bench": cmd_bench,
+}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help", "help"):
+        print(USAGE)
+        return 0 if args else 2
+    command = COMMANDS.get(args[0])
+    if command is None:
+        return _fail(f"unknown command {args[0]!r}; available: {', '.join(COMMANDS)}")
+    try:
+        return command(args[1:])
+    except InputError as exc:
+        return _fail(str(exc))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

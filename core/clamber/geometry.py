@@ -1,0 +1,144 @@
+"""Rigid-body and planar-polygon geometry used throughout clamber.
+
+Conventions (SPEC §2): quaternions are ``[x, y, z, w]``; rotation matrices map
+frame coordinates to world coordinates (``T_world_frame``); angles in radians.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial.transform import Rotation
+
+FloatArray = NDArray[np.float64]
+
+Z_AXIS = np.array([0.0, 0.0, 1.0])
+
+
+def quaternion_to_matrix(quaternion: FloatArray) -> FloatArray:
+    """Rotation matrix of a unit quaternion ``[x, y, z, w]``."""
+    return Rotation.from_quat(np.asarray(quaternion, dtype=float)).as_matrix()
+
+
+def matrix_to_quaternion(rotation: FloatArray) -> FloatArray:
+    """Unit quaternion ``[x, y, z, w]`` of a rotation matrix, with ``w >= 0``."""
+    q = Rotation.from_matrix(rotation).as_quat()
+    return -q if q[3] < 0 else q
+
+
+def yaw_of(rotation: FloatArray) -> float:
+    """Heading (rad) of a frame: the angle of its x axis projected on the XY plane.
+
+    For a contact frame whose z axis is the surface normal this is the rotation
+    about the world Z axis used by Eq. 3.1–3.2 (θ of a foot).
+    """
+    x_axis = rotation[:, 0]
+    if abs(x_axis[0]) < 1e-12 and abs(x_axis[1]) < 1e-12:
+        y_axis = rotation[:, 1]
+        return math.atan2(-y_axis[0], y_axis[1])
+    return math.atan2(x_axis[1], x_axis[0])
+
+
+def wrap_angle(angle: float | FloatArray) -> float | FloatArray:
+    """Wrap an angle (or array of angles) into ``[-π, π)``."""
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def frame_from_normal_and_heading(normal: FloatArray, heading: float) -> FloatArray:
+    """Contact frame with z = ``normal`` and x as close as possible to ``heading``.
+
+    The x axis is the projection of ``(cos heading, sin heading, 0)`` onto the
+    plane orthogonal to ``normal`` (Fig. 3.1 middle: a foot projected onto a
+    tilted surface keeps its heading). For a vertical surface whose normal is
+    parallel to the heading, the x axis falls back to world +Z projected.
+    """
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    direction = np.array([math.cos(heading), math.sin(heading), 0.0])
+    x_axis = direction - n * float(direction @ n)
+    if np.linalg.norm(x_axis) < 1e-6:
+        x_axis = Z_AXIS - n * float(Z_AXIS @ n)
+    x_axis /= np.linalg.norm(x_axis)
+    y_axis = np.cross(n, x_axis)
+    return np.column_stack([x_axis, y_axis, n])
+
+
+def frame_from_normal_up(normal: FloatArray) -> FloatArray:
+    """Palm contact frame: z = ``normal``, x pointing as much as possible along world +Z.
+
+    Used for palms on walls, where "forward" has no meaning; for a horizontal
+    surface the x axis is world +X projected.
+    """
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    x_axis = Z_AXIS - n * float(Z_AXIS @ n)
+    if np.linalg.norm(x_axis) < 1e-6:
+        x_axis = np.array([1.0, 0.0, 0.0]) - n * n[0]
+    x_axis /= np.linalg.norm(x_axis)
+    return np.column_stack([x_axis, np.cross(n, x_axis), n])
+
+
+def best_fit_plane(points: FloatArray) -> tuple[FloatArray, FloatArray, float]:
+    """Least-squares plane through ``points`` (n×3).
+
+    Returns
+    -------
+    centroid, unit normal (sign arbitrary), and the largest distance (m) of a
+    point from the plane.
+    """
+    centroid = points.mean(axis=0)
+    _, _, vt = np.linalg.svd(points - centroid)
+    normal = vt[2]
+    deviation = float(np.max(np.abs((points - centroid) @ normal)))
+    return centroid, normal, deviation
+
+
+def newell_normal(points: FloatArray) -> FloatArray:
+    """Area-weighted normal of a polygon (Newell's method), right-hand rule, not normalised."""
+    following = np.roll(points, -1, axis=0)
+    return np.cross(points, following).sum(axis=0) / 2.0
+
+
+def polygon_halfplanes(vertices_2d: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Half-plane form ``A p <= b`` of a counter-clockwise convex polygon (n×2).
+
+    Each row of ``A`` is a unit outward edge normal, so ``A p - b`` is the signed
+    distance (m) of ``p`` past each edge.
+    """
+    edges = np.roll(vertices_2d, -1, axis=0) - vertices_2d
+    outward = np.column_stack([edges[:, 1], -edges[:, 0]])
+    outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+    offsets = np.einsum("ij,ij->i", outward, vertices_2d)
+    return outward, offsets
+
+
+def is_convex_ccw(vertices_2d: FloatArray, tolerance: float = 1e-9) -> bool:
+    """Whether a 2-D polygon is strictly convex and counter-clockwise."""
+    following = np.roll(vertices_2d, -1, axis=0)
+    after = np.roll(vertices_2d, -2, axis=0)
+    e1 = following - vertices_2d
+    e2 = after - following
+    cross = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    return bool(np.all(cross > tolerance))
+
+
+def rectangle_corners(size: tuple[float, float]) -> FloatArray:
+    """Corners (4×3) of a centred ``size = (length_x, width_y)`` rectangle in its own frame, CCW."""
+    hx, hy = size[0] / 2.0, size[1] / 2.0
+    return np.array([[hx, hy, 0.0], [-hx, hy, 0.0], [-hx, -hy, 0.0], [hx, -hy, 0.0]])
+
+
+def distance_point_to_convex_polygon(point: FloatArray, vertices: FloatArray) -> float:
+    """Euclidean distance (m) from a 2-D point to a CCW convex polygon (0 inside)."""
+    a, b = polygon_halfplanes(vertices)
+    if np.all(a @ point - b <= 0.0):
+        return 0.0
+    best = math.inf
+    n = len(vertices)
+    for i in range(n):
+        p, q = vertices[i], vertices[(i + 1) % n]
+        edge = q - p
+        t = float(np.clip((point - p) @ edge / max(edge @ edge, 1e-18), 0.0, 1.0))
+        best = min(best, float(np.linalg.norm(point - (p + t * edge))))
+    return best

@@ -1,0 +1,64 @@
+"""The hook specifications of clamber: the only place plugins plug in.
+
+A plugin is a module (or object) implementing some of these hooks, registered
+under the ``clamber.plugins`` entry-point group. Each registration hook returns
+``{name: class}``; the name is what users select in the config
+(``heuristic=<name>``). The built-in plugins implement the very same hooks.
+
+Every class must subclass the interface of its group and carry a nested
+``Config`` dataclass whose ``name`` field defaults to the registered name.
+"""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import pluggy
+
+if TYPE_CHECKING:
+    from clamber.interfaces import (
+        EdgeCost,
+        FeasibilityChecker,
+        Heuristic,
+        Planner,
+        SearchAlgorithm,
+        TransitionModel,
+    )
+
+PROJECT = "clamber"
+hookspec = pluggy.HookspecMarker(PROJECT)
+hookimpl = pluggy.HookimplMarker(PROJECT)
+
+
+@hookspec
+def clamber_search_algorithms() -> "dict[str, type[SearchAlgorithm]]":
+    """Graph-search algorithms (config group ``search``), e.g. ANA* (Alg. 1), A*."""
+
+
+@hookspec
+def clamber_heuristics() -> "dict[str, type[Heuristic]]":
+    """Cost-to-go heuristics (config group ``heuristic``), e.g. Eq. 3.3, Eq. 6.7."""
+
+
+@hookspec
+def clamber_edge_costs() -> "dict[str, type[EdgeCost]]":
+    """Edge costs (config group ``edge_cost``), e.g. Eq. 3.2."""
+
+
+@hookspec
+def clamber_feasibility_checkers() -> "dict[str, type[FeasibilityChecker]]":
+    """Feasibility checkers (config group ``feasibility``, a list run cheapest first)."""
+
+
+@hookspec
+def clamber_transition_models() -> "dict[str, type[TransitionModel]]":
+    """Transition models (config group ``transition``), e.g. Fig. 3.1's foot/palm model."""
+
+
+@hookspec
+def clamber_planners() -> "dict[str, type[Planner]]":
+    """Planning pipelines (config group ``planner``), e.g. plain PFS."""
+
+
+@hookspec
+def clamber_config_searchpath() -> "list[str]":
+    """Extra Hydra search-path entries (``pkg://module`` or ``file://dir``) holding YAML presets."""

@@ -1,0 +1,21 @@
+"""The interfaces of clamber: one abstract class per file, one narrow abstract method each."""
+from clamber.interfaces.base import PlanningContext, Strategy, StrategyConfig
+from clamber.interfaces.edge_cost import EdgeCost
+from clamber.interfaces.feasibility import FeasibilityChecker
+from clamber.interfaces.heuristic import Heuristic
+from clamber.interfaces.planner import PlanOutcome, Planner, PlanStep
+from clamber.interfaces.search import (
+    Edge,
+    SearchAlgorithm,
+    SearchLimits,
+    SearchProblem,
+    SearchResult,
+    Solution,
+)
+from clamber.interfaces.transition_model import TransitionModel
+
+__all__ = [
+    "Edge", "EdgeCost", "FeasibilityChecker", "Heuristic", "PlanOutcome", "PlanStep", "Planner",
+    "PlanningContext", "SearchAlgorithm", "SearchLimits", "SearchProblem", "SearchResult",
+    "Solution", "Strategy", "StrategyConfig", "TransitionModel",
+]

@@ -1,0 +1,48 @@
+"""What every strategy shares: a ``Config`` dataclass with a registry name, and a context.
+
+A strategy is built once per planning problem as ``Strategy(config, context)``;
+nothing is looked up per edge. Capabilities are class data.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import ClassVar
+
+import numpy as np
+
+from clamber.robot import RobotModel
+from clamber.types import Environment
+
+
+@dataclass
+class StrategyConfig:
+    """Base of every strategy's config; ``name`` is the registry name (Hydra group option)."""
+
+    name: str = "???"
+
+
+@dataclass
+class PlanningContext:
+    """The problem a strategy is built for: environment, robot, seeded random generator."""
+
+    environment: Environment
+    robot: RobotModel
+    seed: int = 0
+    rng: np.random.Generator = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.rng = np.random.default_rng(self.seed)
+
+
+class Strategy:
+    """Base class of every pluggable strategy.
+
+    Subclasses define a nested ``Config`` dataclass (subclass of
+    :class:`StrategyConfig`) whose ``name`` default is the registry name.
+    """
+
+    Config: ClassVar[type[StrategyConfig]] = StrategyConfig
+
+    def __init__(self, config: StrategyConfig, context: PlanningContext) -> None:
+        self.config = config
+        self.context = context

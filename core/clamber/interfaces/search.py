@@ -1,0 +1,95 @@
+"""Graph search over states: the problem a search sees, its limits, and its result."""
+from __future__ import annotations
+
+import threading
+from abc import abstractmethod
+from dataclasses import dataclass, field
+from typing import Any, Callable, ClassVar, Hashable, Protocol, Sequence
+
+import numpy as np
+
+from clamber.interfaces.base import Strategy
+
+
+@dataclass(frozen=True)
+class Edge:
+    """One feasible edge produced by an expansion: child, cost Δg and what made it (kept for the plan)."""
+
+    child: Any
+    cost: float
+    info: Any = None
+
+
+class SearchProblem(Protocol):
+    """What a :class:`SearchAlgorithm` needs; built by the planner from the strategies."""
+
+    start: Any
+
+    def key(self, state: Any) -> Hashable: ...
+
+    def is_goal(self, state: Any) -> bool: ...
+
+    def expand(self, state: Any) -> Sequence[Edge]: ...
+
+    def heuristic(self, states: Sequence[Any]) -> np.ndarray: ...
+
+
+@dataclass(frozen=True)
+class Solution:
+    """A start-to-goal path found at ``time_s`` seconds: states and the edges between them."""
+
+    states: tuple[Any, ...]
+    edges: tuple[Edge, ...]
+    cost: float
+    time_s: float
+
+
+@dataclass
+class SearchLimits:
+    """Hard limits: wall-clock seconds, expansions, and an event that interrupts (SIGINT)."""
+
+    time_limit: float = 30.0
+    max_expansions: int | None = None
+    stop: threading.Event = field(default_factory=threading.Event)
+    on_solution: Callable[[Solution], None] | None = None
+    on_progress: Callable[[dict[str, Any]], None] | None = None
+    progress_every: float = 1.0
+
+
+@dataclass
+class SearchResult:
+    """Every improving solution in order, why the search ended, and counters.
+
+    ``reason`` is ``exhausted`` (OPEN emptied: the last solution is optimal for
+    an admissible heuristic), ``time_limit``, ``interrupted``, ``expansion_limit``
+    or ``first_solution``.
+    """
+
+    solutions: list[Solution]
+    reason: str
+    expansions: int
+    generated: int
+    elapsed_s: float
+
+    @property
+    def best(self) -> Solution | None:
+        return self.solutions[-1] if self.solutions else None
+
+
+class SearchAlgorithm(Strategy):
+    """Finds start-to-goal paths in a :class:`SearchProblem` within :class:`SearchLimits`.
+
+    Attributes
+    ----------
+    anytime
+        Reports improving solutions until the limits (else stops at the first).
+    optimal_when_exhausted
+        The last solution is optimal once OPEN is empty, for admissible heuristics.
+    """
+
+    anytime: ClassVar[bool] = False
+    optimal_when_exhausted: ClassVar[bool] = True
+
+    @abstractmethod
+    def search(self, problem: SearchProblem, limits: SearchLimits) -> SearchResult:
+        """Run until the limits or exhaustion, reporting each improved solution."""

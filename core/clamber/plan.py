@@ -1,0 +1,80 @@
+"""Plan files (SPEC §2): building the document from a planner outcome and writing it atomically."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from clamber.interfaces import PlanOutcome
+from clamber.robot import RobotModel
+from clamber.types import Environment, Stance
+
+PLAN_FORMAT = "clamber.plan/1"
+
+
+def stance_document(stance: Stance) -> dict[str, Any]:
+    return {"contacts": {c.end_effector: {"position": [float(v) for v in c.position],
+                                          "quaternion": [float(v) for v in c.quaternion],
+                                          "surface": int(c.surface)} for c in stance}}
+
+
+def _finite(value: float) -> float | None:
+    return float(value) if math.isfinite(value) else None
+
+
+def plan_document(outcome: PlanOutcome, environment: Environment, robot: RobotModel,
+                  config: dict[str, Any]) -> dict[str, Any]:
+    """The SPEC §2 document of a planner outcome."""
+    transitions = []
+    for step in outcome.steps:
+        terms = {k: float(v) for k, v in step.cost_terms.items()}
+        transitions.append({"end_effector": step.transition.action.end_effector,
+                            "type": step.transition.action.type.value,
+                            "cost": {"total": float(sum(terms.values())), "terms": terms}})
+    document: dict[str, Any] = {
+        "format": PLAN_FORMAT,
+        "status": outcome.status,
+        "message": outcome.message,
+        "robot": robot.to_document(),
+        "environment": {"name": environment.name, "sha256": environment.sha256,
+                        "document": environment.document},
+        "balance": outcome.balance,
+        "config": config,
+        "stances": [stance_document(s) for s in outcome.stances],
+        "transitions": transitions,
+        "solutions": [{"time_s": float(s["time_s"]), "cost": _finite(s["cost"])} for s in outcome.solutions],
+        "stats": outcome.stats,
+    }
+    document.update(outcome.extra)
+    return document
+
+
+def write_json_atomic(document: dict[str, Any], path: str | Path) -> Path:
+    """Write JSON to ``path`` through a temporary file in the same folder (never half-written)."""
+    path = Path(path)
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or Path("."))
+    try:
+        with os.fdopen(handle, "w") as stream:
+            json.dump(document, stream, indent=1)
+            stream.write("\n")
+        os.replace(temporary, path)
+    except BaseException:
+        Path(temporary).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def check_writable(path: str | Path, what: str) -> Path:
+    """Fail early (before planning) when an output path cannot be written."""
+    from clamber.errors import InputError
+
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise InputError(f"{what}={path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise InputError(f"{what}={path}: not writable")
+    return path

@@ -1,0 +1,107 @@
+"""Spatial index over contact surfaces: vertical projection and ray casting.
+
+Contacts are projected onto surfaces along world Z (Fig. 3.1 middle) and palm
+contacts are found by ray-casting from the shoulders (Ch. III §3.2). Both
+queries look only at the surfaces whose XY bounding boxes share a grid cell
+with the query, so they do not scan every surface.
+"""
+from __future__ import annotations
+
+import math
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from clamber.geometry import FloatArray
+from clamber.types import Surface
+
+VERTICAL_EPS = 1e-6
+
+
+@dataclass(frozen=True)
+class Hit:
+    """A query result: the surface, the world point on it, and the distance along the query (m)."""
+
+    surface: Surface
+    point: FloatArray
+    distance: float
+
+
+class SurfaceIndex:
+    """Uniform XY hash grid of surface bounding boxes.
+
+    Parameters
+    ----------
+    surfaces
+        The environment's surfaces.
+    cell
+        Grid cell size (m). 0.5 m keeps a few surfaces per cell in the
+        dissertation's scenes.
+    """
+
+    def __init__(self, surfaces: Sequence[Surface], cell: float = 0.5) -> None:
+        self.surfaces = tuple(surfaces)
+        self.cell = float(cell)
+        self._cells: dict[tuple[int, int], list[int]] = defaultdict(list)
+        for s in self.surfaces:
+            lo, hi = s.vertices[:, :2].min(axis=0), s.vertices[:, :2].max(axis=0)
+            for key in self._cell_range(lo, hi):
+                self._cells[key].append(s.index)
+
+    def _cell_range(self, lo: FloatArray, hi: FloatArray) -> Iterable[tuple[int, int]]:
+        i0, j0 = math.floor(lo[0] / self.cell), math.floor(lo[1] / self.cell)
+        i1, j1 = math.floor(hi[0] / self.cell), math.floor(hi[1] / self.cell)
+        return ((i, j) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1))
+
+    def near(self, lo: FloatArray, hi: FloatArray) -> list[Surface]:
+        """Surfaces whose XY bounding box may meet the XY box ``[lo, hi]``."""
+        found: set[int] = set()
+        for key in self._cell_range(np.asarray(lo), np.asarray(hi)):
+            found.update(self._cells.get(key, ()))
+        return [self.surfaces[i] for i in sorted(found)]
+
+    def project_down(self, x: float, y: float, kinds: tuple[str, ...] = ("ground", "any"),
+                     max_tilt: float = math.pi / 2 - 1e-3) -> list[Hit]:
+        """Surfaces directly above or below ``(x, y)``, highest first.
+
+        Only surfaces of the given ``kinds`` with a tilt below ``max_tilt`` (rad)
+        are considered; ``distance`` of a hit is its height ``z``.
+        """
+        key = (math.floor(x / self.cell), math.floor(y / self.cell))
+        hits: list[Hit] = []
+        for i in self._cells.get(key, ()):
+            s = self.surfaces[i]
+            if s.kind not in kinds or abs(s.normal[2]) < VERTICAL_EPS or s.tilt > max_tilt:
+                continue
+            n, o = s.normal, s.origin
+            z = o[2] - (n[0] * (x - o[0]) + n[1] * (y - o[1])) / n[2]
+            point = np.array([x, y, z])
+            if s.inside_margin(point) >= -1e-9:
+                hits.append(Hit(s, point, float(z)))
+        hits.sort(key=lambda h: -h.distance)
+        return hits
+
+    def raycast(self, origin: FloatArray, direction: FloatArray, max_distance: float,
+                kinds: tuple[str, ...] = ("wall", "any")) -> Hit | None:
+        """First surface (of ``kinds``) hit from its free side by a ray, within ``max_distance`` (m)."""
+        origin = np.asarray(origin, dtype=float)
+        direction = np.asarray(direction, dtype=float)
+        direction = direction / np.linalg.norm(direction)
+        end = origin + direction * max_distance
+        lo, hi = np.minimum(origin, end)[:2], np.maximum(origin, end)[:2]
+        best: Hit | None = None
+        for s in self.near(lo, hi):
+            if s.kind not in kinds:
+                continue
+            facing = float(direction @ s.normal)
+            if facing >= -1e-9:
+                continue
+            t = float((s.origin - origin) @ s.normal) / facing
+            if t < 0.0 or t > max_distance or (best is not None and t >= best.distance):
+                continue
+            point = origin + t * direction
+            if s.inside_margin(point) >= 0.0:
+                best = Hit(s, point, t)
+        return best
