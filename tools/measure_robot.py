@@ -45,7 +45,7 @@ FOOT_JOINT = "leg_{side}_6_joint"          # the joint that carries the foot's r
 HAND_FRAME = "gripper_{side}_base_link"
 HAND_JOINT = "arm_{side}_7_joint"          # the last wrist joint: hand = its subtree
 FINGER_BODIES = ("inner_double", "inner_single", "fingertip_1", "fingertip_2", "fingertip_3")
-FACE_TOLERANCE = 0.005                      # vertices within 5 mm of the lowest form the contact face
+FACE_TOLERANCE = 0.001                      # vertices within 1 mm of the lowest: the face that touches a plane
 FOOT_MARGIN = 0.02                          # gap between the two feet at foot_distance_min
 IK_TOLERANCE = 0.002                        # IK target reached when every error < 2 mm
 
@@ -180,7 +180,7 @@ def vertices_in_frame(t: Talos, geometry_ids: list[int], frame: str) -> np.ndarr
 
 
 def contact_face(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
-    """(min xy, max xy, z) of the vertices within FACE_TOLERANCE of the lowest one."""
+    """(min xy, max xy, z) of the vertices within FACE_TOLERANCE of the lowest one (the flat contact face)."""
     z0 = points[:, 2].min()
     face = points[points[:, 2] <= z0 + FACE_TOLERANCE]
     return face[:, :2].min(0), face[:, :2].max(0), float(z0)
@@ -198,7 +198,7 @@ def foot(t: Talos, side: str = "left") -> dict[str, Any]:
     points = vertices_in_frame(t, subtree_geometry(t, FOOT_JOINT.format(side=side)), frame)
     lo, hi, z0 = contact_face(points)
     return {"frame": frame, "size": hi - lo, "centre": np.r_[(lo + hi) / 2, z0],
-            "extent": (points.min(0), points.max(0)),
+            "outline": points[:, :2].max(0) - points[:, :2].min(0),
             "link_box": centred_box(points, np.zeros(3))}
 
 
@@ -382,22 +382,42 @@ def step_height_max(t: Talos, ik: IK) -> tuple[float, dict[float, float]]:
     return max(found.values()), found
 
 
-def com_offset_max(t: Talos, ik: IK) -> tuple[float, dict[int, float]]:
-    """Largest horizontal CoM offset from the Eq. 3.1 torso point that IK can hold.
+def com_offset_max(t: Talos, ik: IK) -> tuple[float, dict[str, float]]:
+    """Largest horizontal CoM offset from the Eq. 3.1 torso point that a quasi-static step can need.
 
-    Feet at their half-sitting poses, CoM XY task at torso point + r (cos a, sin a)
-    for 8 azimuths a, pelvis upright (soft), CoM height, arms and torso free,
-    joint limits, no new self-collisions; bisection on r. Kinematic only (no
-    balance): contacts (palms) decide what is balanced.
+    The balance check binds when the support is one foot far from the feet
+    midpoint: lifting the other foot needs the CoM above the support foot. So:
+    right foot at its half-sitting pose, left foot moved by s along a direction
+    (sideways, ahead, diagonal), CoM XY task at the centre of one foot (either),
+    both feet flat, pelvis upright (soft), arms and torso free, joint limits, no
+    new self-collisions; bisection on s for the widest separation d; the offset
+    is then d / 2 (CoM at the foot centre: a loose bound, the support polygon's
+    near edge is closer). The bound is the largest over the directions.
     """
+    feet = nominal_feet(t)
+    found = {}
+    for name, direction in (("sideways", (0.0, 1.0)), ("ahead", (1.0, 0.0)), ("diagonal", (0.7071, 0.7071))):
+        move = np.array([direction[0], direction[1], 0.0])
+        for over in SIDES:
+            def ok(step: float) -> bool:
+                targets = {"left": feet["left"] + step * move, "right": feet["right"]}
+                return ik.feasible(targets, com_xy=targets[over][:2])
+            step = _bisect(ok, 0.0, 0.8)
+            separation = float(np.linalg.norm((feet["left"] + step * move - feet["right"])[:2]))
+            found[f"{name}/{over}"] = separation / 2.0
+    return max(found.values()), found
+
+
+def com_lean_max(t: Talos, ik: IK) -> dict[int, float]:
+    """For information: CoM XY offset IK can hold with the feet in half-sitting, per azimuth (deg)."""
     origin, rot = torso_frame(t)
     feet = nominal_feet(t)
     found = {}
-    for deg in range(0, 360, 45):
+    for deg in range(0, 360, 90):
         a = math.radians(deg)
         direction = rot[:2, :2] @ np.array([math.cos(a), math.sin(a)])
         found[deg] = _bisect(lambda r: ik.feasible(feet, com_xy=origin[:2] + r * direction), 0.0, 0.6)
-    return max(found.values()), found
+    return found
 
 
 def check_foot_distance(t: Talos, ik: IK, distance: float) -> dict[str, bool]:
@@ -423,7 +443,8 @@ def _down(value: float, step: float = 0.01) -> float:
 
 
 def _cm(value: float) -> float:
-    return round(value, 2)
+    """Nearest cm, halves up (0.095 -> 0.10)."""
+    return round(math.floor(value * 100.0 + 0.5 + 1e-6) / 100.0, 2)
 
 
 def measure(t: Talos | None = None, ik: bool = True) -> dict[str, Any]:
@@ -438,13 +459,21 @@ def measure(t: Talos | None = None, ik: bool = True) -> dict[str, Any]:
         "palm_distance": palm_distance(t, "left"), "palm_distance_right": palm_distance(t, "right"),
         "com_offset_half_sitting": com_offset_half_sitting(t),
     }
-    out["foot_distance_min"] = float(out["feet"]["left"]["size"][1]) + FOOT_MARGIN
+    out["foot_distance_min"] = float(out["feet"]["left"]["outline"][1]) + FOOT_MARGIN
     if ik:
         solver = IK(t)
         out["step_height_max"], out["step_height_by_x"] = step_height_max(t, solver)
-        out["com_offset_max"], out["com_offset_by_azimuth"] = com_offset_max(t, solver)
+        out["com_offset_max"], out["com_offset_by_direction"] = com_offset_max(t, solver)
+        out["com_lean"] = com_lean_max(t, solver)
         out["foot_distance_check"] = check_foot_distance(t, solver, _up(out["foot_distance_max"]))
     return out
+
+
+def _kept(key: str) -> float:
+    """A reach value of the current conf/robot/talos.yaml (for --no-ik)."""
+    from clamber.robot import load_robot
+
+    return float(getattr(load_robot("talos").reach, key))
 
 
 def to_yaml(r: dict[str, Any]) -> str:
@@ -463,23 +492,24 @@ def to_yaml(r: dict[str, Any]) -> str:
         f"torso_height: {r['torso_height']:.3f}  # z_offset (Eq. 3.1): base_link height above the sole frames in half-sitting",
         f"com_height: {r['com_height']:.3f}  # CoM height above the soles in half-sitting",
         "end_effectors:",
-        f"  # feet: size = xy extent of the sole face (collision mesh of leg_*_6_link, vertices within 5 mm of its"
-        f" bottom) in the sole frame: {lf['size'][0]:.3f} x {lf['size'][1]:.3f}, centre offset"
-        f" {vec(lf['centre'][:2])}; link_box = that link's mesh bounding box centred on the sole frame",
+        f"  # feet: size = xy extent of the flat sole face (collision mesh of leg_*_6_link, vertices within"
+        f" {FACE_TOLERANCE * 1000:g} mm of its bottom) in the sole frame: {lf['size'][0]:.3f} x {lf['size'][1]:.3f}"
+        f" (centre {vec(lf['centre'][:2])}; whole outline with the rounded rim {lf['outline'][0]:.3f} x"
+        f" {lf['outline'][1]:.3f}); link_box = that mesh's bounding box centred on the sole frame",
     ]
     for s in SIDES:
         f = r["feet"][s]
-        lines.append(f"  {s}_foot: {{shape: rectangle, size: {vec(np.round(f['size'], 2), 2)}, frame: {f['frame']},"
+        lines.append(f"  {s}_foot: {{shape: rectangle, size: {vec([_cm(v) for v in f['size']], 2)}, frame: {f['frame']},"
                      f" link_box: {vec([_up(v) for v in f['link_box']], 2)}}}")
     lines.append(
-        "  # hands: Talos has a gripper, no flat palm; the palm contact is the end face of its fixed fingers:"
-        f" size = xy extent of the fingertip collision meshes' bottom face ({lh['size'][0]:.3f} x {lh['size'][1]:.3f});"
-        " frame = gripper base, whose z points back up the forearm; frame_offset = footprint centre in that frame"
-        " (fingertip face); link_box = bounding box of the hand's rigid body (arm_*_7_link subtree: wrist, F/T"
-        " sensor, gripper) standing on the face")
+        "  # hands: Talos has a gripper, no flat palm; the palm contact is the end face of its 3 fixed fingers:"
+        f" size = xy extent of the fingertip meshes' flat bottom ({FACE_TOLERANCE * 1000:g} mm) ="
+        f" {lh['size'][0]:.3f} x {lh['size'][1]:.3f}; frame = gripper base (its z points back up the forearm);"
+        " frame_offset = footprint centre in that frame; link_box = bounding box of the hand's rigid body"
+        " (arm_*_7_link subtree: wrist, F/T sensor, gripper) centred on the footprint")
     for s in SIDES:
         h = r["hands"][s]
-        lines.append(f"  {s}_hand: {{shape: rectangle, size: {vec(np.round(h['size'], 2), 2)}, frame: {h['frame']},"
+        lines.append(f"  {s}_hand: {{shape: rectangle, size: {vec([_cm(v) for v in h['size']], 2)}, frame: {h['frame']},"
                      f" frame_offset: {vec(h['offset'])}, link_box: {vec([_up(v) for v in h['link_box']], 2)}}}")
     pmin, pmax = r["palm_distance"]
     lines += [
@@ -494,24 +524,25 @@ def to_yaml(r: dict[str, Any]) -> str:
         f" (one foot ahead: {r['foot_distance_forward']:.3f})"
         + (f"; placo IK, pelvis held: 0.98x {'ok' if r['foot_distance_check']['0.98x'] else 'FAILS'},"
            f" 1.2x {'ok' if r['foot_distance_check']['1.2x'] else 'infeasible'}" if "foot_distance_check" in r else ""),
-        f"  foot_distance_min: {_down(r['foot_distance_min']):.2f}  # sole width {lf['size'][1]:.3f}"
-        f" + {FOOT_MARGIN} m gap: side by side the soles do not overlap",
+        f"  foot_distance_min: {_down(r['foot_distance_min']):.2f}  # sole outline width {lf['outline'][1]:.3f}"
+        f" + {FOOT_MARGIN} m gap: side by side the soles do not touch",
     ]
     if "step_height_max" in r:
         by_x = ", ".join(f"x={k:g}: {v:.3f}" for k, v in r["step_height_by_x"].items())
         lines.append(f"  step_height_max: {_up(r['step_height_max']):.2f}  # placo IK bisection: one foot raised"
                      f" (and x ahead), CoM over each foot in turn, joint limits, no new self-collision ({by_x})")
     else:
-        lines.append("  step_height_max: 0.25  # NOT MEASURED (--no-ik)")
+        lines.append(f"  step_height_max: {_kept('step_height_max')}  # NOT MEASURED (--no-ik): kept from conf/robot/talos.yaml")
     lines.append(f"  palm_distance: [{_down(pmin):.2f}, {_up(pmax):.2f}]  # shoulder point -> palm face: min ="
                  f" elbow at its -135 deg limit, straight wrist ({pmin:.3f}); max = arm fully stretched ({pmax:.3f})")
     if "com_offset_max" in r:
-        by_a = ", ".join(f"{k}: {v:.2f}" for k, v in r["com_offset_by_azimuth"].items())
-        lines.append(f"  com_offset_max: {_up(r['com_offset_max']):.2f}  # placo IK bisection, feet in half-sitting:"
-                     f" largest CoM XY offset from the torso point over 8 azimuths (deg: m) {by_a};"
-                     " kinematic only (no balance)")
+        by_d = ", ".join(f"{k}: {v:.3f}" for k, v in r["com_offset_by_direction"].items())
+        lean = ", ".join(f"{k}: {v:.2f}" for k, v in r["com_lean"].items())
+        lines.append(f"  com_offset_max: {_up(r['com_offset_max']):.2f}  # placo IK bisection: half the widest foot"
+                     f" separation at which the CoM can be held above one foot, by direction/foot ({by_d});"
+                     f" for information, CoM lean holdable with the feet in half-sitting, by azimuth deg: {lean}")
     else:
-        lines.append("  com_offset_max: 0.25  # NOT MEASURED (--no-ik)")
+        lines.append(f"  com_offset_max: {_kept('com_offset_max')}  # NOT MEASURED (--no-ik): kept from conf/robot/talos.yaml")
     return "\n".join(lines) + "\n"
 
 

@@ -69,6 +69,19 @@ class CollisionWorld:
 
 
 def link_box_pose(position: FloatArray, rotation: FloatArray, link_box: tuple[float, float, float],
-                  clearance: float = 0.005) -> FloatArray:
-    """Centre (m) of an end-effector link box standing ``clearance`` above its contact footprint."""
-    return np.asarray(position) + rotation[:, 2] * (link_box[2] / 2.0 + clearance)
+                  clearance: float = 0.005) -> tuple[FloatArray, FloatArray]:
+    """Size and centre (m) of an end-effector link box on its contact footprint.
+
+    The box covers the footprint and spans from ``clearance`` above the contact
+    to the link height (so resting on a coplanar neighbour is no collision);
+    :func:`clamber.validate.link_collisions` uses the same convention.
+    """
+    height = max(link_box[2] - clearance, 1e-4)
+    center = np.asarray(position) + rotation[:, 2] * (clearance + height / 2.0)
+    return np.array([link_box[0], link_box[1], height]), center
+
+
+def boxes_overlap(a: tuple[FloatArray, FloatArray, FloatArray], b: tuple[FloatArray, FloatArray, FloatArray]) -> bool:
+    """Whether two boxes given as ``(size, rotation, centre)`` overlap."""
+    objects = [fcl.CollisionObject(fcl.Box(*size), fcl.Transform(rotation, center)) for size, rotation, center in (a, b)]
+    return fcl.collide(objects[0], objects[1], fcl.CollisionRequest(), fcl.CollisionResult()) > 0

@@ -53,15 +53,19 @@ def frame_from_normal_and_heading(normal: FloatArray, heading: float) -> FloatAr
     tilted surface keeps its heading). For a vertical surface whose normal is
     parallel to the heading, the x axis falls back to world +Z projected.
     """
-    n = np.asarray(normal, dtype=float)
-    n = n / np.linalg.norm(n)
-    direction = np.array([math.cos(heading), math.sin(heading), 0.0])
-    x_axis = direction - n * float(direction @ n)
-    if np.linalg.norm(x_axis) < 1e-6:
-        x_axis = Z_AXIS - n * float(Z_AXIS @ n)
-    x_axis /= np.linalg.norm(x_axis)
-    y_axis = np.cross(n, x_axis)
-    return np.column_stack([x_axis, y_axis, n])
+    nx, ny, nz = (float(v) for v in normal)
+    scale = math.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx / scale, ny / scale, nz / scale
+    dx, dy = math.cos(heading), math.sin(heading)
+    along = dx * nx + dy * ny
+    x0, x1, x2 = dx - nx * along, dy - ny * along, -nz * along
+    length = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    if length < 1e-6:
+        x0, x1, x2 = -nx * nz, -ny * nz, 1.0 - nz * nz
+        length = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    x0, x1, x2 = x0 / length, x1 / length, x2 / length
+    y0, y1, y2 = ny * x2 - nz * x1, nz * x0 - nx * x2, nx * x1 - ny * x0
+    return np.array([[x0, y0, nx], [x1, y1, ny], [x2, y2, nz]])
 
 
 def frame_from_normal_up(normal: FloatArray) -> FloatArray:
@@ -127,6 +131,19 @@ def rectangle_corners(size: tuple[float, float]) -> FloatArray:
     """Corners (4×3) of a centred ``size = (length_x, width_y)`` rectangle in its own frame, CCW."""
     hx, hy = size[0] / 2.0, size[1] / 2.0
     return np.array([[hx, hy, 0.0], [-hx, hy, 0.0], [-hx, -hy, 0.0], [hx, -hy, 0.0]])
+
+
+def distances_to_convex_polygon(points: FloatArray, vertices: FloatArray) -> FloatArray:
+    """Euclidean distances (m) from 2-D points (n×2) to a CCW convex polygon (0 inside), vectorised."""
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    p = vertices[None, :, :]
+    edge = (np.roll(vertices, -1, axis=0) - vertices)[None, :, :]
+    rel = points[:, None, :] - p
+    t = np.clip(np.sum(rel * edge, axis=2) / np.maximum(np.sum(edge * edge, axis=2), 1e-18), 0.0, 1.0)
+    nearest = np.linalg.norm(rel - t[..., None] * edge, axis=2).min(axis=1)
+    cross = edge[..., 0] * rel[..., 1] - edge[..., 1] * rel[..., 0]
+    inside = np.all(cross >= 0.0, axis=1)
+    return np.where(inside, 0.0, nearest)
 
 
 def distance_point_to_convex_polygon(point: FloatArray, vertices: FloatArray) -> float:

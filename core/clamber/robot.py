@@ -29,7 +29,13 @@ class EndEffectorSpec:
 
     ``size`` is the rectangle ``(length along the contact x axis, width)`` in m;
     ``link_box`` is the box (m) standing on the footprint that stands for the
-    end-effector link in collision checks (Ch. III §3.3).
+    end-effector link in collision checks (Ch. III §3.3). ``frame_offset`` is
+    the footprint centre in ``frame`` coordinates (m; the contact frame is
+    ``frame`` translated by it, same axes): zero for the feet (the sole frames
+    lie on the soles), non-zero where the URDF has no frame on the contact face
+    (Talos' palm: the fingertip face lies 0.15 m below ``gripper_*_base_link``).
+    An IK target for ``frame`` is the contact pose translated by
+    ``-contact_rotation @ frame_offset``.
     """
 
     name: str
@@ -37,6 +43,7 @@ class EndEffectorSpec:
     size: tuple[float, float]
     frame: str
     link_box: tuple[float, float, float]
+    frame_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -137,6 +144,14 @@ def _require(mapping: Mapping[str, Any], key: str, where: str) -> Any:
     return mapping[key]
 
 
+def _vector3(value: Any, where: str) -> tuple[float, float, float]:
+    try:
+        x, y, z = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise InputError(f"expected 3 numbers, got {value!r}", where) from None
+    return (x, y, z)
+
+
 def robot_from_mapping(data: Mapping[str, Any], source: str = "robot") -> RobotModel:
     """Build a :class:`RobotModel` from a ``conf/robot/*.yaml`` mapping."""
     ees = _require(data, "end_effectors", source)
@@ -150,7 +165,8 @@ def robot_from_mapping(data: Mapping[str, Any], source: str = "robot") -> RobotM
         specs[name] = EndEffectorSpec(name, str(entry.get("shape", "rectangle")),
                                       tuple(float(v) for v in _require(entry, "size", where)),  # type: ignore[arg-type]
                                       str(_require(entry, "frame", where)),
-                                      tuple(float(v) for v in _require(entry, "link_box", where)))  # type: ignore[arg-type]
+                                      tuple(float(v) for v in _require(entry, "link_box", where)),  # type: ignore[arg-type]
+                                      _vector3(entry.get("frame_offset", (0.0, 0.0, 0.0)), f"{where}.frame_offset"))
     reach = _require(data, "reach", source)
     shoulders = _require(data, "shoulders", source)
     return RobotModel(

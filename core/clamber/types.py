@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from enum import Enum
 from typing import TYPE_CHECKING, Any, Iterator, Mapping
 
@@ -179,6 +180,16 @@ class Contact:
 
     def key(self, resolution: float = 1e-3) -> tuple[int, ...]:
         """Hashable identity up to ``resolution`` (m / rad) for duplicate-state detection."""
+        if resolution == 1e-3:
+            return self.identity
+        return self._key(resolution)
+
+    @cached_property
+    def identity(self) -> tuple[int, ...]:
+        """:meth:`key` at 1 mm / 1 mrad, computed once."""
+        return self._key(1e-3)
+
+    def _key(self, resolution: float) -> tuple[int, ...]:
         values = np.concatenate([self.position, self.rotation[:, 0], self.rotation[:, 2]])
         return (self.surface, *np.round(values / resolution).astype(np.int64).tolist())
 

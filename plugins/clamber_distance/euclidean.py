@@ -56,6 +56,7 @@ class Euclidean(Heuristic):
         self.step_max = config.step_max or 2.0 * reach.foot_distance_max
         env = context.environment
         self.goal = env.goal.position
+        self.radius = env.goal.radius
         self.slack = env.goal.radius + 0.5 * reach.foot_distance_max if config.admissible else 0.0
 
     @property
@@ -67,6 +68,11 @@ class Euclidean(Heuristic):
         feet = np.array([[s.stance[f].position for f in FEET] for s in states]).reshape(len(states), 2, 3)
         h_e = np.maximum(np.linalg.norm(feet - self.goal, axis=2) - self.slack, 0.0)
         h = np.sum(h_e + config.w_step * h_e / self.step_max, axis=1)
+        if config.admissible:
+            # the feet mid-point moves half a foot translation per step: a bound that is
+            # zero only inside the goal region (no plateau around it)
+            mid = np.maximum(np.linalg.norm(feet.mean(axis=1) - self.goal, axis=1) - self.radius, 0.0)
+            h = np.maximum(h, 2.0 * mid * (1.0 + config.w_step / self.step_max))
         if config.goal_heading is not None:
             headings = np.array([s.stance.heading for s in states])
             h += config.w_theta * np.abs(wrap_angle(headings - config.goal_heading))

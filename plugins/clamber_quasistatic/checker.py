@@ -6,10 +6,10 @@ from typing import Any, Hashable, Sequence
 
 import numpy as np
 
-from clamber.collision import CollisionWorld, link_box_pose
-from clamber.geometry import rectangle_corners
+from clamber.collision import CollisionWorld, boxes_overlap, link_box_pose
+from clamber.geometry import distances_to_convex_polygon, rectangle_corners
 from clamber.interfaces import FeasibilityChecker, StrategyConfig
-from clamber.statics import contact_patch, polygon_distance, static_equilibrium_polygon
+from clamber.statics import contact_patch, static_equilibrium_polygon
 from clamber.types import FEET, LEFT_FOOT, RIGHT_FOOT, ActionType, Stance, Transition
 
 
@@ -35,7 +35,7 @@ class QuasiStaticConfig(StrategyConfig):
     collision: bool = True
     balance: bool = True
     footprint_margin: float = 0.0
-    collision_clearance: float = 0.01
+    collision_clearance: float = 0.005
     friction_edges: int = 4
 
 
@@ -68,35 +68,54 @@ class QuasiStatic(FeasibilityChecker):
         self.tests = [(reason, test) for reason, test in tests if getattr(config, reason)]
 
     def reject(self, transitions: Sequence[Transition]) -> list[str | None]:
-        out: list[str | None] = []
-        for transition in transitions:
-            verdict = None
-            for reason, test in self.tests:
-                if not test(transition):
-                    verdict = reason
-                    break
-            out.append(verdict)
+        verdicts: list[str | None] = [None] * len(transitions)
+        alive = list(range(len(transitions)))
+        for reason, test in self.tests:
+            if not alive:
+                break
+            passed = test([transitions[i] for i in alive])
+            for i, ok in zip(list(alive), passed):
+                if not ok:
+                    verdicts[i] = reason
+            alive = [i for i, ok in zip(alive, passed) if ok]
+        return verdicts
+
+    def _footprint(self, batch: Sequence[Transition]) -> list[bool]:
+        out = []
+        margin = self.config.footprint_margin - 1e-9  # type: ignore[attr-defined]
+        for t in batch:
+            contact = t.contact
+            if contact is None:
+                out.append(True)
+                continue
+            corners = contact.position + self._corners[contact.end_effector] @ contact.rotation.T
+            out.append(bool(np.all(self.surfaces[contact.surface].inside_margin(corners) >= margin)))
         return out
 
-    def _footprint(self, t: Transition) -> bool:
-        contact = t.contact
-        if contact is None:
-            return True
-        corners = contact.position + self._corners[contact.end_effector] @ contact.rotation.T
-        margin = self.surfaces[contact.surface].inside_margin(corners)
-        return bool(np.all(margin >= self.config.footprint_margin - 1e-9))  # type: ignore[attr-defined]
+    def _reach(self, batch: Sequence[Transition]) -> list[bool]:
+        return [stance_within_reach(t.child.stance, self.robot) for t in batch]
 
-    def _reach(self, t: Transition) -> bool:
-        return stance_within_reach(t.child.stance, self.robot)
-
-    def _collision(self, t: Transition) -> bool:
-        contact = t.contact
-        if contact is None or self.world is None:
-            return True
-        box = self.robot.end_effectors[contact.end_effector].link_box
-        center = link_box_pose(contact.position, contact.rotation, box,
-                               self.config.collision_clearance)  # type: ignore[attr-defined]
-        return not self.world.box_collides(np.asarray(box), contact.rotation, center, ignore=(contact.surface,))
+    def _collision(self, batch: Sequence[Transition]) -> list[bool]:
+        out = []
+        clearance = self.config.collision_clearance  # type: ignore[attr-defined]
+        for t in batch:
+            contact = t.contact
+            if contact is None or self.world is None:
+                out.append(True)
+                continue
+            ees = self.robot.end_effectors
+            size, center = link_box_pose(contact.position, contact.rotation, ees[contact.end_effector].link_box,
+                                         clearance)
+            free = not self.world.box_collides(size, contact.rotation, center, ignore=(contact.surface,))
+            for other in t.child.stance:
+                if not free or other.end_effector == contact.end_effector:
+                    continue
+                other_size, other_center = link_box_pose(other.position, other.rotation,
+                                                         ees[other.end_effector].link_box, clearance)
+                free = not boxes_overlap((size, contact.rotation, center),
+                                         (other_size, other.rotation, other_center))
+            out.append(free)
+        return out
 
     def _polygon(self, support: Stance) -> np.ndarray:
         key = support.key()
@@ -110,14 +129,27 @@ class QuasiStatic(FeasibilityChecker):
             self._polygons[key] = polygon
         return polygon
 
-    def _balance(self, t: Transition) -> bool:
-        support = t.child.stance if t.action.type is ActionType.BREAK else t.support
-        polygon = self._polygon(support)
-        if len(polygon) == 0:
-            return False
+    def _balance(self, batch: Sequence[Transition]) -> list[bool]:
+        """Group the batch by support set; one polygon and one vectorised distance query per group."""
+        groups: dict[Hashable, list[int]] = {}
+        supports: dict[Hashable, Stance] = {}
+        for i, t in enumerate(batch):
+            support = t.child.stance if t.action.type is ActionType.BREAK else t.support
+            key = support.key()
+            groups.setdefault(key, []).append(i)
+            supports[key] = support
+        out = [False] * len(batch)
         limit = self.robot.reach.com_offset_max
-        return all(polygon_distance(polygon, stance.feet_midpoint[:2]) <= limit
-                   for stance in (t.parent.stance, t.child.stance))
+        for key, members in groups.items():
+            polygon = self._polygon(supports[key])
+            if len(polygon) < 3:
+                continue
+            points = np.array([[batch[i].parent.stance.feet_midpoint[:2], batch[i].child.stance.feet_midpoint[:2]]
+                               for i in members]).reshape(-1, 2)
+            ok = (distances_to_convex_polygon(points, polygon) <= limit).reshape(-1, 2).all(axis=1)
+            for i, value in zip(members, ok):
+                out[i] = bool(value)
+        return out
 
 
 def stance_within_reach(stance: Stance, robot: Any) -> bool:
