@@ -119,7 +119,7 @@ def main() -> None:
     parser.add_argument("--stances", type=int, default=10_000)
     parser.add_argument("--polygon-stances", type=int, default=None,
                         help="stances whose polygon is computed (default: all)")
-    parser.add_argument("--tolerance", type=float, default=1e-4, help="polygon tolerance (m)")
+    parser.add_argument("--tolerance", type=float, default=1e-5, help="polygon tolerance (m)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--npz", default=None, help="save the stances here for bench_statics_hpp.py")
     args = parser.parse_args()

@@ -511,7 +511,7 @@ def _iterative_projection(support, tolerance: float, max_solves: int) -> FloatAr
 
 
 def static_equilibrium_polygon(patches: Sequence[ContactPatch], mass: float = 1.0, *,
-                               tolerance: float = 1e-4, box: float = 10.0,
+                               tolerance: float = 1e-5, box: float = 10.0,
                                solver: str = "clarabel", max_solves: int = 200) -> FloatArray:
     """XY static-equilibrium polygon of a set of contacts (Bretl & Lall 2008).
 

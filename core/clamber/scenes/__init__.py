@@ -58,7 +58,7 @@ Generator = Callable[[int], dict[str, Any]]
 _TABLE: list[tuple[str, str, str, bool, Generator]] = [
     ("flat", "Flat ground, goal 3 m ahead: the smoke test (first valid plan on flat 3 m).",
      "smoke test", False, flat),
-    ("stairs", "Plain stairs up: five 0.3 m deep steps rising 0.13 m each, then a 1.5 m landing with the goal.",
+    ("stairs", "Plain stairs up: five 0.3 m deep steps, then a 1.5 m landing with the goal, each 0.13 m higher.",
      "smoke test", False, stairs),
     ("walk_flat_with_wall", "The SPEC §4 example: flat ground with one wall at y = 0.6 m, goal 1.2 m ahead.",
      "SPEC §4", False, walk_flat_with_wall),

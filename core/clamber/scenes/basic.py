@@ -18,7 +18,6 @@ from clamber.scenes._build import (
     pushes,
     region,
     rounded,
-    vertical_wall,
     wall,
 )
 
@@ -36,7 +35,7 @@ STAIR_WIDTH = 1.6
 
 
 def stairs(seed: int = 0) -> dict[str, Any]:
-    """Start floor, five 0.3 m deep steps rising 0.13 m each, a 1.5 m landing with the goal.
+    """Start floor, five 0.3 m deep steps and a 1.5 m landing, each 0.13 m higher than the last.
 
     Only the treads are surfaces (risers are not contact surfaces and are left out).
     """
@@ -47,7 +46,7 @@ def stairs(seed: int = 0) -> dict[str, Any]:
     for k in range(1, STAIR_COUNT + 1):
         surfaces.append(ground(box_top(x, x + STAIR_DEPTH, -half, half, k * STAIR_RISE)))
         x += STAIR_DEPTH
-    top = STAIR_COUNT * STAIR_RISE
+    top = (STAIR_COUNT + 1) * STAIR_RISE
     surfaces.append(ground(box_top(x, x + 1.5, -half, half, top)))
     return document("stairs", surfaces, foot_stance(), goal(x + 0.75, 0.0, top))
 

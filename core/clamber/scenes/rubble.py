@@ -17,6 +17,7 @@ from clamber.scenes._build import (
     document,
     foot_stance,
     frame_polygon,
+    frame_rectangle,
     goal,
     ground,
     pushes,
@@ -27,7 +28,6 @@ from clamber.scenes._build import (
     vertical_wall,
     wall,
     wall_frame,
-    frame_rectangle,
 )
 
 #: Start patch ``x`` range shared by the rubble scenes (the feet stand at x = 0).
@@ -120,7 +120,7 @@ def rubble_field(seed: int = 0) -> dict[str, Any]:
     patch; the goal is 3.4 m from the start.
     """
     rng = np.random.default_rng(seed)
-    surfaces, x_end = _rubble_path(rng, 7, 0.4, 0.5)
+    surfaces, _ = _rubble_path(rng, 7, 0.4, 0.5)
     assert len(surfaces) == RUBBLE_FIELD_COUNT + 2
     return document("rubble_field", surfaces, foot_stance(), goal(3.4, 0.0, 0.0))
 
