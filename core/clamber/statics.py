@@ -62,9 +62,14 @@ __all__ = [
 ]
 
 
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Cross product of 3-vectors stored along axis 0 (``np.cross`` costs ~20 µs of overhead)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def _edge_directions(normal: FloatArray, tangent: FloatArray, friction: float, edges: int) -> FloatArray:
     """Unit edge directions (3×edges) of the inner friction pyramid, world frame."""
-    bitangent = np.cross(normal, tangent)
+    bitangent = _cross(normal, tangent)
     if edges == 4:
         cos = np.array([1.0, 0.0, -1.0, 0.0])
         sin = np.array([0.0, 1.0, 0.0, -1.0])
@@ -80,7 +85,7 @@ def _patch_wrenches(corners: FloatArray, directions: FloatArray) -> FloatArray:
     n_corners, n_edges = len(corners), directions.shape[1]
     forces = np.tile(directions, n_corners)                      # corner-major columns
     points = np.repeat(corners.T, n_edges, axis=1)
-    return np.vstack([forces, np.cross(points, forces, axis=0)])
+    return np.vstack([forces, _cross(points, forces)])
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,7 +131,7 @@ class ContactPatch:
         normal = np.array(self.normal, dtype=float).reshape(3)
         if corners.ndim != 2 or corners.shape[1] != 3 or len(corners) < 1:
             raise ValueError(f"corners must be (k, 3), got {corners.shape}")
-        norm = float(np.linalg.norm(normal))
+        norm = math.sqrt(float(normal @ normal))
         if not norm > 1e-12:
             raise ValueError("normal must be non-zero")
         normal /= norm
@@ -140,11 +145,11 @@ class ContactPatch:
         else:
             tangent = np.zeros(3)
         tangent -= normal * float(tangent @ normal)
-        if np.linalg.norm(tangent) < 1e-9:               # degenerate footprint: any tangent
-            tangent = np.cross(normal, [1.0, 0.0, 0.0])
-            if np.linalg.norm(tangent) < 1e-6:
-                tangent = np.cross(normal, [0.0, 1.0, 0.0])
-        tangent /= np.linalg.norm(tangent)
+        if float(tangent @ tangent) < 1e-18:             # degenerate footprint: any tangent
+            tangent = _cross(normal, np.array([1.0, 0.0, 0.0]))
+            if float(tangent @ tangent) < 1e-12:
+                tangent = _cross(normal, np.array([0.0, 1.0, 0.0]))
+        tangent /= math.sqrt(float(tangent @ tangent))
         centroid = corners.mean(axis=0)
         centroid.setflags(write=False)
         object.__setattr__(self, "centroid", centroid)

@@ -314,3 +314,32 @@ def test_agreement_with_independent_exact_lp():
             assert len(polygon) >= 3 and abs(signed_distance(polygon, com)) < 2e-5
     assert 0.2 * n < feasible < 0.8 * n                  # the sample is informative
     assert len(disagreements) == 0
+
+
+def test_polygon_distance_matches_geometry():
+    from clamber.geometry import distance_point_to_convex_polygon
+
+    rng = np.random.default_rng(13)
+    for _ in range(20):
+        points = rng.normal(0.0, 0.3, (12, 2))
+        polygon = points[ConvexHull(points).vertices]
+        for _ in range(20):
+            p = rng.normal(0.0, 0.5, 2)
+            assert polygon_distance(polygon, p) == pytest.approx(distance_point_to_convex_polygon(p, polygon),
+                                                                 abs=1e-12)
+        assert polygon_distance(polygon, np.append(polygon.mean(axis=0), 7.0)) == 0.0
+    assert polygon_distance(np.array([[1.0, 1.0]]), [4.0, 5.0]) == pytest.approx(5.0)
+    assert polygon_distance(np.array([[0.0, 0.0], [2.0, 0.0]]), [1.0, -3.0]) == pytest.approx(3.0)
+
+
+def test_custom_pyramid_tangent():
+    # A pyramid turned 45° on a slope along x holds only up to atan(μ/√2), like a turned foot.
+    mu = 0.5
+    normal = tilted_normal(math.radians(math.degrees(math.atan(mu / math.sqrt(2.0))) + 0.05), math.pi)
+    rotation = frame_from_normal_and_heading(normal, 0.0)
+    aligned = contact_patch([0.0, 0.0, 0.0], rotation, FOOT, mu)
+    turned = ContactPatch(aligned.corners, aligned.normal, mu, rotation[:, 0] + rotation[:, 1])
+    np.testing.assert_allclose(turned.tangent, (rotation[:, 0] + rotation[:, 1]) / math.sqrt(2.0), atol=1e-12)
+    assert len(static_equilibrium_polygon([aligned])) == 4
+    assert len(static_equilibrium_polygon([turned])) == 0
+    assert is_static_equilibrium([aligned], [0.0, 0.0]) and not is_static_equilibrium([turned], [0.0, 0.0])
