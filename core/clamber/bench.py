@@ -155,10 +155,13 @@ def parse_args(argv: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
 
 # --------------------------------------------------------------------------- one run
 
-def _compose_run(plan_overrides: Sequence[str], scene: str, seed: int, out: Path, **extra: Any):  # type: ignore[no-untyped-def]
+def _compose_run(plan_overrides: Sequence[str], scene: str, seed: int, out: Path,
+                 **extra: Any):  # type: ignore[no-untyped-def]
+    """``clamber.cli.compose`` of the plan overrides for one (scene, seed), without picture or progress."""
     from clamber.cli import compose
 
-    fixed = [f"env={scene}", f"seed={seed}", f"out={out}", "plot=null", "progress=false"]
+    quoted = str(out).replace("\\", "\\\\").replace("'", "\\'")
+    fixed = [f"env={scene}", f"seed={seed}", f"out='{quoted}'", "plot=null", "progress=false"]
     fixed += [f"{k}={v}" for k, v in extra.items()]
     return compose([*plan_overrides, *fixed])
 

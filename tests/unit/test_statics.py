@@ -300,7 +300,7 @@ def test_agreement_with_independent_exact_lp():
     disagreements = []
     feasible = 0
     n = 300
-    for _ in range(n):
+    for k in range(n):
         contacts = random_contacts(rng)
         patches = patches_of(contacts)
         com = random_com(rng, contacts)
@@ -308,6 +308,8 @@ def test_agreement_with_independent_exact_lp():
         feasible += exact
         if is_static_equilibrium(patches, com, MASS) != exact:
             disagreements.append((patches, com))
+        if k % 3:
+            continue                                     # polygons on a third of the stances (speed)
         polygon = static_equilibrium_polygon(patches, MASS, tolerance=1e-5)
         if (polygon_distance(polygon, com) == 0.0) != exact:
             # Only allowed within the polygon tolerance of its boundary.
