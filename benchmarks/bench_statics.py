@@ -74,14 +74,15 @@ def random_stance(rng: np.random.Generator):
 
 def lp_matrix(contacts, mu: float) -> np.ndarray:
     """Force generators ``[f; p × f]`` (about the world origin) built straight from the poses."""
-    columns = []
+    blocks = []
     for position, rotation, (lx, ly) in contacts:
-        edges = [rotation @ np.array(e) for e in ((mu, 0, 1), (0, mu, 1), (-mu, 0, 1), (0, -mu, 1))]
-        for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
-            corner = position + rotation @ np.array([sx * lx / 2, sy * ly / 2, 0.0])
-            for e in edges:
-                columns.append(np.concatenate([e, np.cross(corner, e)]))
-    return np.array(columns).T
+        edges = np.array([(mu, 0, 1), (0, mu, 1), (-mu, 0, 1), (0, -mu, 1)], dtype=float) @ rotation.T
+        local = np.array([(lx / 2, ly / 2, 0), (-lx / 2, ly / 2, 0), (-lx / 2, -ly / 2, 0), (lx / 2, -ly / 2, 0)])
+        corners = position + local @ rotation.T
+        forces = np.tile(edges, (4, 1))                      # corner-major, 16 × 3
+        torques = np.cross(np.repeat(corners, 4, axis=0), forces)
+        blocks.append(np.hstack([forces, torques]))
+    return np.vstack(blocks).T
 
 
 def lp_feasible(a_eq: np.ndarray, com: np.ndarray) -> bool:
@@ -180,6 +181,9 @@ def main() -> None:
     poly_disagree_dist = [abs(signed_distance(polygons[k], stances[k][2])) if len(polygons[k]) >= 3 else None
                           for k in poly_disagree]
     empty = sum(len(p) == 0 for p in polygons)
+    # Regions clipped by the ±10 m search box: unbounded (e.g. palms squeezing opposite walls;
+    # the model has no force limits).
+    reaching_box = sum(len(p) > 0 and float(np.ptp(p, axis=0).max()) > 5.0 for p in polygons)
     by_count = {}
     for c in sorted(set(n_contacts.tolist())):
         idx = np.flatnonzero(n_contacts[:n_poly] == c)
@@ -200,6 +204,7 @@ def main() -> None:
             "tolerance_m": args.tolerance,
             "per_stance_ms": {k.replace("_us", "_ms"): round(v / 1e3, 3) for k, v in stats(t_poly).items()},
             "empty": int(empty),
+            "unbounded_reaching_box": int(reaching_box),
             "vertices_median": float(np.median([len(p) for p in polygons])) if polygons else None,
             "point_in_polygon": stats(t_pip),
             "by_contact_count": by_count,

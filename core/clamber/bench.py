@@ -352,7 +352,7 @@ def _top_rejections(rejections: dict[str, int], n: int = 3) -> str:
 def markdown(results: dict[str, Any]) -> str:
     bench = results["bench"]
     lines = [f"# clamber bench — {results['started_at']}", "",
-             f"{len(bench['scenes'])} scenes × {len(bench['seeds'])} seeds, time limit "
+             f"{len(bench['scenes'])} scene(s) × {len(bench['seeds'])} seed(s), time limit "
              f"{bench['time_limit']:g} s, plan overrides: `{' '.join(bench['plan_overrides']) or '(none)'}`; "
              f"{results['machine']['processor']}, {results['machine']['usable_cpus']} usable CPUs, "
              f"Python {results['machine']['python']}." + (" **Interrupted.**" if results["interrupted"] else ""),
@@ -396,7 +396,6 @@ def markdown(results: dict[str, Any]) -> str:
         for r in errors:
             detail = r["error"] or "; ".join(r["validation"] if isinstance(r["validation"], list) else [])
             lines.append(f"\nseed {r['seed']}: {detail[:500]}")
-        del agg
     return "\n".join(lines) + "\n"
 
 
@@ -409,73 +408,85 @@ def _best_cost_at(record: dict[str, Any], t: float) -> float | None:
 
 
 def plot_results(results: dict[str, Any], path: Path) -> Path:
-    """Success rate and median best cost against time, one line per scene (Planner Arena style)."""
+    """Success rate against time (all scenes, one axes) and best cost against time (one small axes per scene).
+
+    Planner Arena's figures: the fraction of seeds with a valid plan by time t,
+    and, per scene, the best cost so far of each solved seed (thin) with their
+    median (thick; over the seeds solved by t).
+    """
     import numpy as np
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     time_limit = float(results["bench"]["time_limit"])
-    figure = Figure(figsize=(14.0, 5.5), dpi=100)
+    scenes = list(results["scenes"])
+    columns = 1 if len(scenes) <= 1 else 2
+    rows = max(1, math.ceil(len(scenes) / columns))
+    figure = Figure(figsize=(7.0 + 4.5 * columns, max(5.5, 2.3 * rows)), dpi=100)
     FigureCanvasAgg(figure)
-    left, right = figure.subplots(1, 2)
-    colours = [f"C{i % 10}" for i in range(len(results["scenes"]))]
+    layout = figure.add_gridspec(rows, 1 + columns, width_ratios=[1.6] + [1.0] * columns)
+    success = figure.add_subplot(layout[:, 0])
     grid = np.linspace(0.0, time_limit, 501)
-    for colour, scene in zip(colours, results["scenes"]):
+    for number, scene in enumerate(scenes):
+        colour = f"C{number % 10}"
         runs = [r for r in results["runs"] if r["scene"] == scene]
-        if not runs:
-            continue
         times = np.array(first_times(runs))
         rate = [(times <= t).mean() for t in grid]
-        left.step(grid, rate, where="post", color=colour, label=f"{scene} ({int(np.isfinite(times).sum())}"
-                                                                f"/{len(runs)})")
+        success.step(grid, rate, where="post", color=colour,
+                     label=f"{scene} ({int(np.isfinite(times).sum())}/{len(runs)})")
+        cost = figure.add_subplot(layout[number // columns, 1 + number % columns])
         solved = [r for r in runs if r["success"]]
-        for r in solved:     # each run's best cost so far, thin
-            xs = [s[0] for s in r["solutions"] if s[0] is not None and s[1] is not None] + [time_limit]
-            ys = [s[1] for s in r["solutions"] if s[0] is not None and s[1] is not None]
-            if ys:
-                right.step(xs, ys + ys[-1:], where="post", color=colour, alpha=0.25, linewidth=0.8)
+        for r in solved:
+            points = [(t, c) for t, c in r["solutions"] if t is not None and c is not None]
+            if points:
+                xs, ys = [p[0] for p in points] + [time_limit], [p[1] for p in points]
+                cost.step(xs, ys + ys[-1:], where="post", color=colour, alpha=0.3, linewidth=0.8)
         medians = []
         for t in grid:
             costs = [c for c in (_best_cost_at(r, t) for r in solved) if c is not None]
             medians.append(float(np.median(costs)) if costs else np.nan)
-        right.step(grid, medians, where="post", color=colour, linewidth=2.0, label=scene)
-    left.set(xlim=(0.0, time_limit), ylim=(-0.02, 1.02), xlabel="time (s)",
-             ylabel="fraction of seeds solved (valid plan)", title="success rate against time")
-    left.grid(True, alpha=0.3)
-    left.legend(loc="lower right", fontsize="small")
-    right.set(xlim=(0.0, time_limit), xlabel="time (s)", ylabel="best plan cost",
-              title="best cost against time (median of the solved seeds; thin: each seed)")
-    right.grid(True, alpha=0.3)
-    if right.get_legend_handles_labels()[0]:
-        right.legend(loc="upper right", fontsize="small")
+        cost.step(grid, medians, where="post", color=colour, linewidth=2.0)
+        cost.set_xlim(0.0, time_limit)
+        cost.set_title(f"{scene}: best cost", fontsize="small")
+        cost.tick_params(labelsize="x-small")
+        cost.grid(True, alpha=0.3)
+        if not solved:
+            cost.text(0.5, 0.5, "no valid plan", transform=cost.transAxes, ha="center", va="center")
+    success.set(xlim=(0.0, time_limit), ylim=(-0.02, 1.02), xlabel="time (s)",
+                ylabel="fraction of seeds with a valid plan", title="success rate against time")
+    success.grid(True, alpha=0.3)
+    if scenes:
+        success.legend(loc="lower right", fontsize="small")
     machine = results["machine"]
-    figure.suptitle(f"clamber bench: {len(results['bench']['seeds'])} seeds, time limit {time_limit:g} s — "
-                    f"{machine['processor']}, {machine['usable_cpus']} CPUs, Python {machine['python']}",
+    figure.suptitle(f"clamber bench: {len(results['bench']['seeds'])} seed(s) per scene, time limit "
+                    f"{time_limit:g} s; right: best cost against time (thin: each solved seed, thick: median) "
+                    f"— {machine['processor']}, {machine['usable_cpus']} CPUs, Python {machine['python']}",
                     fontsize="medium")
     figure.tight_layout()
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".png", dir=path.parent)
-    os.close(handle)
+    _write_atomic(path, lambda stream: figure.savefig(stream, format="png"), binary=True)
+    return path
+
+
+def _write_atomic(path: Path, write: Any, binary: bool = False) -> None:
+    """Write through a temporary file in the same folder (never half-written), mode as umask allows."""
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
-        figure.savefig(temporary, format="png")
+        with os.fdopen(handle, "wb" if binary else "w") as stream:
+            write(stream)
+        mask = os.umask(0)
+        os.umask(mask)
+        os.chmod(temporary, 0o666 & ~mask)
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)
         raise
-    return path
-
-
-def _write_text_atomic(text: str, path: Path) -> None:
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(handle, "w") as stream:
-        stream.write(text)
-    os.replace(temporary, path)
 
 
 def write_results(results: dict[str, Any], out_dir: Path, picture: bool) -> None:
-    from clamber.plan import write_json_atomic
-
-    write_json_atomic(results, out_dir / "results.json")
-    _write_text_atomic(markdown(results), out_dir / "results.md")
+    text = json.dumps(results, indent=1, allow_nan=False) + "\n"
+    _write_atomic(out_dir / "results.json", lambda stream: stream.write(text))
+    report = markdown(results)
+    _write_atomic(out_dir / "results.md", lambda stream: stream.write(report))
     if picture:
         plot_results(results, out_dir / "results.png")
 
@@ -490,7 +501,7 @@ def _statics(argv: Sequence[str]) -> int:
     if not script.is_file():
         raise InputError(f"bench statics needs a source checkout: {script} not found")
     saved = sys.argv
-    sys.argv = [str(script), *argv]
+    sys.argv = ["clamber bench statics", *argv]
     try:
         runpy.run_path(str(script), run_name="__main__")
     except SystemExit as exc:  # argparse: --help (0) or bad arguments (2)

@@ -88,14 +88,15 @@ def patches_of(contacts) -> list[ContactPatch]:
 def exact_lp_feasible(contacts, com_xy: np.ndarray, mass: float = MASS) -> bool:
     """Independent exact test: forces at the corners of each rectangle, in its 4-edge pyramid,
     built straight from the contact pose (not from clamber.statics), checked by an LP."""
-    columns = []
+    blocks = []
     for position, rotation, (lx, ly), mu in contacts:
-        edges = [rotation @ np.array(e) for e in ((mu, 0, 1), (0, mu, 1), (-mu, 0, 1), (0, -mu, 1))]
-        for sx, sy in ((1, 1), (-1, 1), (-1, -1), (1, -1)):
-            corner = position + rotation @ np.array([sx * lx / 2, sy * ly / 2, 0.0])
-            for e in edges:
-                columns.append(np.concatenate([e, np.cross(corner, e)]))
-    a_eq = np.array(columns).T
+        edges = np.array([(mu, 0, 1), (0, mu, 1), (-mu, 0, 1), (0, -mu, 1)], dtype=float) @ rotation.T
+        local = np.array([(lx / 2, ly / 2, 0), (-lx / 2, ly / 2, 0), (-lx / 2, -ly / 2, 0), (lx / 2, -ly / 2, 0)])
+        corners = position + local @ rotation.T
+        forces = np.tile(edges, (4, 1))                      # corner-major, 16 × 3
+        torques = np.cross(np.repeat(corners, 4, axis=0), forces)
+        blocks.append(np.hstack([forces, torques]))
+    a_eq = np.vstack(blocks).T
     weight = mass * 9.81
     b_eq = np.array([0.0, 0.0, weight, weight * com_xy[1], -weight * com_xy[0], 0.0])
     result = linprog(np.zeros(a_eq.shape[1]), A_eq=a_eq, b_eq=b_eq, bounds=(0, None), method="highs")
