@@ -49,6 +49,63 @@ class SurfaceIndex:
             lo, hi = s.vertices[:, :2].min(axis=0), s.vertices[:, :2].max(axis=0)
             for key in self._cell_range(lo, hi):
                 self._cells[key].append(s.index)
+        self._prepare_batches()
+
+    def _prepare_batches(self) -> None:
+        """Per surface: plane z = a x + b y + c and XY half-planes (padded), for batched projection."""
+        n = len(self.surfaces)
+        width = max(len(s.vertices) for s in self.surfaces) if n else 3
+        self._plane = np.full((n, 3), np.nan)
+        self._xy_a = np.zeros((n, width, 2))
+        self._xy_b = np.full((n, width), np.inf)
+        self._tilt = np.array([s.tilt for s in self.surfaces]) if n else np.zeros(0)
+        self._kind = np.array([s.kind for s in self.surfaces]) if n else np.zeros(0, dtype=str)
+        for s in self.surfaces:
+            nx, ny, nz = s.normal
+            if abs(nz) < VERTICAL_EPS:
+                continue
+            self._plane[s.index] = (-nx / nz, -ny / nz, float(s.origin @ s.normal) / nz)
+            xy = s.vertices[:, :2] if nz > 0 else s.vertices[::-1, :2]
+            edges = np.roll(xy, -1, axis=0) - xy
+            outward = np.column_stack([edges[:, 1], -edges[:, 0]])
+            outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+            k = len(xy)
+            self._xy_a[s.index, :k] = outward
+            self._xy_b[s.index, :k] = np.einsum("ij,ij->i", outward, xy)
+
+    def project_down_batch(self, xy: FloatArray, z_reference: float, window: float,
+                           kinds: tuple[str, ...] = ("ground", "any"),
+                           max_tilt: float = math.pi / 2 - 1e-3) -> tuple[np.ndarray, FloatArray]:
+        """Vertical projection of many XY points at once (Fig. 3.1 middle).
+
+        For each point, the highest surface (of ``kinds``, tilt below ``max_tilt``)
+        whose height there is within ``window`` (m) of ``z_reference``.
+
+        Returns
+        -------
+        surface indices (−1 where none) and heights z (m).
+        """
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        found = np.full(len(xy), -1)
+        heights = np.full(len(xy), -np.inf)
+        if not len(xy):
+            return found, heights
+        candidates = [s.index for s in self.near(xy.min(axis=0), xy.max(axis=0))
+                      if s.kind in kinds and self._tilt[s.index] <= max_tilt and not np.isnan(self._plane[s.index, 0])]
+        if not candidates:
+            return found, np.full(len(xy), np.nan)
+        idx = np.array(candidates)
+        plane = self._plane[idx]
+        z = xy[:, 0:1] * plane[:, 0] + xy[:, 1:2] * plane[:, 1] + plane[:, 2]
+        slack = np.einsum("pd,skd->psk", xy, self._xy_a[idx]) - self._xy_b[idx][None]
+        inside = np.all(slack <= 1e-9, axis=2) & (np.abs(z - z_reference) <= window)
+        masked = np.where(inside, z, -np.inf)
+        best = np.argmax(masked, axis=1)
+        rows = np.arange(len(xy))
+        hit = np.isfinite(masked[rows, best])
+        found[hit] = idx[best[hit]]
+        heights = np.where(hit, masked[rows, best], np.nan)
+        return found, heights
 
     def _cell_range(self, lo: FloatArray, hi: FloatArray) -> Iterable[tuple[int, int]]:
         i0, j0 = math.floor(lo[0] / self.cell), math.floor(lo[1] / self.cell)

@@ -116,15 +116,15 @@ class ContactProjection(TransitionModel):
         ys = standing.position[1] + s * dx + c * dy
         z_ref = standing.position[2]
         limit = self.config.step_height_max  # type: ignore[attr-defined]
-        index = self.context.environment.index
+        environment = self.context.environment
+        found, heights = environment.index.project_down_batch(np.column_stack([xs, ys]), z_ref, limit)
         action = Action(foot, ActionType.MOVE)
         out = []
-        for x, y, heading in zip(xs, ys, yaw + dyaw):
-            hit = next((h for h in index.project_down(x, y) if abs(h.distance - z_ref) <= limit), None)
-            if hit is None:
+        for x, y, z, surface, heading in zip(xs, ys, heights, found, yaw + dyaw):
+            if surface < 0:
                 continue
-            rotation = frame_from_normal_and_heading(hit.surface.normal, float(heading))
-            contact = Contact(foot, hit.point, rotation, hit.surface.index)
+            rotation = frame_from_normal_and_heading(environment.surfaces[surface].normal, float(heading))
+            contact = Contact(foot, np.array([x, y, z]), rotation, int(surface))
             out.append(Transition(state, action, State(stance.replace(contact), last_moved=foot)))
         return out
 
