@@ -135,7 +135,10 @@ def run_plan(cfg, registry) -> tuple[int, dict[str, Any]]:  # type: ignore[no-un
         outcome = planner.plan(limits)
     finally:
         restore()
-    document = plan_document(outcome, environment, robot, OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
+    config = OmegaConf.to_container(cfg, resolve=True)
+    document = plan_document(outcome, environment, robot, config)  # type: ignore[arg-type]
+    registry.manager.hook.clamber_plan_finished(document=document, environment=environment, robot=robot,
+                                                config=config)
     report = validate_plan(document, environment, robot)
     document["stats"]["validation"] = "passed" if report.ok else report.summary().splitlines()
     write_json_atomic(document, out)
@@ -253,13 +256,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args or args[0] in ("-h", "--help", "help"):
         print(USAGE)
         return 0 if args else 2
-    command = COMMANDS.get(args[0])
-    if command is None:
-        return _fail(f"unknown command {args[0]!r}; available: {', '.join(COMMANDS)}")
     try:
+        command = COMMANDS.get(args[0])
+        if command is None:
+            extra = plugin_commands()
+            command = extra.get(args[0])
+            if command is None:
+                return _fail(f"unknown command {args[0]!r}; available: {', '.join([*COMMANDS, *extra])}")
         return command(args[1:])
     except InputError as exc:
         return _fail(str(exc))
+
+
+def plugin_commands() -> dict[str, Callable[[Sequence[str]], int]]:
+    """Sub-commands that plugins add through the ``clamber_commands`` hook."""
+    from clamber.registry import build_registry
+
+    commands: dict[str, Callable[[Sequence[str]], int]] = {}
+    for provided in build_registry().manager.hook.clamber_commands():
+        for name, function in (provided or {}).items():
+            if name in COMMANDS or name in commands:
+                raise InputError(f"plugin command {name!r} is defined twice")
+            commands[name] = function
+    return commands
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ Every class must subclass the interface of its group and carry a nested
 """
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any, Callable, Sequence
 
 import pluggy
 
@@ -23,6 +23,8 @@ if TYPE_CHECKING:
         SearchAlgorithm,
         TransitionModel,
     )
+    from clamber.robot import RobotModel
+    from clamber.types import Environment
 
 PROJECT = "clamber"
 hookspec = pluggy.HookspecMarker(PROJECT)
@@ -62,3 +64,23 @@ def clamber_planners() -> "dict[str, type[Planner]]":
 @hookspec
 def clamber_config_searchpath() -> "list[str]":
     """Extra Hydra search-path entries (``pkg://module`` or ``file://dir``) holding YAML presets."""
+
+
+@hookspec
+def clamber_commands() -> "dict[str, Callable[[Sequence[str]], int]]":
+    """Extra ``clamber <command>`` sub-commands: ``{name: main(argv) -> exit status}``.
+
+    A command raises :class:`clamber.errors.InputError` for bad input; the CLI
+    prints it as one line and exits 2.
+    """
+
+
+@hookspec
+def clamber_plan_finished(document: "dict[str, Any]", environment: "Environment", robot: "RobotModel",
+                          config: "dict[str, Any]") -> None:
+    """Called once a plan document is built, before it is validated and written.
+
+    A plugin may add optional SPEC §2 blocks (``trajectory``, ``dynamics``) or
+    statistics when its options in ``config`` ask for it; it must not change
+    the stances.
+    """
