@@ -17,5 +17,6 @@ max_expansions: null
 out: plan.json
 plot: plan.png       # PNG picture of the plan; null for none
 progress: true       # progress line on stderr
+motion: false        # add a whole-body joint trajectory (clamber_kinematics)
 plugins:
   block: []          # plugin names not to load
