@@ -15,7 +15,9 @@ per stance — each with a random CoM XY near the feet, and measures
 (d) that LP's own time per check, the baseline.
 
 Prints one JSON object on stdout (progress on stderr). ``--npz PATH`` saves the
-stances for ``bench_statics_hpp.py``. Usage::
+stances for ``bench_statics_hpp.py``. Polygons are computed on the first
+1000 stances by default (``--polygon-stances 0``: all) to keep the run near a
+minute. Usage::
 
     .venv/bin/python benchmarks/bench_statics.py [--stances 10000] [--npz /tmp/stances.npz]
 """
@@ -118,14 +120,14 @@ def progress(message: str) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--stances", type=int, default=10_000)
-    parser.add_argument("--polygon-stances", type=int, default=None,
-                        help="stances whose polygon is computed (default: all)")
+    parser.add_argument("--polygon-stances", type=int, default=1000,
+                        help="stances (the first N) whose polygon is computed (~10-40 ms each); 0: all")
     parser.add_argument("--tolerance", type=float, default=1e-5, help="polygon tolerance (m)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--npz", default=None, help="save the stances here for bench_statics_hpp.py")
     args = parser.parse_args()
     n = args.stances
-    n_poly = n if args.polygon_stances is None else min(n, args.polygon_stances)
+    n_poly = n if args.polygon_stances <= 0 else min(n, args.polygon_stances)
 
     rng = np.random.default_rng(args.seed)
     progress(f"generating {n} stances")

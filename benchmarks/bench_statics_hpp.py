@@ -110,6 +110,15 @@ def run_lp_method(eq, alg, stances, com_height: float, verdicts: list, robustnes
         robustness.append(value)
 
 
+def _version(distribution: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(distribution)
+    except PackageNotFoundError:
+        return "unknown"
+
+
 def median_us(times: list[float]) -> float:
     return round(float(np.median(times)) * 1e6, 2)
 
@@ -122,15 +131,16 @@ def main() -> None:
                         help="stances for the polytope-projection (cdd) method, which is slow to set up")
     args = parser.parse_args()
 
-    data = np.load(args.npz)
+    with np.load(args.npz) as npz:                      # each npz[...] access decompresses anew
+        data = {key: npz[key] for key in npz.files}
     n = len(data["contacts"]) if args.limit is None else min(args.limit, len(data["contacts"]))
     mass = float(data["mass"])
     com_height = 0.9
     stances = []
     for k in range(n):
         count = 4 * int(data["contacts"][k])
-        stances.append((data["corners"][k, :count], data["normals"][k, :count], data["tangents"][k, :count],
-                        float(data["mu"][k]), data["com"][k]))
+        stances.append((data["corners"][k, :count].copy(), data["normals"][k, :count].copy(),
+                        data["tangents"][k, :count].copy(), float(data["mu"][k]), data["com"][k].copy()))
     print(f"{n} stances from {args.npz}", file=sys.stderr)
 
     # clamber with hpp-aligned pyramids.
@@ -217,7 +227,7 @@ def main() -> None:
 
     summary = {
         "stances": n,
-        "hpp_centroidal_dynamics": getattr(hpp, "__version__", "see pip list"),
+        "hpp_centroidal_dynamics": _version("hpp-centroidal-dynamics"),
         "clamber_nnls_aligned_check_median_us": median_us(t_aligned),
         "clamber_nnls_native_check_median_us": median_us(t_native),
         "clamber_aligned_vs_native_agreement_percent": round(100.0 * float((aligned == native).mean()), 4),

@@ -33,6 +33,7 @@ internally, so the results do not depend on ``mass`` (kept for clarity).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Sequence
 
@@ -282,9 +283,10 @@ def is_static_equilibrium(patches: Sequence[ContactPatch], com: FloatArray, mass
     is the distance from the wrench to the cone, 0 iff feasible. Torques are
     taken about the point ``(c_x, c_y, z̄)`` (``z̄`` the first patch's height) and
     the wrench is normalised to unit weight, so the wrench is ``[0,0,1,0,0,0]``,
-    the test is translation invariant, and the residual is roughly the
-    distance (m) of the CoM outside the static-equilibrium polygon (for
-    small distances).
+    the test is translation invariant. The residual is 0 inside; outside, for
+    CoMs within a few centimetres of the static-equilibrium polygon, it is
+    close to (measured: 0.9–1.0 times) the CoM's distance (m) from it, so the
+    default tolerance means about a micrometre.
 
     Parameters
     ----------
@@ -308,6 +310,8 @@ def is_static_equilibrium(patches: Sequence[ContactPatch], com: FloatArray, mass
         return False
     generators = wrench_generators(patches)
     com = np.asarray(com, dtype=float)
+    if not (math.isfinite(com[0]) and math.isfinite(com[1])):
+        raise ValueError(f"com must be finite, got {com}")
     shifted = _shift(generators, (com[0], com[1], patches[0].centroid[2]))
     try:
         residual = _nnls_residual(shifted, _W_UNIT)
@@ -416,6 +420,8 @@ class _ClarabelSupport:
                                              [clarabel.ZeroConeT(6), clarabel.NonnegativeConeT(k + 4)],
                                              settings)
         self.solves = 0
+        self._generators, self._box = generators, box
+        self._fallback: _HighsSupport | None = None
 
     def __call__(self, direction: FloatArray) -> FloatArray | None:
         self.q[-2:] = -direction
@@ -423,9 +429,15 @@ class _ClarabelSupport:
         solution = self.solver.solve()
         self.solves += 1
         status = solution.status
-        if status not in (self._clarabel.SolverStatus.Solved, self._clarabel.SolverStatus.AlmostSolved):
+        statuses = self._clarabel.SolverStatus
+        if status in (statuses.Solved, statuses.AlmostSolved):
+            return np.array(solution.x[-2:])
+        if status in (statuses.PrimalInfeasible, statuses.AlmostPrimalInfeasible):
             return None
-        return np.array(solution.x[-2:])
+        # Numerical trouble (max iterations, insufficient progress): ask HiGHS instead.
+        if self._fallback is None:
+            self._fallback = _HighsSupport(self._generators, self._box)
+        return self._fallback(direction)
 
 
 class _HighsSupport:
@@ -512,6 +524,11 @@ def _iterative_projection(support, tolerance: float, max_solves: int) -> FloatAr
         points.insert(i + 1, p)
         edges[i] = edge(i)
         edges.insert(i + 1, edge(i + 1))
+    else:
+        gap = max(g for g, _ in edges)
+        if gap > tolerance:
+            warnings.warn(f"static_equilibrium_polygon: {max_solves} LPs left a gap of {gap:.2e} m "
+                          f"(> tolerance {tolerance:.1e} m)", RuntimeWarning, stacklevel=3)
     return np.array(points)
 
 
@@ -535,7 +552,9 @@ def static_equilibrium_polygon(patches: Sequence[ContactPatch], mass: float = 1.
         approximation (general case only; the special cases are exact).
     box
         Half-width (m) of the square, centred on the mean corner position, in
-        which the CoM is sought: bounds the region for degenerate contacts.
+        which the CoM is sought. Regions that are unbounded in the model —
+        contacts able to squeeze (palms on opposite walls, feet on facing
+        slopes: the cones have no force limits) — are clipped to it.
     solver
         ``"clarabel"`` (default, faster) or ``"highs"`` for the support LPs.
     max_solves
@@ -547,7 +566,8 @@ def static_equilibrium_polygon(patches: Sequence[ContactPatch], mass: float = 1.
         Counter-clockwise vertices (m); ``(0, 2)`` if no CoM is in equilibrium.
         In the general case this is the inner approximation: every returned
         point is feasible (to LP accuracy) and every feasible point is within
-        ``tolerance`` of it. A degenerate (zero-area) region has 1 or 2 rows.
+        ``tolerance`` of it (a ``RuntimeWarning`` says when ``max_solves`` LPs
+        were not enough). A degenerate (zero-area) region has 1 or 2 rows.
 
     Notes
     -----

@@ -346,3 +346,28 @@ def test_custom_pyramid_tangent():
     assert len(static_equilibrium_polygon([aligned])) == 4
     assert len(static_equilibrium_polygon([turned])) == 0
     assert is_static_equilibrium([aligned], [0.0, 0.0]) and not is_static_equilibrium([turned], [0.0, 0.0])
+
+
+def test_clarabel_numerical_failure_falls_back_to_highs(monkeypatch):
+    import clarabel
+
+    import clamber.statics as statics
+
+    class Stalled:
+        status = clarabel.SolverStatus.MaxIterations
+        x = [0.0]
+
+    foot = flat_foot(0.0, 0.0, mu=0.7)
+    palm = contact_patch([0.5, 0.0, 1.2], frame_from_normal_up(np.array([-1.0, 0.0, 0.0])), PALM, 0.7)
+    expected = static_equilibrium_polygon([foot, palm])
+    original = statics._ClarabelSupport.__init__
+
+    def stalled_init(self, generators, box):
+        original(self, generators, box)
+        self.solver = type("S", (), {"update": lambda *a, **k: None, "solve": lambda *a: Stalled()})()
+
+    monkeypatch.setattr(statics._ClarabelSupport, "__init__", stalled_init)
+    polygon = static_equilibrium_polygon([foot, palm])
+    assert polygon_area(polygon) == pytest.approx(polygon_area(expected), rel=1e-4)
+    with pytest.raises(ValueError):
+        is_static_equilibrium([foot], [math.nan, 0.0])
