@@ -4,7 +4,7 @@ defaults:
   - robot: talos
   - search: ana_star
   - heuristic: euclidean
-  - edge_cost: distance
+  - edge_cost: [distance]
   - transition: contact_projection
   - feasibility: [quasistatic]
   - planner: pfs

@@ -43,8 +43,8 @@ GROUPS: dict[str, tuple[str, type[Strategy]]] = {
     "transition": ("clamber_transition_models", TransitionModel),
     "planner": ("clamber_planners", Planner),
 }
-#: groups where several options are selected at once (``feasibility=[a,b]``)
-LIST_GROUPS = frozenset({"feasibility"})
+#: groups where several options are selected at once (``feasibility=[a,b]``, ``edge_cost=[a,b]``)
+LIST_GROUPS = frozenset({"feasibility", "edge_cost"})
 
 
 @dataclass(frozen=True)

@@ -29,7 +29,7 @@ def _graph(heuristic_cls):  # type: ignore[no-untyped-def]
     transitions = ContactProjection(ContactProjection.Config(step_x=[0.0, 0.2, 0.4], step_y=[0.2],
                                                              step_yaw_deg=[0.0], palms=False), context)
     return ContactGraph(context, transitions, [QuasiStatic(QuasiStatic.Config(), context)],
-                        DistanceCost(DistanceCost.Config(), context),
+                        [DistanceCost(DistanceCost.Config(), context)],
                         heuristic_cls(heuristic_cls.Config(), context)), context
 
 

@@ -14,6 +14,7 @@ from typing import Any, Hashable, Sequence
 
 import numpy as np
 
+from clamber.errors import InputError
 from clamber.interfaces import (
     Edge,
     EdgeCost,
@@ -40,12 +41,13 @@ class ContactGraph:
     """The :class:`~clamber.interfaces.SearchProblem` of PFS, built from the strategies."""
 
     def __init__(self, context: PlanningContext, transitions: TransitionModel,
-                 checkers: Sequence[FeasibilityChecker], edge_cost: EdgeCost, heuristic: Heuristic) -> None:
+                 checkers: Sequence[FeasibilityChecker], edge_costs: Sequence[EdgeCost],
+                 heuristic: Heuristic) -> None:
         self.environment = context.environment
         self.start = State(context.environment.start)
         self.transitions = transitions
         self.checkers = sorted(checkers, key=lambda c: c.cost_rank)
-        self.edge_cost = edge_cost
+        self.edge_costs = list(edge_costs)
         self.heuristic_model = heuristic
         self.rejections: Counter[str] = Counter()
         self.candidates = 0
@@ -78,7 +80,12 @@ class ContactGraph:
         alive = self.feasible(candidates)
         if not alive:
             return []
-        terms = self.edge_cost.terms(alive)
+        terms: dict[str, np.ndarray] = {}
+        for cost in self.edge_costs:
+            for name, values in cost.terms(alive).items():
+                if name in terms:
+                    raise InputError(f"edge cost term {name!r} is produced by two edge_cost strategies")
+                terms[name] = np.asarray(values, dtype=float)
         total = np.sum(np.vstack(list(terms.values())), axis=0) if terms else np.zeros(len(alive))
         edges = []
         for i, transition in enumerate(alive):
@@ -98,7 +105,7 @@ class Pfs(Planner):
 
     def __init__(self, config: PfsConfig, context: PlanningContext, *, search: SearchAlgorithm,
                  transition: TransitionModel, feasibility: Sequence[FeasibilityChecker],
-                 edge_cost: EdgeCost, heuristic: Heuristic) -> None:
+                 edge_cost: Sequence[EdgeCost], heuristic: Heuristic) -> None:
         super().__init__(config, context)
         self.search = search
         self.graph = ContactGraph(context, transition, feasibility, edge_cost, heuristic)
