@@ -6,10 +6,11 @@ STAMP := $(VENV)/.clamber-installed
 
 .PHONY: setup demo test bench clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml docs/examples/clamber-example-plugin/pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
 	$(BIN)/python -m pip install -q -e ".[test]"
+	$(BIN)/python -m pip install -q -e docs/examples/clamber-example-plugin
 	touch $(STAMP)
 
 setup: $(STAMP)

@@ -52,6 +52,12 @@ def prepare_registry(overrides: Sequence[str]):  # type: ignore[no-untyped-def]
     return registry
 
 
+def searchpath_override(registry) -> list[str]:  # type: ignore[no-untyped-def]
+    """``hydra.searchpath=[...]`` for the YAML presets that plugins ship (``clamber_config_searchpath``)."""
+    paths = registry.searchpath()
+    return [f"hydra.searchpath=[{','.join(paths)}]"] if paths else []
+
+
 def _hydra_error(exc: Exception, registry) -> InputError:  # type: ignore[no-untyped-def]
     text = str(exc)
     missing = re.search(r"Could not find '([\w]+)/([^']+)'", text)
@@ -82,7 +88,7 @@ def compose(overrides: Sequence[str], config_name: str = "config"):  # type: ign
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
-            cfg = hydra_compose(config_name=config_name, overrides=list(overrides))
+            cfg = hydra_compose(config_name=config_name, overrides=[*overrides, *searchpath_override(registry)])
     except Exception as exc:  # Hydra raises several unrelated types for bad overrides
         raise _hydra_error(exc, registry) from None
     return cfg, registry
@@ -170,7 +176,7 @@ def _multirun(argv: Sequence[str], task: Callable[[Any, Any], int]) -> int:
         codes.append(task(cfg, registry))
 
     saved = sys.argv
-    sys.argv = ["clamber", *argv]
+    sys.argv = ["clamber", *argv, *searchpath_override(registry)]
     try:
         app()
     finally:
