@@ -36,6 +36,8 @@ PLANARITY_TOLERANCE = 0.005
 MIN_AREA = 1e-4
 ON_SURFACE_TOLERANCE = 0.005
 QUATERNION_TOLERANCE = 1e-3
+START_NORMAL_TOLERANCE = math.radians(1.0)   # rad, start contact z axis vs surface normal (as validate.py)
+MAGNITUDE_LIMIT = 1e6   # no number in an environment is larger (beyond it geometry overflows or hangs)
 TOP_KEYS = {"format", "name", "friction", "surfaces", "start", "goal", "obstacles", "disturbances"}
 
 
@@ -49,8 +51,10 @@ def read_document(path: str | Path) -> tuple[dict[str, Any], str]:
     try:
         text = raw.decode("utf-8")
         document = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
-    except (UnicodeDecodeError, json.JSONDecodeError, yaml.YAMLError) as exc:
+    except (UnicodeDecodeError, json.JSONDecodeError, yaml.YAMLError, RecursionError) as exc:
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if isinstance(exc, RecursionError):
+            reason = "nested too deeply"
         raise InputError(f"not valid {'JSON' if path.suffix.lower() == '.json' else 'YAML'}: {reason}",
                          str(path)) from None
     if not isinstance(document, dict):
@@ -60,7 +64,10 @@ def read_document(path: str | Path) -> tuple[dict[str, Any], str]:
 
 def document_sha256(document: Mapping[str, Any]) -> str:
     """Hash of a document given as data (a generated scene): its canonical JSON."""
-    canonical = json.dumps(document, sort_keys=True, separators=(",", ":"))
+    try:
+        canonical = json.dumps(document, sort_keys=True, separators=(",", ":"))
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"the environment is not representable as JSON ({exc})") from None
     return hashlib.sha256(canonical.encode()).hexdigest()
 
 
@@ -70,24 +77,52 @@ def load_environment(path: str | Path) -> Environment:
     return environment_from_document(document, source=str(path), sha256=sha)
 
 
+def _short(value: Any, limit: int = 60) -> str:
+    try:
+        text = repr(value)
+    except (ValueError, RecursionError):   # an int of more than sys.get_int_max_str_digits() digits
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def _number(value: Any, field: str, source: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise InputError(f"{field} must be a number, got {value!r}", source)
-    if not math.isfinite(value):
-        raise InputError(f"{field} is not finite ({value!r})", source)
+        raise InputError(f"{field} must be a number, got {_short(value)}", source)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise InputError(f"{field} is not finite ({_short(value)})", source)
+    if abs(value) > MAGNITUDE_LIMIT:   # before float(): an int may be too large for a float
+        raise InputError(f"{field} is out of range ({_short(value)}; the limit is {MAGNITUDE_LIMIT:g})", source)
     return float(value)
 
 
 def _vector(value: Any, length: int, field: str, source: str) -> np.ndarray:
     if not isinstance(value, (list, tuple)) or len(value) != length:
-        raise InputError(f"{field} must be a list of {length} numbers, got {value!r}", source)
+        raise InputError(f"{field} must be a list of {length} numbers, got {_short(value)}", source)
     return np.array([_number(v, f"{field}[{i}]", source) for i, v in enumerate(value)])
 
 
 def _mapping(value: Any, field: str, source: str) -> Mapping[str, Any]:
     if not isinstance(value, Mapping):
-        raise InputError(f"{field} must be a mapping, got {value!r}", source)
+        raise InputError(f"{field} must be a mapping, got {_short(value)}", source)
     return value
+
+
+def _known(entry: Mapping[str, Any], allowed: set[str], field: str, source: str) -> None:
+    unknown = set(entry) - allowed
+    if unknown:
+        raise InputError(f"{field}: unknown field(s) {_unknown(unknown)}", source)
+
+
+def _list(value: Any, field: str, source: str) -> list[Any]:
+    if value is None:
+        return []
+    if not isinstance(value, (list, tuple)):
+        raise InputError(f"{field} must be a list, got {_short(value)}", source)
+    return list(value)
+
+
+def _unknown(keys: Any) -> list[str]:
+    return sorted(repr(k) if not isinstance(k, str) else k for k in keys)
 
 
 def _positive(value: Any, field: str, source: str) -> float:
@@ -102,7 +137,7 @@ def _surface(index: int, entry: Any, friction: float, source: str) -> Surface:
     entry = _mapping(entry, field, source)
     unknown = set(entry) - {"vertices", "kind", "friction"}
     if unknown:
-        raise InputError(f"{field}: unknown field(s) {sorted(unknown)}", source)
+        raise InputError(f"{field}: unknown field(s) {_unknown(unknown)}", source)
     raw = entry.get("vertices")
     if not isinstance(raw, (list, tuple)):
         raise InputError(f"{field}.vertices must be a list of [x, y, z] points", source)
@@ -119,7 +154,7 @@ def _surface(index: int, entry: Any, friction: float, source: str) -> Surface:
         raise InputError(f"{field} is degenerate: area {area:.2e} m^2 is about zero", source)
     kind = entry.get("kind", "any")
     if kind not in SURFACE_KINDS:
-        raise InputError(f"{field}.kind must be one of {list(SURFACE_KINDS)}, got {kind!r}", source)
+        raise InputError(f"{field}.kind must be one of {list(SURFACE_KINDS)}, got {_short(kind)}", source)
     mu = _positive(entry["friction"], f"{field}.friction", source) if "friction" in entry else friction
     surface = Surface.from_vertices(index, vertices, mu, kind)
     if not is_convex_ccw(surface.vertices_2d, tolerance=1e-9 * max(1.0, area)):
@@ -130,19 +165,26 @@ def _surface(index: int, entry: Any, friction: float, source: str) -> Surface:
 def _contact_on_surfaces(ee: str, entry: Any, surfaces: tuple[Surface, ...], source: str) -> Contact:
     field = f"start.{ee}"
     entry = _mapping(entry, field, source)
+    _known(entry, {"position", "quaternion"}, field, source)
     position = _vector(entry.get("position"), 3, f"{field}.position", source)
     quaternion = _vector(entry.get("quaternion"), 4, f"{field}.quaternion", source)
     norm = float(np.linalg.norm(quaternion))
     if abs(norm - 1.0) > QUATERNION_TOLERANCE:
         raise InputError(f"{field}.quaternion is not unit length (norm {norm:.4f})", source)
-    best: Surface | None = None
-    for s in surfaces:
-        if abs(float(s.signed_distance(position))) <= ON_SURFACE_TOLERANCE and s.inside_margin(position) >= 0:
-            best = s
-            break
-    if best is None:
+    contact = Contact.from_quaternion(ee, position, quaternion, -1)
+    touched = [s for s in surfaces
+               if abs(float(s.signed_distance(position))) <= ON_SURFACE_TOLERANCE and s.inside_margin(position) >= 0]
+    if not touched:
         raise InputError(f"{field} at {position.tolist()} lies on no surface", source)
-    return Contact.from_quaternion(ee, position, quaternion, best.index)
+    angles = [math.acos(float(np.clip(contact.normal @ s.normal, -1.0, 1.0))) for s in touched]
+    best = int(np.argmin(angles))
+    if angles[best] > START_NORMAL_TOLERANCE:
+        raise InputError(f"{field}.quaternion: the contact z axis is {math.degrees(angles[best]):.1f} deg off "
+                         f"the normal of surfaces[{touched[best].index}] (tolerance "
+                         f"{math.degrees(START_NORMAL_TOLERANCE):g} deg); it must be the surface normal, "
+                         f"pointing into free space (vertices counter-clockwise seen from the contact side)",
+                         source)
+    return Contact(ee, contact.position, contact.rotation, touched[best].index)
 
 
 def environment_from_document(document: Mapping[str, Any], source: str = "<environment>",
@@ -153,13 +195,13 @@ def environment_from_document(document: Mapping[str, Any], source: str = "<envir
     if fmt is None:
         raise InputError("missing field 'format' (expected 'clamber.environment/1')", source)
     if fmt != ENVIRONMENT_FORMAT:
-        raise InputError(f"unknown format {fmt!r} (expected {ENVIRONMENT_FORMAT!r})", source)
+        raise InputError(f"unknown format {_short(fmt)} (expected {ENVIRONMENT_FORMAT!r})", source)
     unknown = set(document) - TOP_KEYS
     if unknown:
-        raise InputError(f"unknown field(s) {sorted(unknown)}", source)
+        raise InputError(f"unknown field(s) {_unknown(unknown)}", source)
     name = document.get("name", Path(source).stem)
     if not isinstance(name, str):
-        raise InputError(f"name must be text, got {name!r}", source)
+        raise InputError(f"name must be text, got {_short(name)}", source)
     friction = _positive(document.get("friction", 0.5), "friction", source)
     raw_surfaces = document.get("surfaces")
     if not isinstance(raw_surfaces, list) or not raw_surfaces:
@@ -169,13 +211,14 @@ def environment_from_document(document: Mapping[str, Any], source: str = "<envir
     start_doc = _mapping(document.get("start"), "start", source)
     unknown = set(start_doc) - set(FEET) - set(HANDS)
     if unknown:
-        raise InputError(f"start: unknown end effector(s) {sorted(unknown)}", source)
+        raise InputError(f"start: unknown end effector(s) {_unknown(unknown)}", source)
     for foot in FEET:
         if foot not in start_doc:
             raise InputError(f"start.{foot} is missing (a stance holds both feet)", source)
     start = Stance({ee: _contact_on_surfaces(ee, entry, surfaces, source) for ee, entry in start_doc.items()})
 
     goal_doc = _mapping(document.get("goal"), "goal", source)
+    _known(goal_doc, {"position", "radius"}, "goal", source)
     goal = Goal(_vector(goal_doc.get("position"), 3, "goal.position", source),
                 _positive(goal_doc.get("radius"), "goal.radius", source))
     index = SurfaceIndex(surfaces)
@@ -185,9 +228,10 @@ def environment_from_document(document: Mapping[str, Any], source: str = "<envir
                          f"(none within goal.radius below or above it)", source)
 
     obstacles = []
-    for i, box in enumerate(document.get("obstacles") or []):
+    for i, box in enumerate(_list(document.get("obstacles"), "obstacles", source)):
         field = f"obstacles[{i}]"
         box = _mapping(box, field, source)
+        _known(box, {"center", "size", "quaternion"}, field, source)
         q = _vector(box.get("quaternion", [0, 0, 0, 1]), 4, f"{field}.quaternion", source)
         if abs(float(np.linalg.norm(q)) - 1.0) > QUATERNION_TOLERANCE:
             raise InputError(f"{field}.quaternion is not unit length", source)
@@ -197,10 +241,12 @@ def environment_from_document(document: Mapping[str, Any], source: str = "<envir
         obstacles.append(Box(_vector(box.get("center"), 3, f"{field}.center", source), size, q))
 
     disturbances = []
-    for i, entry in enumerate(document.get("disturbances") or []):
+    for i, entry in enumerate(_list(document.get("disturbances"), "disturbances", source)):
         field = f"disturbances[{i}]"
         entry = _mapping(entry, field, source)
+        _known(entry, {"region", "samples", "probability"}, field, source)
         region = _mapping(entry.get("region"), f"{field}.region", source)
+        _known(region, {"center", "size"}, f"{field}.region", source)
         samples = entry.get("samples")
         if not isinstance(samples, list) or not samples:
             raise InputError(f"{field}.samples must be a non-empty list of [x, y, z]", source)

@@ -18,6 +18,7 @@ from clamber.geometry import FloatArray
 from clamber.types import Surface
 
 VERTICAL_EPS = 1e-6
+MAX_CELLS_PER_SURFACE = 4096   # a larger surface is kept in a list every query checks, not in the grid
 
 
 @dataclass(frozen=True)
@@ -45,8 +46,12 @@ class SurfaceIndex:
         self.surfaces = tuple(surfaces)
         self.cell = float(cell)
         self._cells: dict[tuple[int, int], list[int]] = defaultdict(list)
+        self._large: list[int] = []
         for s in self.surfaces:
             lo, hi = s.vertices[:, :2].min(axis=0), s.vertices[:, :2].max(axis=0)
+            if self._cell_count(lo, hi) > MAX_CELLS_PER_SURFACE:
+                self._large.append(s.index)
+                continue
             for key in self._cell_range(lo, hi):
                 self._cells[key].append(s.index)
         self._prepare_batches()
@@ -68,7 +73,8 @@ class SurfaceIndex:
             xy = s.vertices[:, :2] if nz > 0 else s.vertices[::-1, :2]
             edges = np.roll(xy, -1, axis=0) - xy
             outward = np.column_stack([edges[:, 1], -edges[:, 0]])
-            outward /= np.linalg.norm(outward, axis=1, keepdims=True)
+            length = np.linalg.norm(outward, axis=1, keepdims=True)
+            outward /= np.where(length > 0.0, length, 1.0)   # an edge seen end-on (near-vertical surface)
             k = len(xy)
             self._xy_a[s.index, :k] = outward
             self._xy_b[s.index, :k] = np.einsum("ij,ij->i", outward, xy)
@@ -107,16 +113,30 @@ class SurfaceIndex:
         heights = np.where(hit, masked[rows, best], np.nan)
         return found, heights
 
+    def _cell_bounds(self, lo: FloatArray, hi: FloatArray) -> tuple[int, int, int, int]:
+        return (math.floor(lo[0] / self.cell), math.floor(lo[1] / self.cell),
+                math.floor(hi[0] / self.cell), math.floor(hi[1] / self.cell))
+
+    def _cell_count(self, lo: FloatArray, hi: FloatArray) -> int:
+        i0, j0, i1, j1 = self._cell_bounds(lo, hi)
+        return max(0, i1 - i0 + 1) * max(0, j1 - j0 + 1)
+
     def _cell_range(self, lo: FloatArray, hi: FloatArray) -> Iterable[tuple[int, int]]:
-        i0, j0 = math.floor(lo[0] / self.cell), math.floor(lo[1] / self.cell)
-        i1, j1 = math.floor(hi[0] / self.cell), math.floor(hi[1] / self.cell)
+        i0, j0, i1, j1 = self._cell_bounds(lo, hi)
         return ((i, j) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1))
 
     def near(self, lo: FloatArray, hi: FloatArray) -> list[Surface]:
         """Surfaces whose XY bounding box may meet the XY box ``[lo, hi]``."""
-        found: set[int] = set()
-        for key in self._cell_range(np.asarray(lo), np.asarray(hi)):
-            found.update(self._cells.get(key, ()))
+        lo, hi = np.asarray(lo), np.asarray(hi)
+        found: set[int] = set(self._large)
+        if self._cell_count(lo, hi) <= len(self._cells):
+            for key in self._cell_range(lo, hi):
+                found.update(self._cells.get(key, ()))
+        else:  # a query box larger than the occupied grid: walk the occupied cells instead
+            i0, j0, i1, j1 = self._cell_bounds(lo, hi)
+            for (i, j), members in self._cells.items():
+                if i0 <= i <= i1 and j0 <= j <= j1:
+                    found.update(members)
         return [self.surfaces[i] for i in sorted(found)]
 
     def project_down(self, x: float, y: float, kinds: tuple[str, ...] = ("ground", "any"),
@@ -128,7 +148,7 @@ class SurfaceIndex:
         """
         key = (math.floor(x / self.cell), math.floor(y / self.cell))
         hits: list[Hit] = []
-        for i in self._cells.get(key, ()):
+        for i in (*self._cells.get(key, ()), *self._large):
             s = self.surfaces[i]
             if s.kind not in kinds or abs(s.normal[2]) < VERTICAL_EPS or s.tilt > max_tilt:
                 continue
