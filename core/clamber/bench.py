@@ -25,13 +25,10 @@ costs do not land on the first scene). ``time_limit`` defaults to 10 s here
 """
 from __future__ import annotations
 
-import contextlib
-import io
 import json
 import math
 import os
 import platform
-import re
 import statistics
 import sys
 import tempfile
@@ -41,6 +38,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Sequence
 
+from clamber.cli import run_plan
 from clamber.errors import InputError
 
 BENCH_KEYS = ("scenes", "seeds", "out_dir", "keep_plans", "warmup")
@@ -166,22 +164,6 @@ def _compose_run(plan_overrides: Sequence[str], scene: str, seed: int, out: Path
     return compose([*plan_overrides, *fixed])
 
 
-def _run_quietly(cfg, registry) -> tuple[int, dict[str, Any]]:  # type: ignore[no-untyped-def]
-    """:func:`clamber.cli.run_plan` with its summary line swallowed (the benchmark prints its own)."""
-    from clamber.cli import run_plan
-
-    captured = io.StringIO()
-    try:
-        with contextlib.redirect_stderr(captured):
-            return run_plan(cfg, registry)
-    finally:
-        # Forward anything but run_plan's own one-line summary (warnings, a validation report).
-        rest = [line for line in captured.getvalue().splitlines()
-                if not re.match(r"clamber: (success|no_plan|timeout|error): ", line)]
-        if rest:
-            print("\n".join(rest), file=sys.stderr)
-
-
 def _finite(value: Any) -> float | None:
     if isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value):
         return float(value)
@@ -194,7 +176,8 @@ def record_of(scene: str, seed: int, code: int, document: dict[str, Any], wall_s
     solutions = document.get("solutions", [])
     transitions = document.get("transitions", [])
     validation = stats.get("validation")
-    success = code == 0 and document.get("status") == "success" and validation == "passed"
+    planned = document.get("status") == "success"
+    success = code == 0 and planned and validation == "passed"
     return {
         "scene": scene, "seed": seed, "success": success, "status": document.get("status"),
         "validation": "passed" if validation == "passed" else validation,
@@ -204,8 +187,9 @@ def record_of(scene: str, seed: int, code: int, document: dict[str, Any], wall_s
         "first_cost": _finite(solutions[0]["cost"]) if solutions else None,
         "best_cost": _finite(solutions[-1]["cost"]) if solutions else None,
         "solutions": [[_finite(s["time_s"]), _finite(s["cost"])] for s in solutions],
-        "steps": len(transitions) if document.get("status") == "success" else None,
-        "palm_contacts": sum(1 for t in transitions if t["end_effector"] in HANDS and t["type"] in ("add", "move")),
+        "steps": len(transitions) if planned else None,
+        "palm_contacts": sum(1 for t in transitions if t["end_effector"] in HANDS and t["type"] in ("add", "move"))
+        if planned else None,
         "planning_time_s": _finite(stats.get("planning_time_s")),
         "expansions": stats.get("expansions"),
         "generated": stats.get("generated"),
@@ -364,9 +348,10 @@ def markdown(results: dict[str, Any]) -> str:
              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for scene, agg in results["scenes"].items():
         rate = agg["success_rate"]
+        all_runs = "∞" if agg["median_time_to_first_all_s"] is None else _fmt(agg["median_time_to_first_all_s"])
         lines.append(
             f"| {scene} | {agg['successes']}/{agg['runs']} ({_fmt(rate, '.0%') if rate is not None else '–'}) "
-            f"| {_fmt(agg['median_time_to_first_s'])} | {_fmt(agg['median_time_to_first_all_s'])} "
+            f"| {_fmt(agg['median_time_to_first_s'])} | {all_runs} "
             f"| {_fmt(agg['mean_time_to_first_s'])} | {_fmt(agg['median_time_to_best_s'])} "
             f"| {_fmt(agg['median_best_cost'])} | {_fmt(agg['median_steps'], 'g')} "
             f"| {_fmt(agg['median_palm_contacts'], 'g')} | {_fmt(agg['median_expansions_per_s'], '.0f')} "
@@ -530,11 +515,6 @@ def run_bench(argv: Sequence[str]) -> int:
 
     options, plan_overrides = parse_args(argv)
     scenes, seeds = options["scenes"], options["seeds"]
-    out_dir = _prepare_out_dir(options["out_dir"])
-    plans_dir = out_dir / "plans" if options["keep_plans"] else None
-    if plans_dir is not None:
-        plans_dir.mkdir(exist_ok=True)
-
     with tempfile.TemporaryDirectory(prefix="clamber-bench-") as scratch:
         # Compose once up front: a bad plan override fails here, before anything runs.
         cfg, _ = _compose_run(plan_overrides, scenes[0], seeds[0], Path(scratch) / "plan.json")
@@ -544,6 +524,10 @@ def run_bench(argv: Sequence[str]) -> int:
         config = OmegaConf.to_container(cfg, resolve=True)
         for key in ("env", "seed", "out"):
             config.pop(key, None)  # type: ignore[union-attr]
+        out_dir = _prepare_out_dir(options["out_dir"])
+        plans_dir = out_dir / "plans" if options["keep_plans"] else None
+        if plans_dir is not None:
+            plans_dir.mkdir(exist_ok=True)
         results: dict[str, Any] = {
             "format": "clamber.bench/1",
             "started_at": datetime.now(timezone.utc).isoformat(timespec="seconds"),
@@ -561,10 +545,10 @@ def run_bench(argv: Sequence[str]) -> int:
             warm, registry = _compose_run(unlimited, scenes[0], seeds[0], Path(scratch) / "warmup.json",
                                           time_limit=min(1.0, float(time_limit)), max_expansions=20)
             try:
-                _run_quietly(warm, registry)
+                run_plan(warm, registry, quiet=True)
             except InputError:
                 raise
-            except Exception as exc:  # the real runs will record it
+            except Exception as exc:  # not bad input: the real runs will record what goes wrong
                 print(f"clamber bench: warm-up failed: {type(exc).__name__}: {exc}", file=sys.stderr)
 
         total = len(scenes) * len(seeds)
@@ -578,7 +562,7 @@ def run_bench(argv: Sequence[str]) -> int:
                     started = time.perf_counter()
                     try:
                         run_cfg, registry = _compose_run(plan_overrides, scene, seed, out)
-                        code, document = _run_quietly(run_cfg, registry)
+                        code, document = run_plan(run_cfg, registry, quiet=True)
                         record = record_of(scene, seed, code, document, time.perf_counter() - started)
                     except InputError:
                         if not results["runs"]:

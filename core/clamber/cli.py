@@ -114,8 +114,11 @@ def _progress(info: dict[str, Any]) -> None:
           file=sys.stderr, flush=True)
 
 
-def run_plan(cfg, registry) -> tuple[int, dict[str, Any]]:  # type: ignore[no-untyped-def]
-    """Plan with a composed config; write the plan and picture; return (exit status, document)."""
+def run_plan(cfg, registry, quiet: bool = False) -> tuple[int, dict[str, Any]]:  # type: ignore[no-untyped-def]
+    """Plan with a composed config; write the plan and picture; return (exit status, document).
+
+    ``quiet`` leaves out the one-line summary on stderr (a validation report is still printed).
+    """
     from omegaconf import OmegaConf
 
     from clamber.compose import build_planner, load_env, robot_of
@@ -154,10 +157,11 @@ def run_plan(cfg, registry) -> tuple[int, dict[str, Any]]:  # type: ignore[no-un
         plot_plan(document, environment, picture)
     steps = len(document["transitions"])
     cost = document["solutions"][-1]["cost"] if document["solutions"] else None
-    print(f"clamber: {document['status']}: {steps} transitions, cost {cost}, "
-          f"{outcome.stats.get('planning_time_s', 0.0):.2f} s, validation "
-          f"{'passed' if report.ok else 'FAILED'} -> {out}" + (f", {picture}" if picture else ""),
-          file=sys.stderr)
+    if not quiet:
+        print(f"clamber: {document['status']}: {steps} transitions, cost {cost}, "
+              f"{outcome.stats.get('planning_time_s', 0.0):.2f} s, validation "
+              f"{'passed' if report.ok else 'FAILED'} -> {out}" + (f", {picture}" if picture else ""),
+              file=sys.stderr)
     if not report.ok:
         print(report.summary(), file=sys.stderr)
     return (0 if outcome.status == "success" and report.ok else 1), document

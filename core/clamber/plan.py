@@ -60,6 +60,9 @@ def write_json_atomic(document: dict[str, Any], path: str | Path) -> Path:
         with os.fdopen(handle, "w") as stream:
             json.dump(document, stream, indent=1)
             stream.write("\n")
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(temporary, 0o666 & ~umask)
         os.replace(temporary, path)
     except BaseException:
         Path(temporary).unlink(missing_ok=True)

@@ -35,6 +35,7 @@ def test_wheel_installs_into_clean_venv_and_plans(tmp_path: Path) -> None:
     work = tmp_path / "elsewhere"
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "ROS_PACKAGE_PATH")}
+    env["CLAMBER_DISABLE_PLUGIN_AUTOLOAD"] = "1"  # the dev environment's editable plugins are not on this path
     located = subprocess.check_output([str(python), "-c", "import clamber; print(clamber.__file__)"],
                                       text=True, cwd=work, env=env).strip()
     assert located.startswith(str(venv)), located
