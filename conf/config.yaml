@@ -9,6 +9,7 @@ defaults:
   - feasibility: [quasistatic]
   - planner: pfs
   - _self_
+  - experiment: null   # a preset of conf/experiment/ (scenes, seeds, time limit, strategies)
 
 env: flat            # builtin scene name (see `clamber envs`) or an environment file path
 seed: 0              # seeds the scene generator and the search
@@ -18,5 +19,8 @@ out: plan.json
 plot: plan.png       # PNG picture of the plan; null for none
 progress: true       # progress line on stderr
 motion: false        # add a whole-body joint trajectory (clamber_kinematics)
+bench:               # what `clamber bench` runs when no scenes=/seeds= are given (set by experiments)
+  scenes: null
+  seeds: null
 plugins:
   block: []          # plugin names not to load

@@ -140,8 +140,13 @@ def parse_args(argv: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
         else:
             plan_overrides.append(override.input_line)
     options["plan_overrides"] = list(plan_overrides)  # as given, for the record
-    if "time_limit" not in seen:
+    preset = experiment_preset(plan_overrides) if "experiment" in seen else {}
+    if "time_limit" not in seen and not preset:
         plan_overrides.append(f"time_limit={DEFAULT_TIME_LIMIT}")
+    if options["scenes"] is None and preset.get("scenes") is not None:
+        options["scenes"] = preset["scenes"]
+    if "seeds" not in seen and preset.get("seeds") is not None:
+        options["seeds"] = preset["seeds"]
     options["scenes"] = default_scenes() if options["scenes"] is None else _scene_list(options["scenes"])
     options["seeds"] = _seed_list(options["seeds"])
     if not isinstance(options["out_dir"], str) or not options["out_dir"]:
@@ -149,6 +154,17 @@ def parse_args(argv: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
     options["keep_plans"] = _flag("keep_plans", options["keep_plans"])
     options["warmup"] = _flag("warmup", options["warmup"])
     return options, plan_overrides
+
+
+def experiment_preset(plan_overrides: Sequence[str]) -> dict[str, Any]:
+    """The ``bench`` block (scenes, seeds) of the experiment selected in ``plan_overrides``."""
+    from omegaconf import OmegaConf
+
+    from clamber.cli import compose
+
+    cfg, _ = compose(list(plan_overrides))
+    preset = OmegaConf.to_container(cfg.bench, resolve=True) if "bench" in cfg else {}
+    return preset or {"scenes": None, "seeds": None}  # type: ignore[return-value]
 
 
 # --------------------------------------------------------------------------- one run

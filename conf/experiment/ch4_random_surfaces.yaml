@@ -1,0 +1,14 @@
+# @package _global_
+# Ch. IV §4.6.1: PFS (the baseline of Fig. 4.5) on random tilted-quadrilateral environments.
+# The issue's target: >= 90 % success on 20 seeds within 60 s (the dissertation: 35 % within 300 s).
+defaults:
+  - override /search: ana_star
+  - override /heuristic: euclidean
+  - override /edge_cost: [distance]
+  - override /feasibility: [quasistatic]
+edge_cost:
+  distance: {w_theta: 0.3, w_step: 10.0}     # §4.6 parameters
+time_limit: 60.0
+bench:
+  scenes: [random_surfaces]
+  seeds: 20

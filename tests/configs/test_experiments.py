@@ -1,0 +1,35 @@
+"""Every experiment preset composes, names existing scenes, and drives `clamber bench`."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from clamber.bench import parse_args, run_bench
+from clamber.cli import compose
+from clamber.robot import CONF_DIR
+from clamber.scenes import SCENES
+
+EXPERIMENTS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("name", EXPERIMENTS)
+def test_experiment_composes_with_scenes_seeds_and_strategies(name: str) -> None:
+    cfg, registry = compose([f"experiment={name}"])
+    assert cfg.bench.scenes and all(scene in SCENES for scene in cfg.bench.scenes)
+    assert int(cfg.bench.seeds) > 0 and float(cfg.time_limit) > 0
+    registry.get("heuristic", cfg.heuristic.name)
+    options, _ = parse_args([f"experiment={name}"])
+    assert options["scenes"] == list(cfg.bench.scenes)
+    assert options["seeds"] == list(range(int(cfg.bench.seeds)))
+
+
+def test_bench_runs_an_experiment(tmp_path: Path) -> None:
+    out = tmp_path / "results"
+    code = run_bench(["experiment=ch6_quasistatic_baseline", "scenes=[rubble_field]", "seeds=1",
+                      "time_limit=3", f"out_dir={out}", "warmup=false"])
+    assert code == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["config"]["heuristic"]["name"] == "dijkstra_grid"
+    assert (out / "results.md").exists() and (out / "results.png").exists()
