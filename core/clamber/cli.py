@@ -168,24 +168,58 @@ def run_plan(cfg, registry, quiet: bool = False) -> tuple[int, dict[str, Any]]: 
 
 
 def _multirun(argv: Sequence[str], task: Callable[[Any, Any], int]) -> int:
+    """A Hydra sweep (``-m``) through hydra.main, so launchers (joblib, submitit, ray) work.
+
+    Each job records its exit status as a file in a folder named by
+    ``CLAMBER_SWEEP_STATUS`` (jobs may run in other processes); the sweep exits
+    with the worst status, 2 when no job ran.
+    """
+    import os
+    import tempfile
+
     import hydra
 
     from clamber.robot import CONF_DIR
 
     registry = prepare_registry(argv)
-    codes: list[int] = []
 
     @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
     def app(cfg) -> None:  # type: ignore[no-untyped-def]
-        codes.append(task(cfg, registry))
+        from hydra.core.hydra_config import HydraConfig
+        from omegaconf import open_dict
+
+        job_dir = Path(HydraConfig.get().runtime.output_dir)
+        with open_dict(cfg):  # relative outputs go to the job's own folder, not over each other
+            for key in ("out", "plot"):
+                if cfg.get(key) and not Path(str(cfg[key])).is_absolute():
+                    cfg[key] = str(job_dir / str(cfg[key]))
+        code = task(cfg, prepare_registry(argv))
+        folder = Path(os.environ[SWEEP_STATUS_ENV])
+        (folder / f"job-{HydraConfig.get().job.num}").write_text(str(code))
 
     saved = sys.argv
-    sys.argv = ["clamber", *argv, *searchpath_override(registry)]
-    try:
-        app()
-    finally:
-        sys.argv = saved
+    with tempfile.TemporaryDirectory(prefix="clamber-sweep-") as folder:
+        os.environ[SWEEP_STATUS_ENV] = folder
+        sys.argv = ["clamber", *argv, *searchpath_override(registry)]
+        try:
+            app()
+        finally:
+            sys.argv = saved
+            os.environ.pop(SWEEP_STATUS_ENV, None)
+            _stop_worker_pools()
+        codes = [int(p.read_text()) for p in Path(folder).glob("job-*")]
     return max(codes) if codes else 2
+
+
+SWEEP_STATUS_ENV = "CLAMBER_SWEEP_STATUS"
+
+
+def _stop_worker_pools() -> None:
+    """Shut down joblib's reusable worker pool, which would otherwise outlive the sweep."""
+    if "joblib" in sys.modules:
+        from joblib.externals.loky import get_reusable_executor
+
+        get_reusable_executor().shutdown(wait=True, kill_workers=True)
 
 
 def cmd_plan(argv: Sequence[str]) -> int:
