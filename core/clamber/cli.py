@@ -200,7 +200,7 @@ def _multirun(argv: Sequence[str], task: Callable[[Any, Any], int]) -> int:
     saved = sys.argv
     with tempfile.TemporaryDirectory(prefix="clamber-sweep-") as folder:
         os.environ[SWEEP_STATUS_ENV] = folder
-        sys.argv = ["clamber", *argv, *searchpath_override(registry)]
+        sys.argv = ["clamber", *searchpath_override(registry), *argv]
         try:
             app()
         finally:
@@ -223,15 +223,15 @@ def _stop_worker_pools() -> None:
 
 
 def cmd_plan(argv: Sequence[str]) -> int:
-    if "-m" in argv or "--multirun" in argv:
-        return _multirun(argv, lambda cfg, registry: run_plan(cfg, registry)[0])
     if "--cfg" in argv:
         from omegaconf import OmegaConf
 
-        rest = [a for a in argv if a not in ("--cfg", "job", "all", "hydra")]
+        rest = [a for a in argv if a not in ("--cfg", "job", "all", "hydra", "-m", "--multirun")]
         cfg, _ = compose(rest)
         print(OmegaConf.to_yaml(cfg))
         return 0
+    if "-m" in argv or "--multirun" in argv:
+        return _multirun(argv, lambda cfg, registry: run_plan(cfg, registry)[0])
     cfg, registry = compose(argv)
     return run_plan(cfg, registry)[0]
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from clamber.geometry import frame_from_normal_and_heading, frame_from_normal_up
+from clamber.geometry import frame_from_normal_and_heading, frame_from_normal_up, rectangle_corners
 from clamber.interfaces.base import StrategyConfig
 from clamber.interfaces.transition_model import TransitionModel
 from clamber.types import (
@@ -50,6 +50,11 @@ class ContactProjectionConfig(StrategyConfig):
         axis towards its front (deg), elevation from horizontal (deg).
     palm_ray_length
         Ray length (m); ``None`` uses the robot's palm reach.
+    snap_max
+        Footprint snapping (m): a projected foot whose footprint sticks out of
+        its surface is slid inside it, in the surface plane, by at most this
+        much (0 disables). On rubble most projected steps overhang an edge by a
+        few centimetres; snapping keeps the step set small without losing them.
     """
 
     name: str = "contact_projection"
@@ -61,6 +66,7 @@ class ContactProjectionConfig(StrategyConfig):
     palm_azimuth_deg: list[float] = field(default_factory=lambda: [0.0, 30.0, 60.0])
     palm_elevation_deg: list[float] = field(default_factory=lambda: [-20.0, 0.0, 20.0])
     palm_ray_length: float | None = None
+    snap_max: float = 0.06
 
 
 class ContactProjection(TransitionModel):
@@ -75,6 +81,7 @@ class ContactProjection(TransitionModel):
         self._steps = np.array(steps, dtype=float).reshape(-1, 3)
         self._rays = {hand: self._ray_directions(hand) for hand in HANDS}
         robot = context.robot
+        self._foot_corners = {f: rectangle_corners(robot.end_effectors[f].size) for f in FEET}
         self._ray_length = config.palm_ray_length or robot.reach.palm_distance[1]
 
     def _ray_directions(self, hand: str) -> np.ndarray:
@@ -120,11 +127,20 @@ class ContactProjection(TransitionModel):
         found, heights = environment.index.project_down_batch(np.column_stack([xs, ys]), z_ref, limit)
         action = Action(foot, ActionType.MOVE)
         out = []
+        corners = self._foot_corners[foot]
+        seen: set[tuple[int, ...]] = set()
         for x, y, z, surface, heading in zip(xs, ys, heights, found, yaw + dyaw):
             if surface < 0:
                 continue
-            rotation = frame_from_normal_and_heading(environment.surfaces[surface].normal, float(heading))
-            contact = Contact(foot, np.array([x, y, z]), rotation, int(surface))
+            plane = environment.surfaces[surface]
+            rotation = frame_from_normal_and_heading(plane.normal, float(heading))
+            position = np.array([x, y, z])
+            if self.config.snap_max > 0.0:  # type: ignore[attr-defined]
+                position = snap_inside(plane, position, rotation, corners, self.config.snap_max)  # type: ignore[attr-defined]
+            contact = Contact(foot, position, rotation, int(surface))
+            if contact.identity in seen:
+                continue
+            seen.add(contact.identity)
             out.append(Transition(state, action, State(stance.replace(contact), last_moved=foot)))
         return out
 
@@ -149,3 +165,32 @@ class ContactProjection(TransitionModel):
             seen.add(key)
             out.append(Transition(state, action, State(stance.replace(contact), last_moved=hand)))
         return out
+
+
+def snap_inside(surface, position: np.ndarray, rotation: np.ndarray, corners: np.ndarray,  # type: ignore[no-untyped-def]
+                snap_max: float, iterations: int = 8) -> np.ndarray:
+    """Slide a footprint inside its surface polygon, in the surface plane, by at most ``snap_max`` (m).
+
+    Repeatedly moves the footprint back across the most violated polygon edge
+    (the corners are ``corners`` in the contact frame). Returns the original
+    position if no shift within ``snap_max`` makes it fit; the footprint check
+    then rejects it.
+    """
+    a, b = surface.halfplanes
+    local = surface.to_local(position + corners @ rotation.T)[:, :2]
+    shift = np.zeros(2)
+    for _ in range(iterations):
+        slack = (local + shift) @ a.T - b
+        worst = np.unravel_index(int(np.argmax(slack)), slack.shape)
+        violation = float(slack[worst])
+        if violation <= 0.0:
+            break
+        shift -= a[worst[1]] * (violation + 1e-4)
+        if float(np.linalg.norm(shift)) > snap_max:
+            return position
+    else:
+        if float(np.max((local + shift) @ a.T - b)) > 0.0:
+            return position
+    if not shift.any():
+        return position
+    return position + surface.rotation[:, :2] @ shift
