@@ -130,7 +130,13 @@ class QuasiStatic(FeasibilityChecker):
         return polygon
 
     def _balance(self, batch: Sequence[Transition]) -> list[bool]:
-        """Group the batch by support set; one polygon and one vectorised distance query per group."""
+        """Group the batch by support set; one polygon and one vectorised distance query per group.
+
+        Adding a contact only adds generators to the wrench cone, so the
+        static-equilibrium polygon of the feet in the support is inside that of
+        the whole support: candidates the (cheap, often analytic) feet polygon
+        already accepts skip the full multi-contact projection.
+        """
         groups: dict[Hashable, list[int]] = {}
         supports: dict[Hashable, Stance] = {}
         for i, t in enumerate(batch):
@@ -139,17 +145,29 @@ class QuasiStatic(FeasibilityChecker):
             groups.setdefault(key, []).append(i)
             supports[key] = support
         out = [False] * len(batch)
-        limit = self.robot.reach.com_offset_max
         for key, members in groups.items():
-            polygon = self._polygon(supports[key])
-            if len(polygon) < 3:
-                continue
+            support = supports[key]
             points = np.array([[batch[i].parent.stance.feet_midpoint[:2], batch[i].child.stance.feet_midpoint[:2]]
                                for i in members]).reshape(-1, 2)
-            ok = (distances_to_convex_polygon(points, polygon) <= limit).reshape(-1, 2).all(axis=1)
-            for i, value in zip(members, ok):
-                out[i] = bool(value)
+            pending = list(range(len(members)))
+            feet = Stance({c.end_effector: c for c in support if c.end_effector in FEET})
+            layers = [feet, support] if 0 < len(feet) < len(support) else [support]
+            for layer in layers:
+                if not pending:
+                    break
+                ok = self._within_reach_of_polygon(self._polygon(layer), points, pending)
+                for j, value in zip(list(pending), ok):
+                    if value:
+                        out[members[j]] = True
+                pending = [j for j, value in zip(pending, ok) if not value]
         return out
+
+    def _within_reach_of_polygon(self, polygon: np.ndarray, points: np.ndarray, rows: list[int]) -> np.ndarray:
+        if len(polygon) < 3:
+            return np.zeros(len(rows), dtype=bool)
+        pairs = points.reshape(-1, 2, 2)[rows].reshape(-1, 2)
+        distances = distances_to_convex_polygon(pairs, polygon)
+        return (distances <= self.robot.reach.com_offset_max).reshape(-1, 2).all(axis=1)
 
 
 def stance_within_reach(stance: Stance, robot: Any) -> bool:
