@@ -12,6 +12,7 @@ import re
 import signal
 import sys
 import threading
+import time
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -126,6 +127,7 @@ def run_plan(cfg, registry, quiet: bool = False) -> tuple[int, dict[str, Any]]: 
     from clamber.plan import check_writable, plan_document, write_json_atomic
     from clamber.validate import validate_plan
 
+    started = time.monotonic()
     time_limit = cfg.time_limit
     if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0:
         raise InputError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
@@ -135,12 +137,12 @@ def run_plan(cfg, registry, quiet: bool = False) -> tuple[int, dict[str, Any]]: 
     picture = check_writable(cfg.plot, "plot") if cfg.plot else None
     environment = load_env(str(cfg.env), int(cfg.seed))
     robot = robot_of(cfg)
-    planner = build_planner(cfg, registry, environment, robot)
-    limits = SearchLimits(time_limit=float(time_limit),
+    limits = SearchLimits(time_limit=float(time_limit), started=started,
                           max_expansions=None if cfg.max_expansions is None else int(cfg.max_expansions),
                           on_progress=_progress if cfg.progress else None)
-    restore = _install_interrupt(limits.stop)
+    restore = _install_interrupt(limits.stop)  # a Ctrl-C during setup stops the search before it starts
     try:
+        planner = build_planner(cfg, registry, environment, robot)
         outcome = planner.plan(limits)
     finally:
         restore()

@@ -46,9 +46,15 @@ class Solution:
 
 @dataclass
 class SearchLimits:
-    """Hard limits: wall-clock seconds, expansions, and an event that interrupts (SIGINT)."""
+    """Hard limits: wall-clock seconds, expansions, and an event that interrupts (SIGINT).
+
+    ``started`` (``time.monotonic()``) is when the clock of ``time_limit``
+    started; ``None`` starts it with the search. The CLI starts it before the
+    strategies are built, so setup (e.g. a heuristic's grid) counts too.
+    """
 
     time_limit: float = 30.0
+    started: float | None = None
     max_expansions: int | None = None
     stop: threading.Event = field(default_factory=threading.Event)
     on_solution: Callable[[Solution], None] | None = None

@@ -25,7 +25,7 @@ class SearchRun:
         self.solutions: list[Solution] = []
         self.expansions = 0
         self.generated = 0
-        self.started = time.monotonic()
+        self.started = limits.started if limits.started is not None else time.monotonic()
         self._last_progress = self.started
         start_h = float(problem.heuristic([problem.start])[0])
         self.start_key = problem.key(problem.start)
