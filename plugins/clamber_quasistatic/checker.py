@@ -25,8 +25,6 @@ class QuasiStaticConfig(StrategyConfig):
         How far (m) the footprint must stay inside its polygon (0: touching the edge is fine).
     collision_clearance
         Gap (m) between the footprint and the bottom of the end-effector link box.
-    friction_edges
-        Edges of the linearised friction cone at each footprint corner.
     """
 
     name: str = "quasistatic"
@@ -36,7 +34,6 @@ class QuasiStaticConfig(StrategyConfig):
     balance: bool = True
     footprint_margin: float = 0.0
     collision_clearance: float = 0.005
-    friction_edges: int = 4
 
 
 class QuasiStatic(FeasibilityChecker):
