@@ -28,6 +28,9 @@ commands:
   plugins                       list installed plugins and the strategies they provide
   envs                          list the builtin scenes
   bench [key=value ...]         benchmark over scenes and seeds (see docs/benchmarks.md)
+  motion PLAN [out=] [dt=]      whole-body joint trajectory for a plan (clamber_kinematics)
+  view PLAN [out=plan.html]     self-contained 3-D viewer page (clamber_kinematics)
+  (plugins may add more commands)
 """
 
 
@@ -202,7 +205,8 @@ def _multirun(argv: Sequence[str], task: Callable[[Any, Any], int]) -> int:
     saved = sys.argv
     with tempfile.TemporaryDirectory(prefix="clamber-sweep-") as folder:
         os.environ[SWEEP_STATUS_ENV] = folder
-        sys.argv = ["clamber", *searchpath_override(registry), *argv]
+        flags, overrides = _split_flags(argv)
+        sys.argv = ["clamber", *flags, *overrides, *searchpath_override(registry)]
         try:
             app()
         finally:
@@ -214,6 +218,26 @@ def _multirun(argv: Sequence[str], task: Callable[[Any, Any], int]) -> int:
 
 
 SWEEP_STATUS_ENV = "CLAMBER_SWEEP_STATUS"
+#: Hydra command-line flags that take a value
+_VALUE_FLAGS = frozenset({"-p", "--package", "-c", "--cfg", "-cp", "--config-path", "-cn", "--config-name",
+                          "-cd", "--config-dir", "--experimental-rerun"})
+
+
+def _split_flags(argv: Sequence[str]) -> tuple[list[str], list[str]]:
+    """Hydra's flags (with their values) and its ``key=value`` overrides, as two lists."""
+    flags: list[str] = []
+    overrides: list[str] = []
+    expect_value = False
+    for token in argv:
+        if expect_value:
+            flags.append(token)
+            expect_value = False
+        elif token.startswith("-"):
+            flags.append(token)
+            expect_value = token in _VALUE_FLAGS
+        else:
+            overrides.append(token)
+    return flags, overrides
 
 
 def _stop_worker_pools() -> None:

@@ -1,0 +1,41 @@
+"""clamber_kinematics: whole-body kinematics (Ch. III §3.3, Ch. IV §4.3).
+
+* checker ``kinematics``: placo whole-body IK at the two critical
+  configurations of every candidate transition, with joint limits, static
+  balance (CoM in the support's static-equilibrium polygon), self and
+  environment collisions;
+* ``clamber motion PLAN``: a joint trajectory along the contact sequence
+  (parabolic swings, IK at every frame, whole-trajectory checks), also run by
+  ``clamber plan motion=true``;
+* ``clamber view PLAN``: one self-contained HTML page (meshcat / three.js) with
+  the surfaces, the footprints and the robot animated along the trajectory.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from clamber.hookspecs import hookimpl
+
+
+@hookimpl
+def clamber_feasibility_checkers():  # type: ignore[no-untyped-def]
+    from clamber_kinematics.checker import Kinematics
+
+    return {"kinematics": Kinematics}
+
+
+@hookimpl
+def clamber_commands():  # type: ignore[no-untyped-def]
+    from clamber_kinematics.commands import motion_main, view_main
+
+    return {"motion": motion_main, "view": view_main}
+
+
+@hookimpl
+def clamber_plan_finished(document: dict[str, Any], environment: Any, robot: Any,
+                          config: dict[str, Any]) -> None:
+    if not config.get("motion"):
+        return
+    from clamber_kinematics.commands import plan_finished
+
+    plan_finished(document, environment, robot, config)

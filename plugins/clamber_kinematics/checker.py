@@ -1,0 +1,202 @@
+"""The whole-body kinematics checker: IK at the two critical configurations of a transition (Ch. III §3.3).
+
+For a transition of end effector ``e`` from stance ``S`` to stance ``S'`` with
+support ``S \\ {e}``:
+
+1. lift-off: the support on its poses and ``e`` at its old pose lifted ``lift``
+   (m) along its surface normal (no target for a palm being added);
+2. touch-down: the support on its poses and ``e`` ``lift`` above its new pose
+   (nothing for a palm being broken: the lift-off configuration is the child's).
+
+Both are solved by :class:`~clamber_kinematics.stances.StanceSolver` (placo)
+with joint limits and the CoM inside the support's static-equilibrium polygon
+as constraints, then checked for environment and self collisions. The
+lift-off configuration depends only on the parent state and ``e``, so it is
+solved once per expansion and end effector. The solves warm-start from the
+parent state's configuration ``State.data["q"]`` and each accepted child gets
+its touch-down configuration there (the start state's is solved on first use).
+"""
+from __future__ import annotations
+
+import time
+import weakref
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from clamber.interfaces import FeasibilityChecker, StrategyConfig
+from clamber.types import ActionType, State, Transition
+from clamber_kinematics.collision import CollisionScene
+from clamber_kinematics.ik import IKSettings
+from clamber_kinematics.model import load_body
+from clamber_kinematics.stances import StanceSolver, heading_of
+
+Q_KEY = "q"
+
+
+@dataclass
+class KinematicsConfig(StrategyConfig):
+    """Options of the ``kinematics`` checker.
+
+    Attributes
+    ----------
+    lift
+        Height (m) of the moving end effector above its surface at the critical configurations.
+    max_iterations
+        QP iterations per solve (warm-started solves need 2–5).
+    position_tolerance, orientation_tolerance
+        Largest contact error (m, rad) of a converged solve.
+    com_margin
+        How far (m) inside the support polygon the CoM must stay.
+    self_collision, env_collision
+        Enable the collision tests.
+    env_clearance
+        How deep (m) an end-effector body may touch a surface (resting on it).
+    diagnose
+        Tell joint-limit and balance failures from plain unreachability (a few
+        extra iterations per rejected candidate); off: every failure is ``ik``.
+    """
+
+    name: str = "kinematics"
+    lift: float = 0.05
+    max_iterations: int = 8
+    position_tolerance: float = 5e-4
+    orientation_tolerance: float = 5e-3
+    com_margin: float = 0.01
+    self_collision: bool = True
+    env_collision: bool = True
+    env_clearance: float = 0.005
+    diagnose: bool = True
+
+
+@dataclass
+class Critical:
+    """A solved critical configuration: rejection reason (None: feasible), configuration, CoM."""
+
+    reason: str | None
+    q: np.ndarray | None
+    com: np.ndarray | None = None
+
+
+class Kinematics(FeasibilityChecker):
+    """Whole-body IK reachability, joint limits, self/environment collision and balance (Ch. III §3.3)."""
+
+    Config = KinematicsConfig
+    cost_rank = 10.0
+    reasons = ("ik", "joint_limits", "balance", "self_collision", "env_collision")
+
+    def __init__(self, config: KinematicsConfig, context: Any) -> None:
+        super().__init__(config, context)
+        robot, env = context.robot, context.environment
+        self.body = load_body(robot)
+        settings = IKSettings(max_iterations=config.max_iterations,
+                              position_tolerance=config.position_tolerance,
+                              orientation_tolerance=config.orientation_tolerance,
+                              com_margin=config.com_margin)
+        self.solver = StanceSolver(self.body, robot, env, settings)
+        self.scene = CollisionScene(self.body, env, clearance=config.env_clearance)
+        self._liftoff: "weakref.WeakKeyDictionary[State, dict[str, Critical]]" = weakref.WeakKeyDictionary()
+        self._start: "weakref.WeakKeyDictionary[State, Critical]" = weakref.WeakKeyDictionary()
+        self.timings: list[float] = []          # seconds per checked candidate (benchmarks)
+        self.solved: list[bool] = []            # whether that candidate needed a solve (not only cached ones)
+        self.record_timings = False
+
+    # ------------------------------------------------------------------ interface
+
+    def reject(self, transitions: Sequence[Transition]) -> list[str | None]:
+        out: list[str | None] = []
+        ik = self.solver.ik
+        for transition in transitions:
+            if self.record_timings:
+                solves, start = ik.solves, time.perf_counter()
+                out.append(self.check(transition))
+                self.timings.append(time.perf_counter() - start)
+                self.solved.append(ik.solves > solves)
+            else:
+                out.append(self.check(transition))
+        return out
+
+    def check(self, transition: Transition) -> str | None:
+        """The rejection reason of one transition, or None (its child then holds ``data["q"]``)."""
+        config: KinematicsConfig = self.config  # type: ignore[assignment]
+        ee, kind = transition.action.end_effector, transition.action.type
+        support = transition.support
+        polygon = self.solver.polygon(support)
+        if len(polygon) < 3:
+            return "balance"
+        lift = self._lift_off(transition.parent, ee, polygon)
+        if lift.reason is not None:
+            return lift.reason
+        if kind is ActionType.BREAK:
+            self._store(transition.child, lift.q)
+            return None
+        contact = transition.contact
+        assert contact is not None
+        extra = {ee: self.solver.target(contact, config.lift)}
+        heading = heading_of(transition.child.stance)
+        result = self.solver.solve(lift.q, support, extra, heading=heading, polygon=polygon)  # type: ignore[arg-type]
+        reason = self._verdict(result, support, extra, heading, polygon)
+        if reason is None:
+            self._store(transition.child, result.q)
+        return reason
+
+    # ------------------------------------------------------------------ helpers
+
+    def _verdict(self, result: Any, support: Any, extra: Any, heading: float, polygon: np.ndarray) -> str | None:
+        config: KinematicsConfig = self.config  # type: ignore[assignment]
+        if not result.converged:
+            if not config.diagnose:
+                return "ik"
+            return self.solver.diagnose(result, support, extra, heading=heading, polygon=polygon)
+        if not self.solver.com_inside(result.com, polygon):
+            return "balance"
+        return self.scene.check(result.q, config.self_collision, config.env_collision)
+
+    def _store(self, state: State, q: np.ndarray | None) -> None:
+        try:
+            state.data[Q_KEY] = q  # type: ignore[index]
+        except TypeError:                      # an immutable mapping: keep it to ourselves
+            pass
+
+    def parent_configuration(self, state: State) -> Critical:
+        """The configuration of a state: its ``data["q"]``, or (start state) a solved stance configuration."""
+        q = state.data.get(Q_KEY) if isinstance(state.data, dict) or hasattr(state.data, "get") else None
+        if q is not None:
+            return Critical(None, np.asarray(q, dtype=float))
+        cached = self._start.get(state)
+        if cached is None:
+            result = self.solver.stance_configuration(state.stance)
+            if not result.converged:
+                cached = Critical("ik", None)
+            else:
+                reason = self.scene.check(result.q, self.config.self_collision,  # type: ignore[attr-defined]
+                                          self.config.env_collision)  # type: ignore[attr-defined]
+                cached = Critical(reason, result.q if reason is None else None, result.com)
+            self._start[state] = cached
+            if cached.reason is None:
+                self._store(state, cached.q)
+        return cached
+
+    def _lift_off(self, parent: State, ee: str, polygon: np.ndarray) -> Critical:
+        per_state = self._liftoff.setdefault(parent, {})
+        cached = per_state.get(ee)
+        if cached is not None:
+            return cached
+        config: KinematicsConfig = self.config  # type: ignore[assignment]
+        base = self.parent_configuration(parent)
+        if base.reason is not None:
+            cached = Critical(base.reason, None)
+        else:
+            stance = parent.stance
+            support = stance.without(ee)
+            extra = {ee: self.solver.target(stance[ee], config.lift)} if ee in stance else None
+            heading = heading_of(stance)
+            result = self.solver.solve(base.q, support, extra, heading=heading, polygon=polygon)  # type: ignore[arg-type]
+            reason = self._verdict(result, support, extra, heading, polygon)
+            cached = Critical(reason, result.q if reason is None else None, result.com)
+        per_state[ee] = cached
+        return cached
+
+
+__all__ = ["Kinematics", "KinematicsConfig", "Q_KEY"]

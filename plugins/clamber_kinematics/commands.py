@@ -1,0 +1,141 @@
+"""``clamber motion`` and ``clamber view``, and the ``motion`` option of ``clamber plan``."""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from clamber.errors import InputError
+from clamber.robot import RobotModel
+from clamber.types import Environment
+from clamber_kinematics.motion import MotionGenerator, MotionResult, MotionSettings, trajectory_block
+from clamber_kinematics.planfile import plan_sequence, read_plan
+
+MOTION_USAGE = ("usage: clamber motion PLAN.json [out=PATH] [dt=0.05] [shift_time=0.6] [swing_time=1.0] "
+                "[apex=0.1]")
+POSITIVE = {"dt", "shift_time", "swing_time", "max_iterations"}
+VIEW_USAGE = "usage: clamber view PLAN.json [out=PLAN.html] [meshes=collision|visual] [fps=20]"
+
+
+def _arguments(argv: Sequence[str], usage: str, allowed: set[str]) -> tuple[str, dict[str, str]]:
+    paths = [a for a in argv if "=" not in a]
+    options = dict(a.split("=", 1) for a in argv if "=" in a)
+    unknown = sorted(set(options) - allowed)
+    if len(paths) != 1 or unknown:
+        detail = f" (unknown option {unknown[0]!r})" if unknown else ""
+        raise InputError(usage + detail)
+    return paths[0], options
+
+
+def motion_settings(options: Mapping[str, Any], source: str = "motion") -> MotionSettings:
+    """:class:`MotionSettings` from ``key=value`` options or a config mapping; bad values are InputErrors."""
+    fields = {f.name: f for f in dataclasses.fields(MotionSettings)}
+    values: dict[str, Any] = {}
+    for key, raw in options.items():
+        if key not in fields:
+            raise InputError(f"{source}.{key}: unknown option; options: {sorted(fields)}")
+        kind = type(getattr(MotionSettings(), key))
+        try:
+            if kind is bool:
+                value: Any = raw if isinstance(raw, bool) else str(raw).lower() in ("1", "true", "yes", "on")
+            elif kind is int:
+                value = int(raw)
+            else:
+                value = float(raw)
+        except (TypeError, ValueError):
+            raise InputError(f"{source}.{key}={raw!r}: expected a number") from None
+        if kind in (int, float):
+            positive = key in POSITIVE
+            if not math.isfinite(value) or value < 0 or (positive and value == 0):
+                raise InputError(f"{source}.{key}={raw!r}: must be a {'positive' if positive else 'non-negative'} "
+                                 f"number")
+        values[key] = value
+    return MotionSettings(**values)
+
+
+def add_motion(document: dict[str, Any], environment: Environment, robot: RobotModel,
+               settings: MotionSettings, source: str = "plan") -> MotionResult:
+    """Generate the motion of a plan document; fill ``trajectory`` (on success) and ``stats.motion``."""
+    stances, actions = plan_sequence(document, environment, source)
+    generator = MotionGenerator(robot, environment, settings)
+    result = generator.generate(stances, actions)
+    if result.status == "ok":
+        document["trajectory"] = trajectory_block(generator.body, result, settings.dt)
+    else:
+        document.pop("trajectory", None)
+    stats = document.setdefault("stats", {})
+    if isinstance(stats, dict):
+        stats["motion"] = result.stats()
+    return result
+
+
+def motion_main(argv: Sequence[str]) -> int:
+    """``clamber motion PLAN.json [out=PATH] [dt=...]``: exit 0 (motion found), 1 (optimization failure), 2."""
+    from clamber.plan import check_writable, write_json_atomic
+
+    allowed = {"out"} | {f.name for f in dataclasses.fields(MotionSettings)}
+    path, options = _arguments(argv, MOTION_USAGE, allowed)
+    out = check_writable(options.pop("out", path), "out")
+    settings = motion_settings(options)
+    data = read_plan(path)
+    result = add_motion(data.document, data.environment, data.robot, settings, path)
+    write_json_atomic(data.document, out)
+    steps = len(data.actions)
+    if result.status == "ok":
+        print(f"clamber: motion: {len(result.q)} frames at dt={settings.dt:g} s for {steps} transitions, "
+              f"{result.time_s:.2f} s -> {out}", file=sys.stderr)
+        return 0
+    print(f"clamber: motion: optimization failure at transition {result.failed_transition}: {result.message} "
+          f"-> {out}", file=sys.stderr)
+    return 1
+
+
+def view_main(argv: Sequence[str]) -> int:
+    """``clamber view PLAN.json [out=PLAN.html]``: one self-contained HTML page."""
+    from clamber.plan import check_writable
+    from clamber_kinematics.viewer import write_viewer
+
+    path, options = _arguments(argv, VIEW_USAGE, {"out", "meshes", "fps"})
+    out = check_writable(options.get("out", str(Path(path).with_suffix(".html"))), "out")
+    meshes = options.get("meshes", "collision")
+    if meshes not in ("collision", "visual"):
+        raise InputError(f"meshes={meshes!r}: expected collision or visual")
+    try:
+        fps = float(options.get("fps", 20))
+    except ValueError:
+        raise InputError(f"fps={options['fps']!r}: expected a number") from None
+    if not fps > 0:
+        raise InputError(f"fps={fps!r}: must be positive")
+    data = read_plan(path)
+    info = write_viewer(data, out, meshes=meshes, fps=fps)
+    print(f"clamber: view: {info} -> {out}", file=sys.stderr)
+    return 0
+
+
+def plan_finished(document: dict[str, Any], environment: Environment, robot: RobotModel,
+                  config: Mapping[str, Any]) -> None:
+    """``clamber plan motion=true`` (or ``motion={dt: 0.05, ...}``): add the trajectory to the plan."""
+    option = config.get("motion") if hasattr(config, "get") else None
+    if not option:
+        return
+    stats = document.setdefault("stats", {})
+    if document.get("status") != "success" or len(document.get("stances", [])) < 2:
+        stats["motion"] = {"status": "skipped", "failed_transition": None, "reason": None,
+                           "message": "no plan to move along"}
+        return
+    try:
+        settings = motion_settings(option if isinstance(option, Mapping) else {}, "motion")
+        add_motion(document, environment, robot, settings)
+    except InputError as exc:
+        stats["motion"] = {"status": "failed", "failed_transition": None, "reason": "input", "message": str(exc)}
+    result = stats.get("motion", {})
+    if result.get("status") == "ok":
+        print(f"clamber: motion: {result['frames']} frames", file=sys.stderr)
+    else:
+        print(f"clamber: motion: optimization failure at transition {result.get('failed_transition')}: "
+              f"{result.get('message')}", file=sys.stderr)
+
+
+__all__ = ["add_motion", "motion_main", "motion_settings", "plan_finished", "view_main"]
