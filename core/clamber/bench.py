@@ -356,7 +356,7 @@ def markdown(results: dict[str, Any]) -> str:
              f"{bench['time_limit']:g} s, plan overrides: `{' '.join(bench['plan_overrides']) or '(none)'}`; "
              f"{results['machine']['processor']}, {results['machine']['usable_cpus']} usable CPUs, "
              f"Python {results['machine']['python']}." + (" **Interrupted.**" if results["interrupted"] else ""),
-             "", "Times to first/best are the search's own clock (planner set-up excluded); medians over "
+             "", "Times to first/best are the planning clock (strategy set-up and search); medians over "
              "the successful runs, *first (all)* counts a failed run as ∞.", "",
              "## Summary", "",
              "| scene | success | first (s), median | first (all) | mean first (s) | best (s) | best cost "
