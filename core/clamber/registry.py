@@ -132,6 +132,8 @@ class Registry:
         from hydra.core.config_store import ConfigStore
 
         store = ConfigStore.instance()
+        for group in self.strategies:  # the store is process-wide: forget strategies of earlier registries
+            store.repo.pop(group, None)
         for group, provided in self.strategies.items():
             for name, entry in provided.items():
                 package = f"{group}.{name}" if group in LIST_GROUPS else group
