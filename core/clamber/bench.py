@@ -523,10 +523,36 @@ def _prepare_out_dir(out_dir: str) -> Path:
     return path
 
 
+def _bench_sweep(argv: Sequence[str]) -> int:
+    """``clamber bench -m ...``: one benchmark per combination of the sweep, through Hydra's launcher.
+
+    Each job benchmarks its own overrides (e.g. one heuristic of ``heuristic=glob(*)``) and writes its
+    results under ``<job folder>/bench``; ``hydra/launcher=joblib`` runs the jobs on all local cores.
+    """
+    from clamber.cli import _multirun
+
+    def is_bench_key(item: str) -> bool:
+        return item.split("=", 1)[0].lstrip("~+") in BENCH_KEYS
+
+    bench_args = [a for a in argv if is_bench_key(a) and not a.startswith("out_dir=")]
+    hydra_args = [a for a in argv if not is_bench_key(a)]
+
+    def job(cfg, registry) -> int:  # type: ignore[no-untyped-def]
+        from hydra.core.hydra_config import HydraConfig
+
+        config = HydraConfig.get()
+        out_dir = Path(config.runtime.output_dir) / "bench"
+        return run_bench([*config.overrides.task, *bench_args, f"out_dir={out_dir}", "warmup=false"])
+
+    return _multirun(hydra_args, job)
+
+
 def run_bench(argv: Sequence[str]) -> int:
     """Run the benchmark; 0 when it ran (whatever the plans' outcomes), 130 when interrupted."""
     if argv and argv[0] == "statics":
         return _statics(argv[1:])
+    if "-m" in argv or "--multirun" in argv:
+        return _bench_sweep(argv)
     from omegaconf import OmegaConf
 
     options, plan_overrides = parse_args(argv)

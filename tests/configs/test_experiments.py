@@ -33,3 +33,16 @@ def test_bench_runs_an_experiment(tmp_path: Path) -> None:
     results = json.loads((out / "results.json").read_text())
     assert results["config"]["heuristic"]["name"] == "dijkstra_grid"
     assert (out / "results.md").exists() and (out / "results.png").exists()
+
+
+def test_bench_sweeps_over_strategies(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    result = subprocess.run([sys.executable, "-m", "clamber.cli", "bench", "-m", "heuristic=euclidean,dijkstra_grid",
+                             "scenes=[walk_flat_with_wall]", "seeds=1", "time_limit=2",
+                             f"hydra.sweep.dir={tmp_path / 'sweep'}"], cwd=tmp_path, capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    heuristics = {json.loads(p.read_text())["config"]["heuristic"]["name"]
+                  for p in (tmp_path / "sweep").glob("*/bench/results.json")}
+    assert heuristics == {"euclidean", "dijkstra_grid"}
