@@ -63,7 +63,10 @@ class AnaStar(GraphSearch):
             e = math.inf if node.h <= 0.0 else (G - node.g) / node.h
             return -e, node.h
 
-        open_.push(run.start_key, *priority(run.start_key))  # type: ignore[misc]
+        first = priority(run.start_key)
+        if first is None:  # h(start) = ∞: the heuristic proves the goal unreachable
+            return run.result("exhausted")
+        open_.push(run.start_key, *first)
         while len(open_):
             reason = self._improve(run, open_, priority, rng, config.epsilon)
             if reason is not None:

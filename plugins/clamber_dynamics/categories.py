@@ -1,0 +1,268 @@
+"""The 10 contact-transition categories of Fig. 6.4 and the network input/output encodings (§6.6).
+
+Categories (1-based, as Fig. 6.4; the moving end effector is on the left
+after mirroring):
+
+====  ========================  ===========================  ====
+ #    initial contacts          transition                   dim
+====  ========================  ===========================  ====
+ 1    feet                      move a foot                   24
+ 2    feet                      add a palm                    24
+ 3    feet + one palm           move the inner foot           30
+ 4    feet + one palm           move the outer foot           30
+ 5    feet + one palm           break the palm                24
+ 6    feet + one palm           move the palm                 30
+ 7    feet + one palm           add the other palm            30
+ 8    feet + both palms         move a foot                   36
+ 9    feet + both palms         move a palm                   36
+ 10   feet + both palms         break a palm                  30
+====  ========================  ===========================  ====
+
+Encoding (as the original planner does, UM-ARM-Lab/escher_openrave_cpp,
+``ContactState::getStandardInputState``): everything is expressed in the
+*reference frame* of the parent stance — the feet mid-point with the mean
+feet heading, no roll or pitch. When the moving end effector is on the right
+the whole transition is mirrored (``y → −y`` in the reference frame, left ↔
+right), so the networks only learn left-side moves. The input is the poses of
+the parent's left foot, right foot, left palm, right palm (those in contact),
+then the new pose (move/add), each as ``x, y, z, roll, pitch, yaw``
+(Tait–Bryan Z-Y-X, angles in [−π, π)), then the initial CoM position and
+velocity. Palm frames (z = wall normal, x up the wall) would sit at pitch
+−90°, a Tait–Bryan singularity, so a palm is encoded by its frame turned
+about its y axis (x = into the wall, z = up the wall): a vertical wall then
+has roll = pitch = 0 and its orientation in yaw.
+
+Outputs (regressor): objective, final CoM (3), final CoM velocity (3), in
+the same (mirrored) reference frame.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from clamber.types import FEET, HANDS, LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, RIGHT_HAND, ActionType, Stance
+
+CATEGORIES = tuple(range(1, 11))
+DIMENSIONS = {1: 24, 2: 24, 3: 30, 4: 30, 5: 24, 6: 30, 7: 30, 8: 36, 9: 36, 10: 30}
+DESCRIPTIONS = {
+    1: "feet only: move a foot", 2: "feet only: add a palm", 3: "feet + palm: move the inner foot",
+    4: "feet + palm: move the outer foot", 5: "feet + palm: break the palm", 6: "feet + palm: move the palm",
+    7: "feet + palm: add the other palm", 8: "feet + both palms: move a foot",
+    9: "feet + both palms: move a palm", 10: "feet + both palms: break a palm",
+}
+OUTPUTS = ("objective", "com_x", "com_y", "com_z", "com_vx", "com_vy", "com_vz")
+MIRROR = np.diag([1.0, -1.0, 1.0])
+#: palm frame → encoding frame (x_enc = −z_palm, y_enc = y_palm, z_enc = x_palm)
+PALM_ENCODING = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+_SWAP = {LEFT_FOOT: RIGHT_FOOT, RIGHT_FOOT: LEFT_FOOT, LEFT_HAND: RIGHT_HAND, RIGHT_HAND: LEFT_HAND}
+
+
+def category_of(parent: Stance, end_effector: str, kind: ActionType) -> int:
+    """Fig. 6.4 category (1–10) of moving/adding/breaking ``end_effector`` from ``parent``."""
+    palms = [h for h in HANDS if h in parent]
+    foot = end_effector in FEET
+    if not palms:
+        return 1 if foot else 2
+    if len(palms) == 1:
+        if foot:
+            same_side = (end_effector == LEFT_FOOT) == (palms[0] == LEFT_HAND)
+            return 3 if same_side else 4
+        if kind is ActionType.BREAK:
+            return 5
+        return 6 if end_effector in parent else 7
+    if foot:
+        return 8
+    return 10 if kind is ActionType.BREAK else 9
+
+
+def is_mirrored(end_effector: str) -> bool:
+    """Right-side moves are mirrored onto the left."""
+    return end_effector in (RIGHT_FOOT, RIGHT_HAND)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """The reference frame of a parent stance: origin (m), yaw (rad), and whether the transition is mirrored."""
+
+    origin: np.ndarray
+    yaw: float
+    mirrored: bool
+
+    @cached_property
+    def rotation(self) -> np.ndarray:
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+    def point_in(self, p: np.ndarray) -> np.ndarray:
+        """World points (…×3) → (mirrored) reference frame."""
+        local = (np.asarray(p, dtype=float) - self.origin) @ self.rotation
+        return local * np.array([1.0, -1.0, 1.0]) if self.mirrored else local
+
+    def vector_in(self, v: np.ndarray) -> np.ndarray:
+        local = np.asarray(v, dtype=float) @ self.rotation
+        return local * np.array([1.0, -1.0, 1.0]) if self.mirrored else local
+
+    def point_out(self, p: np.ndarray) -> np.ndarray:
+        """(Mirrored) reference-frame points (…×3) → world."""
+        p = np.asarray(p, dtype=float)
+        p = p * np.array([1.0, -1.0, 1.0]) if self.mirrored else p
+        return p @ self.rotation.T + self.origin
+
+    def vector_out(self, v: np.ndarray) -> np.ndarray:
+        v = np.asarray(v, dtype=float)
+        v = v * np.array([1.0, -1.0, 1.0]) if self.mirrored else v
+        return v @ self.rotation.T
+
+    def rotation_in(self, rotation: np.ndarray) -> np.ndarray:
+        local = self.rotation.T @ rotation
+        return MIRROR @ local @ MIRROR if self.mirrored else local
+
+
+def reference_frame(parent: Stance, end_effector: str) -> Frame:
+    """The parent's feet mean frame (mean position, mean heading), mirrored for right-side moves."""
+    return Frame(parent.feet_midpoint.copy(), parent.heading, is_mirrored(end_effector))
+
+
+def tait_bryan(rotation: np.ndarray) -> np.ndarray:
+    """``roll, pitch, yaw`` (rad, in [−π, π)) with ``R = Rz(yaw) Ry(pitch) Rx(roll)``."""
+    r = rotation
+    pitch = math.asin(max(-1.0, min(1.0, -float(r[2, 0]))))
+    if abs(float(r[2, 0])) < 1.0 - 1e-9:
+        roll = math.atan2(float(r[2, 1]), float(r[2, 2]))
+        yaw = math.atan2(float(r[1, 0]), float(r[0, 0]))
+    else:  # gimbal lock: put everything in yaw
+        roll = 0.0
+        yaw = math.atan2(-float(r[0, 1]), float(r[1, 1]))
+    return wrap(np.array([roll, pitch, yaw]))
+
+
+def wrap(angles: np.ndarray) -> np.ndarray:
+    """Angles into [−π, π)."""
+    return (np.asarray(angles) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def pose_vector(frame: Frame, position: np.ndarray, rotation: np.ndarray, palm: bool) -> np.ndarray:
+    """``x, y, z, roll, pitch, yaw`` of a contact in the reference frame."""
+    local = frame.rotation_in(np.asarray(rotation, dtype=float))
+    if palm:
+        local = local @ PALM_ENCODING
+    return np.concatenate([frame.point_in(position), tait_bryan(local)])
+
+
+def encode(parent: Stance, child: Stance, end_effector: str, kind: ActionType, com: np.ndarray,
+           com_velocity: np.ndarray) -> tuple[int, np.ndarray, Frame]:
+    """Category, input vector (Fig. 6.4 dimension) and reference frame of one transition."""
+    category = category_of(parent, end_effector, kind)
+    frame = reference_frame(parent, end_effector)
+    swap = _SWAP if frame.mirrored else {ee: ee for ee in _SWAP}
+    # after mirroring, the pose of canonical end effector `ee` is the one of `swap[ee]`
+    parts = []
+    for canonical in (LEFT_FOOT, RIGHT_FOOT, LEFT_HAND, RIGHT_HAND):
+        actual = swap[canonical]
+        if actual in parent:
+            c = parent[actual]
+            parts.append(pose_vector(frame, c.position, c.rotation, canonical in HANDS))
+    if kind is not ActionType.BREAK:
+        c = child[end_effector]
+        parts.append(pose_vector(frame, c.position, c.rotation, end_effector in HANDS))
+    parts.append(frame.point_in(com))
+    parts.append(frame.vector_in(com_velocity))
+    vector = np.concatenate(parts)
+    if len(vector) != DIMENSIONS[category]:
+        raise AssertionError(f"category {category}: {len(vector)} inputs, expected {DIMENSIONS[category]}")
+    return category, vector, frame
+
+
+def tait_bryan_batch(rotation: np.ndarray) -> np.ndarray:
+    """:func:`tait_bryan` of n×3×3 rotations (n×3)."""
+    r = np.asarray(rotation, dtype=float).reshape(-1, 3, 3)
+    sin_pitch = np.clip(-r[:, 2, 0], -1.0, 1.0)
+    pitch = np.arcsin(sin_pitch)
+    regular = np.abs(r[:, 2, 0]) < 1.0 - 1e-9
+    roll = np.where(regular, np.arctan2(r[:, 2, 1], r[:, 2, 2]), 0.0)
+    yaw = np.where(regular, np.arctan2(r[:, 1, 0], r[:, 0, 0]), np.arctan2(-r[:, 0, 1], r[:, 1, 1]))
+    return wrap(np.column_stack([roll, pitch, yaw]))
+
+
+def encode_batch(parent: Stance, moves: list[tuple[str, ActionType, np.ndarray | None, np.ndarray | None]],
+                 com: np.ndarray, com_velocity: np.ndarray) -> tuple[np.ndarray, list[np.ndarray], list[Frame]]:
+    """:func:`encode` of many transitions out of one parent (one planner expansion), vectorised.
+
+    ``moves`` holds ``(end_effector, kind, new position, new rotation)`` (``None`` for ``break``).
+    Returns the categories, the input vectors and the reference frames.
+    """
+    n = len(moves)
+    categories = np.array([category_of(parent, ee, kind) for ee, kind, _, _ in moves], dtype=np.int64)
+    mirrored = np.array([is_mirrored(ee) for ee, _, _, _ in moves], dtype=bool)
+    frames = {flag: Frame(parent.feet_midpoint.copy(), parent.heading, flag) for flag in (False, True)}
+    prefix: dict[bool, dict[str, np.ndarray]] = {}
+    tail: dict[bool, np.ndarray] = {}
+    for flag, frame in frames.items():
+        swap = _SWAP if flag else {ee: ee for ee in _SWAP}
+        prefix[flag] = {canonical: pose_vector(frame, parent[swap[canonical]].position,
+                                               parent[swap[canonical]].rotation, canonical in HANDS)
+                        for canonical in (LEFT_FOOT, RIGHT_FOOT, LEFT_HAND, RIGHT_HAND) if swap[canonical] in parent}
+        tail[flag] = np.concatenate([frame.point_in(com), frame.vector_in(com_velocity)])
+    new = np.zeros((n, 6))
+    has_new = np.array([kind is not ActionType.BREAK for _, kind, _, _ in moves], dtype=bool)
+    for flag, frame in frames.items():
+        for palm in (False, True):
+            rows = [i for i in range(n) if has_new[i] and mirrored[i] == flag and (moves[i][0] in HANDS) == palm]
+            if not rows:
+                continue
+            positions = np.array([moves[i][2] for i in rows], dtype=float)
+            rotations = np.array([moves[i][3] for i in rows], dtype=float)
+            local = np.einsum("ji,njk->nik", frame.rotation, rotations)
+            if flag:
+                local = MIRROR @ local @ MIRROR
+            if palm:
+                local = local @ PALM_ENCODING
+            new[rows, :3] = frame.point_in(positions)
+            new[rows, 3:] = tait_bryan_batch(local)
+    vectors = []
+    for i in range(n):
+        parts = [part for part in prefix[bool(mirrored[i])].values()]
+        if has_new[i]:
+            parts.append(new[i])
+        parts.append(tail[bool(mirrored[i])])
+        vectors.append(np.concatenate(parts))
+    return categories, vectors, [frames[bool(flag)] for flag in mirrored]
+
+
+def encode_outputs(frame: Frame, objective: float, final_com: np.ndarray, final_velocity: np.ndarray) -> np.ndarray:
+    """The 7 regression targets in the reference frame."""
+    return np.concatenate([[objective], frame.point_in(final_com), frame.vector_in(final_velocity)])
+
+
+def decode_outputs(frame: Frame, outputs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Objective, world final CoM and velocity from the 7 outputs."""
+    outputs = np.asarray(outputs, dtype=float)
+    return float(outputs[0]), frame.point_out(outputs[1:4]), frame.vector_out(outputs[4:7])
+
+
+def angle_columns(category: int) -> np.ndarray:
+    """Indices of the angle features of a category's input (3 per pose)."""
+    poses = (DIMENSIONS[category] - 6) // 6
+    return np.array([6 * p + k for p in range(poses) for k in (3, 4, 5)])
+
+
+def duplicate_near_pi(x: np.ndarray, category: int, margin: float = math.pi / 4) -> np.ndarray:
+    """The ±2π trick of §6.6: per angle within ``margin`` of ±π, a copy of the sample with it shifted by ∓2π.
+
+    Returns the indices into ``x`` of the rows to copy and the shifted copies, stacked
+    as ``(rows, copies)``; train on ``concat(x, copies)`` with labels ``labels[rows]``.
+    """
+    rows, copies = [], []
+    for col in angle_columns(category):
+        near = np.nonzero(np.abs(x[:, col]) > math.pi - margin)[0]
+        if len(near):
+            shifted = x[near].copy()
+            shifted[:, col] -= 2.0 * math.pi * np.sign(shifted[:, col])
+            rows.append(near)
+            copies.append(shifted)
+    if not rows:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, x.shape[1]))
+    return np.concatenate(rows), np.vstack(copies)

@@ -1,0 +1,224 @@
+"""Planner integration of Ch. VI §6.4–6.5: dynamics checker, Eq. 6.6 edge cost, and ``pfs_dynamic``.
+
+* checker ``dynamics`` — rejects the transitions the feasibility classifier
+  predicts infeasible (reason ``dynamics``); one batched prediction per
+  expansion, run last (``cost_rank`` 10). It leaves each surviving child's
+  prediction (cost, final CoM and velocity) in ``child.data["dynamics"]``.
+* edge cost ``dynamics`` — Eq. 6.6, ``Δg = w_xy d + w_s + w_dyn d_dyn``
+  (terms ``distance``, ``step``, ``dynamics``; 1, 3, 0.1 in §6.7): ``d`` is
+  the XY distance the mean position of the contacting end effectors
+  travels, ``d_dyn`` the predicted objective (read from the checker's
+  prediction, or predicted here in one batch).
+* planner ``pfs_dynamic`` — PFS whose states carry the CoM position and
+  velocity predicted by the regressor (the child of an edge is rebuilt with
+  them, so the next expansion's inputs start from there); after the search,
+  the whole contact sequence of each anytime solution is optimized, latest
+  first, until one is dynamically feasible (§6.7); that plan gets
+  ``balance: dynamic`` and its ``dynamics`` block. Use it with
+  ``experiment=ch6_dynamic`` (see ``docs/plugins/dynamics.md``).
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import Any, Sequence
+
+import numpy as np
+
+from clamber.builtin.pfs import ContactGraph, Pfs, PfsConfig
+from clamber.interfaces import Edge, EdgeCost, FeasibilityChecker, PlanOutcome, SearchLimits, StrategyConfig
+from clamber.types import State, Transition
+
+from clamber_dynamics.model import LearnedDynamics
+from clamber_dynamics.optimizer import OptimizerSettings
+from clamber_dynamics.sequence import dynamics_document, sequence_problem
+
+KEY = "dynamics"
+
+
+@dataclass
+class DynamicsCheckerConfig(StrategyConfig):
+    """Options of checker ``dynamics``.
+
+    Attributes
+    ----------
+    models
+        Folder of the trained models; ``None``: the ones shipped for the robot.
+    threshold
+        Feasible when the classifier's probability is at least this.
+    threads
+        torch intra-op threads (process-wide; 0 leaves torch's default).
+    """
+
+    name: str = "dynamics"
+    models: str | None = None
+    threshold: float = 0.5
+    threads: int = 1
+
+
+def _predict_into(model: LearnedDynamics, transitions: Sequence[Transition]) -> np.ndarray:
+    predictions = model.predict(transitions)
+    for i, t in enumerate(transitions):
+        t.child.data[KEY] = (float(predictions.cost[i]), predictions.com[i], predictions.com_velocity[i],
+                             float(predictions.probability[i]), bool(predictions.feasible[i]))
+    return predictions.feasible
+
+
+class DynamicsChecker(FeasibilityChecker):
+    """Rejects transitions the learned classifier predicts dynamically infeasible (§6.6)."""
+
+    Config = DynamicsCheckerConfig
+    cost_rank = 10.0
+    reasons = ("dynamics",)
+
+    def __init__(self, config: DynamicsCheckerConfig, context: Any) -> None:
+        super().__init__(config, context)
+        self.model = LearnedDynamics(context.robot, config.models, config.threshold, config.threads)
+
+    def reject(self, transitions: Sequence[Transition]) -> list[str | None]:
+        if not transitions:
+            return []
+        feasible = _predict_into(self.model, transitions)
+        return [None if ok else "dynamics" for ok in feasible]
+
+
+@dataclass
+class DynamicsCostConfig(StrategyConfig):
+    """Weights of Eq. 6.6 (§6.7: w_xy = 1, w_s = 3, w_dyn = 0.1) and the model folder (``None``: shipped)."""
+
+    name: str = "dynamics"
+    w_xy: float = 1.0
+    w_step: float = 3.0
+    w_dyn: float = 0.1
+    models: str | None = None
+
+
+class DynamicsCost(EdgeCost):
+    """Eq. 6.6: terms ``distance`` (w_xy d), ``step`` (w_s) and ``dynamics`` (w_dyn d_dyn)."""
+
+    Config = DynamicsCostConfig
+
+    def __init__(self, config: DynamicsCostConfig, context: Any) -> None:
+        super().__init__(config, context)
+        self._model: LearnedDynamics | None = None
+
+    def terms(self, transitions: Sequence[Transition]) -> dict[str, np.ndarray]:
+        config: DynamicsCostConfig = self.config  # type: ignore[assignment]
+        missing = [t for t in transitions if KEY not in t.child.data]
+        if missing:
+            if self._model is None:
+                self._model = LearnedDynamics(self.context.robot, config.models)
+            _predict_into(self._model, missing)
+        d = np.array([np.linalg.norm(_mean_xy(t.child) - _mean_xy(t.parent)) for t in transitions])
+        d_dyn = np.array([t.child.data[KEY][0] for t in transitions])
+        return {"distance": config.w_xy * d, "step": np.full(len(transitions), config.w_step),
+                "dynamics": config.w_dyn * np.maximum(d_dyn, 0.0)}
+
+
+def _mean_xy(state: State) -> np.ndarray:
+    return np.mean([c.position[:2] for c in state.stance], axis=0)
+
+
+@dataclass
+class PfsDynamicConfig(PfsConfig):
+    """Options of ``pfs_dynamic``.
+
+    Attributes
+    ----------
+    optimize
+        Run the whole-sequence dynamics optimization after the search (else
+        the plan keeps the predicted CoM states only and claims no balance
+        it has not checked: status ``no_plan``).
+    max_sequences
+        At most this many anytime solutions are optimized (latest first); 0: all.
+    """
+
+    name: str = "pfs_dynamic"
+    optimize: bool = True
+    max_sequences: int = 0
+
+
+class DynamicGraph(ContactGraph):
+    """The PFS graph whose children carry the CoM state predicted for their edge."""
+
+    def expand(self, state: State) -> list[Edge]:
+        edges = super().expand(state)
+        out = []
+        for edge in edges:
+            child = edge.child
+            prediction = child.data.get(KEY)
+            if prediction is not None:
+                child = replace(child, com=np.asarray(prediction[1]), com_velocity=np.asarray(prediction[2]),
+                                data=dict(child.data))
+            out.append(Edge(child, edge.cost, edge.info))
+        return out
+
+
+class PfsDynamic(Pfs):
+    """PFS with CoM states, learned dynamics and a final whole-sequence optimization (Ch. VI)."""
+
+    Config = PfsDynamicConfig
+
+    def __init__(self, config: PfsDynamicConfig, context: Any, **components: Any) -> None:
+        super().__init__(config, context, **components)
+        self.search = _RecordingSearch(self.search)  # type: ignore[assignment]
+        self.graph = DynamicGraph(context, components["transition"], components["feasibility"],
+                                  components["edge_cost"], components["heuristic"])
+        self.settings = OptimizerSettings()
+
+    def plan(self, limits: SearchLimits) -> PlanOutcome:
+        config: PfsDynamicConfig = self.config  # type: ignore[assignment]
+        outcome = super().plan(limits)
+        result = self.search.result  # type: ignore[attr-defined]
+        result_solutions = list(result.solutions) if result is not None else []
+        if outcome.status != "success" or not result_solutions:
+            return outcome
+        attempts = []
+        robot, environment = self.context.robot, self.context.environment
+        candidates = list(reversed(result_solutions))
+        if config.max_sequences > 0:
+            candidates = candidates[:config.max_sequences]
+        if not config.optimize:
+            outcome.status, outcome.message = "no_plan", "pfs_dynamic.optimize=false: dynamics not verified"
+            return outcome
+        for index, solution in zip(range(len(result_solutions) - 1, -1, -1), candidates):
+            stances = [s.stance for s in solution.states]
+            actions = [(e.info.transition.action.end_effector, e.info.transition.action.type)
+                       for e in solution.edges]
+            started = time.perf_counter()
+            result = sequence_problem(stances, actions, robot, self.settings, environment).solve()
+            predicted = float(sum(e.info.cost_terms.get("dynamics", 0.0) for e in solution.edges))
+            attempts.append({"solution": index, "status": result.status, "time_s": time.perf_counter() - started,
+                             "objective": result.objective if result.feasible else None,
+                             "predicted_dynamics_cost": predicted, "transitions": len(actions)})
+            if result.feasible:
+                steps = [edge.info for edge in solution.edges]
+                outcome.stances, outcome.steps = stances, steps
+                outcome.balance = "dynamic"
+                outcome.extra = {**outcome.extra, "dynamics": dynamics_document(result)}
+                outcome.stats["dynamics_optimization"] = attempts
+                outcome.stats["dynamics_optimization_time_s"] = sum(a["time_s"] for a in attempts)
+                if index != len(result_solutions) - 1:
+                    outcome.solutions = outcome.solutions[:index + 1]
+                    outcome.message = (f"{outcome.message}; solution {index + 1} of {len(result_solutions)} is the "
+                                       f"latest whose whole sequence is dynamically feasible").lstrip("; ")
+                return outcome
+        outcome.stats["dynamics_optimization"] = attempts
+        return PlanOutcome("no_plan", f"none of the {len(attempts)} contact sequences found is dynamically "
+                                      f"feasible (whole-sequence optimization)", [self.graph.start.stance], [],
+                           outcome.solutions, outcome.stats)
+
+
+class _RecordingSearch:
+    """Wraps the search so that :meth:`PfsDynamic.plan` sees every anytime solution (states and edges)."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner = inner
+        self.result: Any = None
+
+    def search(self, problem: Any, limits: SearchLimits) -> Any:
+        self.result = self.inner.search(problem, limits)
+        return self.result
+
+
+__all__ = ["DynamicsChecker", "DynamicsCost", "PfsDynamic", "DynamicGraph"]

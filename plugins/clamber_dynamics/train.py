@@ -1,0 +1,196 @@
+"""``clamber train dynamics``: fit the Fig. 6.5 networks of every category on a ``datagen`` dataset.
+
+Usage::
+
+    clamber train dynamics [data=data/dynamics] [out=models/dynamics] [epochs=100] [seed=0]
+                           [robot=talos] [batch=128] [test_fraction=0.1] [threads=0]
+
+Shards that cannot be read are reported and skipped (never mixed in). Per
+category, a held-out test set (``test_fraction``, at most 1000 samples, as
+the 1000 of §6.7.5) is kept out of training; the ±2π duplicates of §6.6 are
+added to the training rows only. Writes ``category_<c>.pt``,
+``metadata.json`` (format, robot, categories, dataset hash, settings, file
+hashes), ``metrics.json`` (per category: held-out accuracy next to the
+majority-class baseline, mean objective, MAE of objective, final CoM (mm)
+and velocity (mm/s)) and ``testset.npz`` (up to 200 held-out samples per
+category, whose metrics are recorded under ``stored_test`` so a test can
+check that the files reproduce them).
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+from clamber.errors import InputError
+from clamber.robot import load_robot
+
+from clamber_dynamics.categories import CATEGORIES, DESCRIPTIONS, DIMENSIONS, duplicate_near_pi
+from clamber_dynamics.datagen import parse_options, read_shard
+from clamber_dynamics.networks import (
+    MODEL_FORMAT,
+    CategoryModel,
+    Mlp,
+    output_normalisation,
+    round_to_stored,
+    save_category,
+)
+
+#: learning rates and dropout: the original planner's (regressor 5e-4, no dropout; classifier dropout 0.1);
+#: its classifier learning rate (1e-4) is raised to 5e-4 to converge within 100 epochs on smaller datasets
+CLASSIFIER_LR, CLASSIFIER_DROPOUT = 5e-4, 0.1
+REGRESSOR_LR = 5e-4
+STORED_TEST = 200
+
+
+def load_dataset(directory: Path, robot: str) -> tuple[dict[int, dict[str, np.ndarray]], str, int]:
+    """Concatenated arrays per category, the dataset hash (of the shards used) and the number of shards."""
+    paths = sorted(directory.glob("shard_*.npz"))
+    if not paths:
+        raise InputError(f"train dynamics: no shard_*.npz in {directory} (run `clamber datagen dynamics`)")
+    parts: dict[int, list[dict[str, np.ndarray]]] = {c: [] for c in CATEGORIES}
+    digest = hashlib.sha256()
+    used = 0
+    for path in paths:
+        try:
+            arrays, _ = read_shard(path, robot)
+        except ValueError as exc:
+            print(f"clamber: train dynamics: skipping corrupt shard: {exc}", file=sys.stderr)
+            continue
+        digest.update(path.name.encode())
+        digest.update(hashlib.sha256(path.read_bytes()).digest())
+        used += 1
+        for c in CATEGORIES:
+            parts[c].append({k: arrays[f"{k}_{c}"] for k in ("x", "feasible", "y")})
+    if not used:
+        raise InputError(f"train dynamics: every shard in {directory} is corrupt")
+    data = {c: {k: np.concatenate([p[k] for p in parts[c]]) for k in ("x", "feasible", "y")} for c in CATEGORIES}
+    return data, digest.hexdigest(), used
+
+
+def _batches(n: int, batch: int, rng: np.random.Generator):  # type: ignore[no-untyped-def]
+    order = rng.permutation(n)
+    for start in range(0, n, batch):
+        yield order[start:start + batch]
+
+
+def _fit(model: nn.Module, x: torch.Tensor, y: torch.Tensor, loss_fn: nn.Module, lr: float, epochs: int,
+         batch: int, rng: np.random.Generator) -> None:
+    optimiser = torch.optim.Adam(model.parameters(), lr=lr)
+    model.train()
+    for _ in range(epochs):
+        for idx in _batches(len(x), batch, rng):
+            index = torch.as_tensor(idx)
+            optimiser.zero_grad()
+            loss = loss_fn(model(x[index]), y[index])
+            loss.backward()
+            optimiser.step()
+    model.eval()
+
+
+def evaluate(model: CategoryModel, x: np.ndarray, feasible: np.ndarray, y: np.ndarray) -> dict[str, Any]:
+    """Held-out metrics: accuracy (and the majority baseline), objective/CoM/velocity MAE on feasible rows."""
+    out: dict[str, Any] = {"samples": int(len(x)), "feasible_fraction": float(feasible.mean()) if len(x) else None}
+    if not len(x):
+        return out
+    p, pred = model.predict(x)
+    out["accuracy"] = float(np.mean((p >= 0.5) == (feasible == 1)))
+    out["baseline_accuracy"] = float(max(feasible.mean(), 1.0 - feasible.mean()))
+    rows = feasible == 1
+    if rows.any():
+        error = np.abs(pred[rows] - y[rows])
+        out["mean_objective"] = float(y[rows, 0].mean())
+        out["mae_objective"] = float(error[:, 0].mean())
+        out["mae_com_mm"] = float(1000.0 * error[:, 1:4].mean())
+        out["mae_com_velocity_mm_s"] = float(1000.0 * error[:, 4:7].mean())
+        out["mean_com_error_mm"] = float(1000.0 * np.linalg.norm(pred[rows, 1:4] - y[rows, 1:4], axis=1).mean())
+    return out
+
+
+def train_category(c: int, x: np.ndarray, feasible: np.ndarray, y: np.ndarray, epochs: int, batch: int,
+                   seed: int) -> CategoryModel:
+    """Fit the classifier (all rows) and the regressor (feasible rows), ±2π duplicates included."""
+    rng = np.random.default_rng([seed, c])
+    torch.manual_seed(int(rng.integers(2**31)))
+    rows, copies = duplicate_near_pi(x, c)
+    x_all = np.vstack([x, copies])
+    f_all = np.concatenate([feasible, feasible[rows]])
+    y_all = np.vstack([y, y[rows]])
+    x_mean = x_all.mean(axis=0) if len(x_all) else np.zeros(DIMENSIONS[c])
+    x_std = np.maximum(x_all.std(axis=0), 1e-6) if len(x_all) else np.ones(DIMENSIONS[c])
+    z = torch.as_tensor((x_all - x_mean) / x_std, dtype=torch.float32)
+    classifier = Mlp(DIMENSIONS[c], 1, CLASSIFIER_DROPOUT)
+    regressor = Mlp(DIMENSIONS[c], 7, relu_first=True)
+    if len(x_all):
+        _fit(classifier, z, torch.as_tensor(f_all, dtype=torch.float32)[:, None], nn.BCEWithLogitsLoss(),
+             CLASSIFIER_LR, epochs, batch, rng)
+    good = f_all == 1
+    y_mean, y_std = (output_normalisation(y_all[good]) if good.any() else (np.zeros(7), np.ones(7)))
+    if good.any():
+        target = torch.as_tensor((y_all[good] - y_mean) / y_std, dtype=torch.float32)
+        _fit(regressor, z[torch.as_tensor(np.nonzero(good)[0])], target, nn.SmoothL1Loss(), REGRESSOR_LR, epochs,
+             batch, rng)
+    round_to_stored(classifier)
+    round_to_stored(regressor)
+    return CategoryModel(c, classifier, regressor, x_mean, x_std, y_mean, y_std)
+
+
+def main(argv: Sequence[str]) -> int:
+    """``clamber train dynamics ...`` (see the module docstring)."""
+    options = parse_options(argv, {"data": "data/dynamics", "out": "models/dynamics", "epochs": 100, "seed": 0,
+                                   "robot": "talos", "batch": 128, "test_fraction": 0.1, "threads": 0},
+                            "train dynamics")
+    robot = load_robot(str(options["robot"]))
+    epochs, batch, seed = int(options["epochs"]), int(options["batch"]), int(options["seed"])
+    fraction = float(options["test_fraction"])
+    if epochs <= 0 or batch <= 0 or not 0.0 < fraction < 1.0:
+        raise InputError("train dynamics: epochs and batch must be positive, 0 < test_fraction < 1")
+    if int(options["threads"]) > 0:
+        torch.set_num_threads(int(options["threads"]))
+    data, dataset_hash, shards = load_dataset(Path(str(options["data"])), robot.name)
+    out = Path(str(options["out"]))
+    out.mkdir(parents=True, exist_ok=True)
+    metrics: dict[str, Any] = {"format": MODEL_FORMAT, "robot": robot.name, "dataset_sha256": dataset_hash,
+                               "categories": {}}
+    files: dict[str, str] = {}
+    stored: dict[str, np.ndarray] = {}
+    started = time.perf_counter()
+    for c in CATEGORIES:
+        x, f, y = data[c]["x"], data[c]["feasible"].astype(np.int64), data[c]["y"]
+        rng = np.random.default_rng([seed, 1000 + c])
+        order = rng.permutation(len(x))
+        n_test = min(1000, int(math.ceil(fraction * len(x)))) if len(x) >= 10 else 0
+        test, train = order[:n_test], order[n_test:]
+        model = train_category(c, x[train], f[train], y[train], epochs, batch, seed)
+        files[f"category_{c}.pt"] = save_category(out / f"category_{c}.pt", model, robot.name, CLASSIFIER_DROPOUT)
+        keep = test[:STORED_TEST]
+        stored.update({f"x_{c}": x[keep], f"feasible_{c}": f[keep], f"y_{c}": y[keep]})
+        entry = {"description": DESCRIPTIONS[c], "inputs": DIMENSIONS[c], "train_samples": int(len(train)),
+                 "held_out": evaluate(model, x[test], f[test], y[test]),
+                 "stored_test": evaluate(model, x[keep], f[keep], y[keep])}
+        metrics["categories"][str(c)] = entry
+        held = entry["held_out"]
+        print(f"clamber: train dynamics: category {c:2d}: {len(train)} train, {held['samples']} held out, "
+              f"accuracy {held.get('accuracy', float('nan')):.3f} (baseline "
+              f"{held.get('baseline_accuracy', float('nan')):.3f}), "
+              f"MAE CoM {held.get('mae_com_mm', float('nan')):.1f} mm, "
+              f"{time.perf_counter() - started:.0f} s", file=sys.stderr, flush=True)
+    np.savez_compressed(out / "testset.npz", **stored)
+    metadata = {"format": MODEL_FORMAT, "robot": robot.name, "mass": robot.mass, "categories": list(CATEGORIES),
+                "inputs": {str(c): DIMENSIONS[c] for c in CATEGORIES}, "dataset_sha256": dataset_hash,
+                "dataset_shards": shards, "epochs": epochs, "batch": batch, "seed": seed,
+                "test_fraction": fraction, "classifier_lr": CLASSIFIER_LR, "regressor_lr": REGRESSOR_LR,
+                "classifier_dropout": CLASSIFIER_DROPOUT, "hidden": [256, 256, 256], "weights": "float16",
+                "files": files, "training_time_s": time.perf_counter() - started}
+    (out / "metadata.json").write_text(json.dumps(metadata, indent=1, sort_keys=True) + "\n")
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n")
+    print(f"clamber: train dynamics: wrote {out}", file=sys.stderr)
+    return 0

@@ -1,0 +1,111 @@
+"""Planning with learned centroidal dynamics (Ch. VI §6.4–6.7): checker, Eq. 6.6 cost, pfs_dynamic."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from clamber.cli import compose, run_plan
+from clamber.compose import load_env
+from clamber.testing import check_edge_cost, check_feasibility_checker, small_context
+from clamber.validate import validate_plan
+from clamber_dynamics.planner import DynamicsChecker, DynamicsCost
+
+
+def _plan(tmp_path, *overrides: str):  # type: ignore[no-untyped-def]
+    cfg, registry = compose([f"out={tmp_path / 'plan.json'}", "plot=null", "progress=false", *overrides])
+    return run_plan(cfg, registry)
+
+
+def test_checker_and_edge_cost_keep_their_contracts() -> None:
+    context = small_context()
+    check_feasibility_checker(DynamicsChecker, context)
+    check_edge_cost(DynamicsCost, context)
+
+
+def test_edge_cost_is_eq_6_6() -> None:
+    from clamber.testing import sample_transitions
+
+    context = small_context()
+    transitions = sample_transitions(context)
+    cost = DynamicsCost(DynamicsCost.Config(), context)
+    terms = cost.terms(transitions)
+    assert set(terms) == {"distance", "step", "dynamics"}
+    assert np.allclose(terms["step"], 3.0)
+    for t, d, dyn in zip(transitions, terms["distance"], terms["dynamics"]):
+        parent = np.mean([c.position[:2] for c in t.parent.stance], axis=0)
+        child = np.mean([c.position[:2] for c in t.child.stance], axis=0)
+        assert np.isclose(d, np.linalg.norm(child - parent))
+        assert np.isclose(dyn, 0.1 * t.child.data["dynamics"][0])
+
+
+def test_dynamic_plan_on_flat_ground_validates(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    code, doc = _plan(tmp_path, "experiment=ch6_dynamic", "env=flat", "time_limit=30", "search.stop_at_first=true")
+    assert code == 0 and doc["status"] == "success" and doc["balance"] == "dynamic"
+    assert validate_plan(json.loads((tmp_path / "plan.json").read_text()), load_env("flat")).ok
+    assert doc["stats"]["dynamics_optimization"][-1]["status"] in ("optimal", "iteration_limit")
+    assert all("dynamics" in t["cost"]["terms"] for t in doc["transitions"])
+    assert all(len(s["com"]) == 3 and len(s["com_velocity"]) == 3 for s in doc["stances"])
+    assert np.allclose(doc["stances"][0]["com_velocity"], 0.0, atol=1e-6)
+    assert doc["dynamics"]["stance"][-1] == len(doc["stances"]) - 1
+
+
+def test_states_carry_the_predicted_com() -> None:
+    from clamber.compose import build_planner, robot_of
+
+    cfg, registry = compose(["experiment=ch6_dynamic", "env=flat"])
+    environment = load_env("flat")
+    planner = build_planner(cfg, registry, environment, robot_of(cfg))
+    edges = planner.graph.expand(planner.graph.start)
+    assert edges and all(e.child.com is not None and e.child.com_velocity is not None for e in edges)
+    grandchildren = planner.graph.expand(edges[0].child)
+    assert grandchildren and all(g.child.com is not None for g in grandchildren)
+
+
+def test_latest_feasible_sequence_is_kept(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """If the latest anytime solution fails the whole-sequence optimization, an earlier one is used."""
+    import clamber_dynamics.planner as planner_module
+
+    real = planner_module.sequence_problem
+    calls = []
+
+    class _Infeasible:
+        def solve(self):  # type: ignore[no-untyped-def]
+            from clamber_dynamics.optimizer import DynamicsResult
+
+            return DynamicsResult("infeasible", False)
+
+    def fake(stances, actions, *args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(len(actions))
+        return _Infeasible() if len(calls) == 1 else real(stances, actions, *args, **kwargs)
+
+    monkeypatch.setattr(planner_module, "sequence_problem", fake)
+    code, doc = _plan(tmp_path, "experiment=ch6_dynamic", "env=flat", "time_limit=8", "search.epsilon=0.0")
+    attempts = doc["stats"]["dynamics_optimization"]
+    if len(attempts) == 1:                       # only one solution was found: nothing to fall back on
+        assert code == 1 and doc["status"] == "no_plan" and "dynamically feasible" in doc["message"]
+    else:
+        assert code == 0 and attempts[0]["status"] == "infeasible" and doc["balance"] == "dynamic"
+        assert len(doc["solutions"]) == attempts[1]["solution"] + 1
+        assert validate_plan(doc, load_env("flat")).ok
+
+
+@pytest.mark.slow
+def test_wide_gap_dynamic_plan(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """§6.7.1. The quasi-static planner fails with the default transition model (strides ≤ 0.4 m); with the
+    large-step model a 0.72 m stride passes Talos' quasi-static check (see docs/plugins/dynamics.md)."""
+    code, doc = _plan(tmp_path, "experiment=ch6_quasistatic_wide_gap", "transition=contact_projection",
+                      "time_limit=10")
+    assert code == 1 and doc["status"] == "no_plan"
+    code, doc = _plan(tmp_path, "experiment=ch6_dynamic_wide_gap", "time_limit=30", "search.stop_at_first=true")
+    assert code == 0 and doc["balance"] == "dynamic", doc["message"]
+    assert validate_plan(doc, load_env("wide_gap")).ok
+    xs = [max(c["position"][0] for c in s["contacts"].values()) for s in doc["stances"]]
+    assert max(xs) > 1.5                          # a foot landed beyond the gap
+
+
+@pytest.mark.slow
+def test_quasistatic_baseline_fails_the_steep_slope(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    code, doc = _plan(tmp_path, "experiment=ch6_quasistatic_baseline", "env=steep_slope", "time_limit=20")
+    assert code == 1 and doc["status"] == "no_plan"
