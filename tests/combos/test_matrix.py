@@ -37,8 +37,6 @@ def _overrides(choice: dict[str, str]) -> list[str]:
 
 
 def _plan_and_validate(choice: dict[str, str], scene: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    if choice["edge_cost"] != "distance":
-        choice = {**choice, "edge_cost": f"distance,{choice['edge_cost']}"}
     extra = ["search.stop_at_first=true"] if choice["search"] == "ana_star" else []
     cfg, registry = compose([*_overrides(choice), f"env={scene}", f"out={tmp_path / 'plan.json'}", "plot=null",
                              "time_limit=60", "max_expansions=2000", "progress=false", *extra])
