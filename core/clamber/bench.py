@@ -39,6 +39,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from clamber.cli import run_plan
+from clamber.plan import write_atomic
 from clamber.errors import InputError
 
 BENCH_KEYS = ("scenes", "seeds", "out_dir", "keep_plans", "warmup")
@@ -464,30 +465,15 @@ def plot_results(results: dict[str, Any], path: Path) -> Path:
                     f"— {machine['processor']}, {machine['usable_cpus']} CPUs, Python {machine['python']}",
                     fontsize="medium")
     figure.tight_layout()
-    _write_atomic(path, lambda stream: figure.savefig(stream, format="png"), binary=True)
+    write_atomic(path, lambda stream: figure.savefig(stream, format="png"), binary=True)
     return path
-
-
-def _write_atomic(path: Path, write: Any, binary: bool = False) -> None:
-    """Write through a temporary file in the same folder (never half-written), mode as umask allows."""
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(handle, "wb" if binary else "w") as stream:
-            write(stream)
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(temporary, 0o666 & ~mask)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
 
 
 def write_results(results: dict[str, Any], out_dir: Path, picture: bool) -> None:
     text = json.dumps(results, indent=1, allow_nan=False) + "\n"
-    _write_atomic(out_dir / "results.json", lambda stream: stream.write(text))
+    write_atomic(out_dir / "results.json", lambda stream: stream.write(text))
     report = markdown(results)
-    _write_atomic(out_dir / "results.md", lambda stream: stream.write(report))
+    write_atomic(out_dir / "results.md", lambda stream: stream.write(report))
     if picture:
         plot_results(results, out_dir / "results.png")
 

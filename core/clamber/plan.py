@@ -6,7 +6,7 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import IO, Any, Callable
 
 from clamber.interfaces import PlanOutcome
 from clamber.robot import RobotModel
@@ -52,14 +52,13 @@ def plan_document(outcome: PlanOutcome, environment: Environment, robot: RobotMo
     return document
 
 
-def write_json_atomic(document: dict[str, Any], path: str | Path) -> Path:
-    """Write JSON to ``path`` through a temporary file in the same folder (never half-written)."""
+def write_atomic(path: str | Path, write: Callable[[IO[Any]], Any], binary: bool = False) -> Path:
+    """Write through a temporary file in the same folder (never half-written), mode as the umask allows."""
     path = Path(path)
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent or Path("."))
     try:
-        with os.fdopen(handle, "w") as stream:
-            json.dump(document, stream, indent=1)
-            stream.write("\n")
+        with os.fdopen(handle, "wb" if binary else "w") as stream:
+            write(stream)
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(temporary, 0o666 & ~umask)
@@ -68,6 +67,11 @@ def write_json_atomic(document: dict[str, Any], path: str | Path) -> Path:
         Path(temporary).unlink(missing_ok=True)
         raise
     return path
+
+
+def write_json_atomic(document: dict[str, Any], path: str | Path) -> Path:
+    """Write a JSON document atomically (see :func:`write_atomic`)."""
+    return write_atomic(path, lambda stream: stream.write(json.dumps(document, indent=1) + "\n"))
 
 
 def check_writable(path: str | Path, what: str) -> Path:
