@@ -14,8 +14,6 @@ backend alone and is safe to call from several threads.
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -482,18 +480,9 @@ def _legend_handles(surfaces: Sequence[Surface], obstacles: list[np.ndarray],
 
 
 def _save(fig: Any, path: str | Path) -> Path:
-    """Write the figure as PNG atomically: a temporary file in the same folder, then ``os.replace``."""
+    """Write the figure as PNG atomically (:func:`clamber.plan.write_atomic`)."""
+    from clamber.plan import write_atomic
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            fig.savefig(handle, format="png", dpi=_DPI)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-    return path
+    return write_atomic(path, lambda handle: fig.savefig(handle, format="png", dpi=_DPI), binary=True)
