@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 import warnings
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 import scipy.sparse as sp
@@ -43,6 +43,10 @@ from scipy.optimize import linprog, nnls
 from scipy.spatial import ConvexHull, QhullError
 
 from clamber.geometry import FloatArray, rectangle_corners
+
+if TYPE_CHECKING:
+    from clamber.robot import RobotModel
+    from clamber.types import Environment, Stance
 
 GRAVITY = 9.81
 """Magnitude of gravity (m/s²); gravity is ``(0, 0, -GRAVITY)``."""
@@ -54,6 +58,7 @@ _COLLINEAR = 1e-7   # m: LP support points this close to a hull edge are merged 
 
 __all__ = [
     "GRAVITY",
+    "SupportPolygons",
     "ContactPatch",
     "contact_patch",
     "wrench_generators",
@@ -651,3 +656,31 @@ def polygon_distance(polygon: FloatArray, point_xy: FloatArray) -> float:
         best = min(best, dx * dx + dy * dy)
         x0, y0 = x1, y1
     return math.sqrt(best)
+
+
+class SupportPolygons:
+    """Static-equilibrium polygons of contact sets in one environment, cached by stance.
+
+    One instance per planning problem (:attr:`clamber.interfaces.PlanningContext.support_polygons`)
+    is shared by every strategy that needs the support region, so the quasi-static and the
+    whole-body checkers agree on it and compute each polygon once.
+    """
+
+    def __init__(self, environment: "Environment", robot: "RobotModel", capacity: int = 200_000) -> None:
+        self.surfaces = environment.surfaces
+        self.robot = robot
+        self.capacity = capacity
+        self._cache: dict[object, FloatArray] = {}
+
+    def __call__(self, support: "Stance") -> FloatArray:
+        """CCW polygon (k×2) of ``support`` (empty when it cannot balance), see :func:`static_equilibrium_polygon`."""
+        key = support.key()
+        polygon = self._cache.get(key)
+        if polygon is None:
+            patches = [contact_patch(c.position, c.rotation, self.robot.end_effectors[c.end_effector].size,
+                                     self.surfaces[c.surface].friction) for c in support]
+            polygon = static_equilibrium_polygon(patches, self.robot.mass)
+            if len(self._cache) >= self.capacity:
+                self._cache.clear()
+            self._cache[key] = polygon
+        return polygon

@@ -94,7 +94,7 @@ class Kinematics(FeasibilityChecker):
                               position_tolerance=config.position_tolerance,
                               orientation_tolerance=config.orientation_tolerance,
                               com_margin=config.com_margin)
-        self.solver = StanceSolver(self.body, robot, env, settings)
+        self.solver = StanceSolver(self.body, robot, env, settings, context.support_polygons)
         self.scene = CollisionScene(self.body, env, clearance=config.env_clearance)
         self._liftoff: "weakref.WeakKeyDictionary[State, dict[str, Critical]]" = weakref.WeakKeyDictionary()
         self._start: "weakref.WeakKeyDictionary[State, Critical]" = weakref.WeakKeyDictionary()

@@ -6,12 +6,12 @@ interpolated transition, Ch. IV §4.3).
 """
 from __future__ import annotations
 
-from typing import Any, Hashable, Iterable
+from typing import Any, Iterable
 
 import numpy as np
 
 from clamber.robot import RobotModel
-from clamber.statics import contact_patch, polygon_distance, static_equilibrium_polygon
+from clamber.statics import SupportPolygons, polygon_distance
 from clamber.types import FEET, Contact, Environment, Stance
 from clamber_kinematics.ik import IKResult, IKSettings, WholeBodyIK
 from clamber_kinematics.model import Body, stance_base_guess
@@ -26,15 +26,18 @@ class StanceSolver:
         The robot's whole body, its planning description, the environment.
     settings
         IK settings.
+    polygons
+        The support-polygon cache to share (a planning problem's
+        ``PlanningContext.support_polygons``); a new one if omitted.
     """
 
     def __init__(self, body: Body, robot: RobotModel, environment: Environment,
-                 settings: IKSettings | None = None) -> None:
+                 settings: IKSettings | None = None, polygons: SupportPolygons | None = None) -> None:
         self.body = body
         self.robot = robot
         self.environment = environment
         self.ik = WholeBodyIK(body, settings)
-        self._polygons: dict[Hashable, np.ndarray] = {}
+        self.polygons = polygons if polygons is not None else SupportPolygons(environment, robot)
 
     # ------------------------------------------------------------------ geometry
 
@@ -47,18 +50,8 @@ class StanceSolver:
         return {c.end_effector: self.target(c) for c in contacts}
 
     def polygon(self, support: Stance) -> np.ndarray:
-        """Static-equilibrium polygon (CCW, k×2) of a contact set; cached."""
-        key = support.key()
-        polygon = self._polygons.get(key)
-        if polygon is None:
-            surfaces = self.environment.surfaces
-            patches = [contact_patch(c.position, c.rotation, self.robot.end_effectors[c.end_effector].size,
-                                     surfaces[c.surface].friction) for c in support]
-            polygon = static_equilibrium_polygon(patches, self.robot.mass)
-            if len(self._polygons) > 100_000:
-                self._polygons.clear()
-            self._polygons[key] = polygon
-        return polygon
+        """Static-equilibrium polygon (CCW, k×2) of a contact set (the shared core cache)."""
+        return self.polygons(support)
 
     def com_height(self, contacts: Stance) -> float:
         """Preferred CoM height (m): ``com_height`` above the mean of the feet in ``contacts``."""

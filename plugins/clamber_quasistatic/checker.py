@@ -9,7 +9,6 @@ import numpy as np
 from clamber.collision import CollisionWorld, boxes_overlap, link_box_pose
 from clamber.geometry import distances_to_convex_polygon, rectangle_corners
 from clamber.interfaces import FeasibilityChecker, StrategyConfig
-from clamber.statics import contact_patch, static_equilibrium_polygon
 from clamber.types import FEET, LEFT_FOOT, RIGHT_FOOT, ActionType, Stance, Transition
 
 
@@ -45,7 +44,8 @@ class QuasiStatic(FeasibilityChecker):
     a humanoid can hold at both critical configurations: the static-equilibrium
     polygon of S lies within ``reach.com_offset_max`` of the approximate torso
     point (Eq. 3.1) of the parent stance (lift-off) and of the child stance
-    (touch-down). Polygons are cached per support set.
+    (touch-down). Polygons come from the problem's shared cache
+    (:attr:`PlanningContext.support_polygons`).
     """
 
     Config = QuasiStaticConfig
@@ -59,7 +59,6 @@ class QuasiStatic(FeasibilityChecker):
         self.robot = robot
         self.world = CollisionWorld(env) if config.collision else None
         self._corners = {ee: rectangle_corners(spec.size) for ee, spec in robot.end_effectors.items()}
-        self._polygons: dict[Hashable, np.ndarray] = {}
         tests = [("footprint", self._footprint), ("reach", self._reach),
                  ("collision", self._collision), ("balance", self._balance)]
         self.tests = [(reason, test) for reason, test in tests if getattr(config, reason)]
@@ -114,18 +113,6 @@ class QuasiStatic(FeasibilityChecker):
             out.append(free)
         return out
 
-    def _polygon(self, support: Stance) -> np.ndarray:
-        key = support.key()
-        polygon = self._polygons.get(key)
-        if polygon is None:
-            patches = [contact_patch(c.position, c.rotation, self.robot.end_effectors[c.end_effector].size,
-                                     self.surfaces[c.surface].friction) for c in support]
-            polygon = static_equilibrium_polygon(patches, self.robot.mass)
-            if len(self._polygons) > 200_000:
-                self._polygons.clear()
-            self._polygons[key] = polygon
-        return polygon
-
     def _balance(self, batch: Sequence[Transition]) -> list[bool]:
         """Group the batch by support set; one polygon and one vectorised distance query per group.
 
@@ -152,7 +139,7 @@ class QuasiStatic(FeasibilityChecker):
             for layer in layers:
                 if not pending:
                     break
-                ok = self._within_reach_of_polygon(self._polygon(layer), points, pending)
+                ok = self._within_reach_of_polygon(self.context.support_polygons(layer), points, pending)
                 for j, value in zip(list(pending), ok):
                     if value:
                         out[members[j]] = True

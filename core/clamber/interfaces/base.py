@@ -6,12 +6,16 @@ nothing is looked up per edge. Capabilities are class data.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import ClassVar
+from functools import cached_property
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from clamber.robot import RobotModel
 from clamber.types import Environment
+
+if TYPE_CHECKING:
+    from clamber.statics import SupportPolygons
 
 
 @dataclass
@@ -32,6 +36,13 @@ class PlanningContext:
 
     def __post_init__(self) -> None:
         self.rng = np.random.default_rng(self.seed)
+
+    @cached_property
+    def support_polygons(self) -> "SupportPolygons":
+        """Static-equilibrium polygons of contact sets, shared by every strategy of this problem."""
+        from clamber.statics import SupportPolygons
+
+        return SupportPolygons(self.environment, self.robot)
 
 
 class Strategy:
