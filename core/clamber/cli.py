@@ -70,7 +70,6 @@ def _hydra_error(exc: Exception, registry) -> InputError:  # type: ignore[no-unt
             registry.get(missing.group(1), missing.group(2))
         except InputError as error:
             return error
-    missing = re.search(r"Could not find '([\w]+)/([^']+)'", text) or re.search(r"Could not find '([^']+)'", text)
     if "Could not find" in text and "robot" in text:
         from clamber.robot import CONF_DIR
 

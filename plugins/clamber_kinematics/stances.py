@@ -65,16 +65,21 @@ class StanceSolver:
               max_iterations: int | None = None, com_xy: np.ndarray | None = None,
               loose: frozenset[str] = frozenset(), min_iterations: int = 0) -> IKResult:
         """IK with the ``support`` contacts on their poses, balanced over ``support``, plus ``extra`` targets."""
+        targets, polygon, heading = self._problem(support, extra, heading, polygon)
+        first = next(iter(extra)) if extra else None
+        return self.ik.solve(q0, targets, polygon, self.com_height(support), heading,
+                             max_iterations=max_iterations, com_xy=com_xy, first=first, loose=loose,
+                             min_iterations=min_iterations)
+
+    def _problem(self, support: Stance, extra: dict[str, np.ndarray] | None, heading: float | None,
+                 polygon: np.ndarray | None) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
+        """Targets (support + ``extra``), balance polygon and heading of an IK problem, defaults filled in."""
         targets = self.targets(support)
         if extra:
             targets.update(extra)
         if polygon is None:
             polygon = self.polygon(support)
-        heading = heading_of(support) if heading is None else heading
-        first = next(iter(extra)) if extra else None
-        return self.ik.solve(q0, targets, polygon, self.com_height(support), heading,
-                             max_iterations=max_iterations, com_xy=com_xy, first=first, loose=loose,
-                             min_iterations=min_iterations)
+        return targets, polygon, heading_of(support) if heading is None else heading
 
     def diagnose(self, result: IKResult, support: Stance, extra: dict[str, np.ndarray] | None = None,
                  heading: float | None = None, polygon: np.ndarray | None = None,
@@ -91,12 +96,7 @@ class StanceSolver:
     def _resolve(self, q0: np.ndarray, support: Stance, extra: dict[str, np.ndarray] | None,
                  heading: float | None, polygon: np.ndarray | None, com_xy: np.ndarray | None,
                  joint_limits: bool = True) -> IKResult:
-        targets = self.targets(support)
-        if extra:
-            targets.update(extra)
-        if polygon is None:
-            polygon = self.polygon(support)
-        heading = heading_of(support) if heading is None else heading
+        targets, polygon, heading = self._problem(support, extra, heading, polygon)
         return self.ik.solve(q0, targets, polygon if len(polygon) else None, self.com_height(support), heading,
                              max_iterations=6, com_xy=com_xy, joint_limits=joint_limits)
 
