@@ -14,7 +14,7 @@ from clamber.scenes import SCENES, SceneInfo, list_scenes, load_scene, scene_doc
 
 NAMES = [
     "flat", "stairs", "walk_flat_with_wall", "random_surfaces", "two_corridor", "two_staircase",
-    "wide_gap", "steep_slope", "rubble_field", "rubble_corridor", "narrow_flat", "rubble_with_wall",
+    "wide_gap", "steep_slope", "slope_25", "rubble_field", "rubble_corridor", "narrow_flat", "rubble_with_wall",
     "oil_platform",
 ]
 SEEDED = [info.name for info in list_scenes() if info.seeded]
@@ -169,16 +169,18 @@ def test_wide_gap_is_half_a_metre():
     assert env.goal.position[0] > b.vertices[:, 0].min()
 
 
-def test_steep_slope_30_degrees_3m_down():
-    env = load_scene("steep_slope")
+@pytest.mark.parametrize("name, degrees", [("steep_slope", 30.0), ("slope_25", 25.0)])
+def test_slopes_3m_down(name, degrees):
+    env = load_scene(name)
     slopes = [s for s in env.surfaces if s.tilt > 1e-6]
     assert len(slopes) == 1
     slope = slopes[0]
-    assert math.degrees(slope.tilt) == pytest.approx(30.0)
+    assert math.degrees(slope.tilt) == pytest.approx(degrees)
     assert slope.normal[0] > 0, "descends towards +X, the goal"
     edge = slope.vertices[1] - slope.vertices[0]
     assert np.linalg.norm(edge) == pytest.approx(3.0)
-    assert env.goal.position[2] == pytest.approx(-1.5)
+    assert env.goal.position[2] == pytest.approx(-3.0 * math.sin(math.radians(degrees)))
+    assert env.friction == pytest.approx(0.5)
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from clamber.errors import InputError
-from clamber.scenes.basic import flat, narrow_flat, stairs, steep_slope, walk_flat_with_wall, wide_gap
+from clamber.scenes.basic import flat, narrow_flat, slope_25, stairs, steep_slope, walk_flat_with_wall, wide_gap
 from clamber.scenes.corridors import two_corridor, two_staircase
 from clamber.scenes.platform import oil_platform
 from clamber.scenes.rubble import random_surfaces, rubble_corridor, rubble_field, rubble_with_wall
@@ -75,7 +75,10 @@ _TABLE: list[tuple[str, str, str, bool, Generator]] = [
     ("wide_gap", "Wide gap: flat ground with a 0.5 m wide gap across the path, goal beyond it.",
      "Ch. VI §6.7.1", False, wide_gap),
     ("steep_slope", "Steep slope: a flat start platform, a 3 m long 30° slope going down, a flat landing "
-     "with the goal.", "Ch. VI §6.7.2", False, steep_slope),
+     "with the goal (friction 0.5: steeper than the friction cone, no planner can descend it).",
+     "Ch. VI §6.7.2", False, steep_slope),
+    ("slope_25", "Walkable steep slope: as steep_slope at 25°, just inside the μ = 0.5 friction cone "
+     "(26.6°).", "Ch. VI §6.7.2 (variant)", False, slope_25),
     ("rubble_field", "Rubble field: 14 convex surfaces tilted in X and Y uniformly in ±20° between flat "
      "start and goal patches, goal 3.4 m away.", "Ch. VI §6.7.3", True, rubble_field),
     ("rubble_corridor", "Rubble corridor: a ±20° rubble path between two walls of slightly leaning panels "

@@ -77,23 +77,39 @@ def wide_gap(seed: int = 0) -> dict[str, Any]:
 
 SLOPE_ANGLE = deg(30.0)
 SLOPE_LENGTH = 3.0  # along the surface
+WALKABLE_SLOPE_ANGLE = deg(25.0)
 
 
-def steep_slope(seed: int = 0) -> dict[str, Any]:
-    """Flat start platform at z = 0, a 3 m long (along its surface) 30° slope down, a flat landing.
+def _slope(name: str, angle: float) -> dict[str, Any]:
+    """Flat start platform at z = 0, a 3 m long (along its surface) slope of ``angle`` down, a flat landing.
 
-    The slope descends from x = 0.5 to x = 0.5 + 3 cos 30° (2.598 m) and drops 1.5 m.
+    The slope descends from x = 0.5 to x = 0.5 + 3 cos(angle).
     """
-    del seed
     x0 = 0.5
-    x1 = x0 + SLOPE_LENGTH * math.cos(SLOPE_ANGLE)
-    z1 = -SLOPE_LENGTH * math.sin(SLOPE_ANGLE)
+    x1 = x0 + SLOPE_LENGTH * math.cos(angle)
+    z1 = -SLOPE_LENGTH * math.sin(angle)
     surfaces = [
         ground(box_top(-1.0, x0, -1.0, 1.0, 0.0)),
         ground(rounded([[x0, -1.0, 0.0], [x1, -1.0, z1], [x1, 1.0, z1], [x0, 1.0, 0.0]])),
         ground(box_top(x1, x1 + 1.5, -1.0, 1.0, z1)),
     ]
-    return document("steep_slope", surfaces, foot_stance(), goal(x1 + 0.75, 0.0, z1))
+    return document(name, surfaces, foot_stance(), goal(x1 + 0.75, 0.0, z1))
+
+
+def steep_slope(seed: int = 0) -> dict[str, Any]:
+    """The §6.7.2 slope: 30° down over 3 m (x from 0.5 to 3.098, a 1.5 m drop), friction 0.5.
+
+    tan 30° = 0.577 > μ = 0.5: no contact force on the slope can hold the
+    weight, statically or on average over a step (docs/plugins/dynamics.md).
+    """
+    del seed
+    return _slope("steep_slope", SLOPE_ANGLE)
+
+
+def slope_25(seed: int = 0) -> dict[str, Any]:
+    """As :func:`steep_slope` at 25°, just inside the μ = 0.5 friction cone (atan 0.5 = 26.6°)."""
+    del seed
+    return _slope("slope_25", WALKABLE_SLOPE_ANGLE)
 
 
 NARROW_WIDTH = 0.6
@@ -114,4 +130,4 @@ def narrow_flat(seed: int = 0) -> dict[str, Any]:
                     goal(x1 - 0.5, 0.0, 0.0), disturbances=disturbances)
 
 
-__all__ = ["flat", "stairs", "walk_flat_with_wall", "wide_gap", "steep_slope", "narrow_flat"]
+__all__ = ["flat", "stairs", "walk_flat_with_wall", "wide_gap", "steep_slope", "slope_25", "narrow_flat"]

@@ -19,5 +19,5 @@ feasibility:
   quasistatic: {balance: false}
 time_limit: 30.0
 bench:
-  scenes: [wide_gap, steep_slope, rubble_field, rubble_corridor]
+  scenes: [wide_gap, steep_slope, slope_25, rubble_field, rubble_corridor]
   seeds: 5
