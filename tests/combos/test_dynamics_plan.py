@@ -91,12 +91,57 @@ def test_latest_feasible_sequence_is_kept(tmp_path, monkeypatch) -> None:  # typ
         assert validate_plan(doc, load_env("flat")).ok
 
 
+def test_the_gap_stride_is_dynamic_not_quasi_static() -> None:
+    """§6.7.1: the 0.72 m stride over the 0.5 m gap (toe at the near edge, heel at the far one).
+
+    The whole-body IK of the quasi-static baseline cannot hold the CoM over the standing foot while the
+    swing foot reaches that far (reason ``balance``); the centroidal optimizer moves the CoM during the
+    swing and finds the transition feasible, and the learned classifier agrees.
+    """
+    from clamber.types import Action, ActionType, Contact, Stance, State, Transition
+    from clamber_dynamics.model import LearnedDynamics
+    from clamber_dynamics.optimizer import OptimizerSettings
+    from clamber_dynamics.sequence import nominal_com, transition_problem
+    from clamber_kinematics.checker import Kinematics
+
+    context = small_context("wide_gap")
+    near, far = sorted(context.environment.surfaces, key=lambda s: s.origin[0])
+    half_length = context.robot.end_effectors["left_foot"].size[0] / 2.0
+    x_near = near.vertices[:, 0].max() - half_length - 0.02
+    start = context.environment.start
+
+    def placed(contact: Contact, x: float, surface: int) -> Contact:
+        return Contact(contact.end_effector, np.array([x, contact.position[1], 0.0]), contact.rotation, surface)
+
+    parent = Stance({ee: placed(start[ee], x_near, near.index) for ee in ("left_foot", "right_foot")})
+    landing = placed(start["right_foot"], x_near + 0.72, far.index)
+    assert landing.position[0] - half_length >= far.vertices[:, 0].min() - 1e-9
+    child = parent.replace(landing)
+    transition = Transition(State(parent), Action("right_foot", ActionType.MOVE), State(child, last_moved="right_foot"))
+
+    assert Kinematics(Kinematics.Config(), context).reject([transition]) == ["balance"]
+    result = transition_problem(parent, child, "right_foot", ActionType.MOVE, context.robot,
+                                nominal_com(parent, context.robot), np.zeros(3), OptimizerSettings(),
+                                context.environment).solve()
+    assert result.feasible, result.status
+    assert bool(LearnedDynamics(context.robot).predict([transition]).feasible[0])
+
+
+def test_dynamic_plan_down_the_walkable_slope_validates(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """slope_25 (25°, inside the μ = 0.5 cone): a dynamics plan descends it and passes ``clamber validate``."""
+    code, doc = _plan(tmp_path, "experiment=ch6_dynamic", "env=slope_25", "time_limit=60", "search.stop_at_first=true")
+    assert code == 0 and doc["status"] == "success" and doc["balance"] == "dynamic", doc["message"]
+    environment = load_env("slope_25")
+    assert validate_plan(json.loads((tmp_path / "plan.json").read_text()), environment).ok
+    slope = next(s for s in environment.surfaces if s.tilt > 0.1)
+    assert sum(c["surface"] == slope.index for s in doc["stances"] for c in s["contacts"].values()) >= 4
+    assert doc["stances"][-1]["contacts"]["left_foot"]["position"][2] < -1.0
+
+
 @pytest.mark.slow
 def test_wide_gap_dynamic_plan(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """§6.7.1. The quasi-static planner fails with the default transition model (strides ≤ 0.4 m); with the
-    large-step model a 0.72 m stride passes Talos' quasi-static check (see docs/plugins/dynamics.md)."""
-    code, doc = _plan(tmp_path, "experiment=ch6_quasistatic_wide_gap", "transition=contact_projection",
-                      "time_limit=10")
+    """§6.7.1: the quasi-static baseline (CWC + whole-body IK) finds no plan; the dynamics planner crosses."""
+    code, doc = _plan(tmp_path, "experiment=ch6_quasistatic_wide_gap", "time_limit=20")
     assert code == 1 and doc["status"] == "no_plan"
     code, doc = _plan(tmp_path, "experiment=ch6_dynamic_wide_gap", "time_limit=30", "search.stop_at_first=true")
     assert code == 0 and doc["balance"] == "dynamic", doc["message"]
@@ -106,6 +151,10 @@ def test_wide_gap_dynamic_plan(tmp_path) -> None:  # type: ignore[no-untyped-def
 
 
 @pytest.mark.slow
-def test_quasistatic_baseline_fails_the_steep_slope(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    code, doc = _plan(tmp_path, "experiment=ch6_quasistatic_baseline", "env=steep_slope", "time_limit=20")
+@pytest.mark.parametrize("experiment", ["ch6_quasistatic_baseline", "ch6_dynamic"])
+def test_nobody_descends_the_30_degree_slope(tmp_path, experiment) -> None:  # type: ignore[no-untyped-def]
+    """tan 30° > μ = 0.5: no plan; the dynamics planner's candidate sequences are certified infeasible."""
+    code, doc = _plan(tmp_path, f"experiment={experiment}", "env=steep_slope", "time_limit=20")
     assert code == 1 and doc["status"] == "no_plan"
+    for attempt in doc["stats"].get("dynamics_optimization", []):
+        assert attempt["status"] == "infeasible"
