@@ -8,8 +8,13 @@ Measures, in one run on one machine:
     dissertation: "in the order of 100 ms" with Ipopt);
 (b) the learned model per edge: the successors of real planner expansions
     (the default transition model on ``rubble_corridor``) predicted in one
-    batch per expansion, µs per edge (the dissertation: about 0.1 ms per
-    query), and the ratio to (a);
+    batch per expansion — the whole ``LearnedDynamics.predict`` call:
+    encoding, networks, outputs back to the world frame — µs per edge (the
+    dissertation: about 0.1 ms per query), and the ratio to (a). In the same
+    run, the reference path it replaced: the same call with the networks run
+    through their torch modules, one ``CategoryModel.predict`` per category
+    (as training evaluates them), and the speed-up of the fused float32 pass
+    (``FusedNetworks``) over it;
 
 The planners of §6.7 are compared in ``benchmarks/bench_dynamics_planners.py``.
 
@@ -63,20 +68,46 @@ def bench_optimizer(n: int, seed: int) -> dict:
             "ms_by_category": {str(c): 1000 * float(np.mean(v)) for c, v in sorted(times.items())}}
 
 
-def bench_network(expansions: int, seed: int) -> dict:
+class _TorchModules:
+    """The reference network path for ``LearnedDynamics.networks``: per category, the torch modules.
+
+    ``CategoryModel.predict`` (the classifier and regressor :class:`Mlp` modules of
+    Fig. 6.5, as training evaluates them) on the rows of each category present —
+    what ``LearnedDynamics`` called before ``FusedNetworks``.
+    """
+
+    def __init__(self, models: dict) -> None:
+        self.models = models
+
+    def predict(self, inputs: np.ndarray, categories: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from clamber_dynamics.categories import DIMENSIONS
+
+        probability, outputs = np.empty(len(categories)), np.empty((len(categories), 7))
+        for c in np.unique(categories).tolist():
+            rows = np.flatnonzero(categories == c)
+            probability[rows], outputs[rows] = self.models[c].predict(inputs[rows, :DIMENSIONS[c]])
+        return probability, outputs
+
+
+def bench_network(expansions: int, seed: int, rounds: int = 3) -> dict:
+    """µs per edge of ``LearnedDynamics.predict`` (one batch per expansion), fused and reference networks.
+
+    The two are timed in alternation, ``rounds`` passes each over the same
+    batches; each figure is the median pass (the machine may be shared).
+    """
     from clamber.builtin.transition import ContactProjection
     from clamber.interfaces import PlanningContext
     from clamber.scenes import load_scene
+    from clamber.types import State
     from clamber_dynamics.model import LearnedDynamics
 
     context = PlanningContext(load_scene("rubble_corridor", seed), load_robot("talos"), seed)
     model = ContactProjection(ContactProjection.Config(), context)
     learned = LearnedDynamics(context.robot)
+    reference = LearnedDynamics(context.robot)
+    reference.networks = _TorchModules(reference.models)
     rng = np.random.default_rng(seed)
-    frontier = [context.environment.start]
     batches = []
-    from clamber.types import State
-
     state = State(context.environment.start)
     while len(batches) < expansions:
         candidates = model.candidates(state)
@@ -86,17 +117,28 @@ def bench_network(expansions: int, seed: int) -> dict:
         batches.append(candidates)
         state = candidates[int(rng.integers(len(candidates)))].child
         if rng.random() < 0.1:
-            state = State(frontier[0])
-    learned.predict(batches[0])                       # warm-up (model loading, torch init)
-    started = time.perf_counter()
-    calls_before = learned.calls
-    for batch in batches:
-        learned.predict(batch)
-    elapsed = time.perf_counter() - started
+            state = State(context.environment.start)
     edges = sum(len(b) for b in batches)
+    difference = 0.0
+    for batch in batches[:20]:                        # warm-up (model loading, torch init), and agreement
+        fast, slow = learned.predict(batch), reference.predict(batch)
+        difference = max(difference, float(np.max(np.abs(fast.probability - slow.probability))))
+    times: dict[str, list[float]] = {"fused": [], "reference": []}
+    calls_before = learned.calls
+    for _ in range(rounds):
+        for name, dynamics in (("reference", reference), ("fused", learned)):
+            started = time.perf_counter()
+            for batch in batches:
+                dynamics.predict(batch)
+            times[name].append(time.perf_counter() - started)
+    fused, slow = float(np.median(times["fused"])), float(np.median(times["reference"]))
     return {"expansions": len(batches), "edges": edges, "mean_edges_per_expansion": edges / len(batches),
-            "network_calls_per_expansion": (learned.calls - calls_before) / len(batches),
-            "us_per_edge": 1e6 * elapsed / edges, "ms_per_expansion": 1000 * elapsed / len(batches)}
+            "network_calls_per_expansion": (learned.calls - calls_before) / (rounds * len(batches)),
+            "us_per_edge": 1e6 * fused / edges, "ms_per_expansion": 1000 * fused / len(batches),
+            "reference_us_per_edge": 1e6 * slow / edges, "speedup_over_reference": slow / fused,
+            "us_per_edge_rounds": [1e6 * t / edges for t in times["fused"]],
+            "reference_us_per_edge_rounds": [1e6 * t / edges for t in times["reference"]],
+            "max_probability_difference": difference}
 
 
 def main() -> int:

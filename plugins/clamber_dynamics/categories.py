@@ -40,6 +40,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Sequence
 
 import numpy as np
 
@@ -179,57 +180,154 @@ def encode(parent: Stance, child: Stance, end_effector: str, kind: ActionType, c
 def tait_bryan_batch(rotation: np.ndarray) -> np.ndarray:
     """:func:`tait_bryan` of n×3×3 rotations (n×3)."""
     r = np.asarray(rotation, dtype=float).reshape(-1, 3, 3)
-    sin_pitch = np.clip(-r[:, 2, 0], -1.0, 1.0)
-    pitch = np.arcsin(sin_pitch)
-    regular = np.abs(r[:, 2, 0]) < 1.0 - 1e-9
-    roll = np.where(regular, np.arctan2(r[:, 2, 1], r[:, 2, 2]), 0.0)
-    yaw = np.where(regular, np.arctan2(r[:, 1, 0], r[:, 0, 0]), np.arctan2(-r[:, 0, 1], r[:, 1, 1]))
-    return wrap(np.column_stack([roll, pitch, yaw]))
+    angles = np.empty((len(r), 3))
+    np.arctan2(r[:, 2, 1], r[:, 2, 2], out=angles[:, 0])
+    np.arcsin(np.minimum(np.maximum(-r[:, 2, 0], -1.0), 1.0), out=angles[:, 1])
+    np.arctan2(r[:, 1, 0], r[:, 0, 0], out=angles[:, 2])
+    locked = np.abs(r[:, 2, 0]) >= 1.0 - 1e-9
+    if locked.any():  # gimbal lock: put everything in yaw
+        angles[locked, 0] = 0.0
+        angles[locked, 2] = np.arctan2(-r[locked, 0, 1], r[locked, 1, 1])
+    return wrap(angles)
 
 
-def encode_batch(parent: Stance, moves: list[tuple[str, ActionType, np.ndarray | None, np.ndarray | None]],
-                 com: np.ndarray, com_velocity: np.ndarray) -> tuple[np.ndarray, list[np.ndarray], list[Frame]]:
+#: element-wise form of ``MIRROR @ local @ MIRROR`` (exact sign flips), by mirrored flag
+_MIRROR_SIGNS = np.array([np.ones((3, 3)), np.outer([1.0, -1.0, 1.0], [1.0, -1.0, 1.0])])
+#: per mirrored flag, the factors of ``[1, −1, 1]`` applied to reference-frame points and vectors
+_AXIS_SIGNS = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, 1.0]])
+#: the same for the CoM position and velocity (the last 6 inputs)
+_TAIL_SIGNS = np.tile(_AXIS_SIGNS, 2)
+_CANONICAL = (LEFT_FOOT, RIGHT_FOOT, LEFT_HAND, RIGHT_HAND)
+
+
+@dataclass(frozen=True)
+class EncodedBatch:
+    """The network inputs of many transitions out of one parent stance (:func:`encode_batch`).
+
+    Attributes
+    ----------
+    categories : numpy.ndarray
+        (n,) Fig. 6.4 category of each transition.
+    mirrored : numpy.ndarray
+        (n,) whether the transition is mirrored (a right-side move).
+    inputs : numpy.ndarray
+        (n, w) inputs, zero padded: row ``i``'s input vector is
+        ``inputs[i, :DIMENSIONS[categories[i]]]``, the same as :func:`encode`'s.
+    frame : Frame
+        The parent's reference frame, unmirrored (mirrored rows use its mirror image).
+    present : tuple of int
+        The categories that occur, ascending.
+    """
+
+    categories: np.ndarray
+    mirrored: np.ndarray
+    inputs: np.ndarray
+    frame: Frame
+    present: tuple[int, ...]
+
+    def point_out(self, p: np.ndarray) -> np.ndarray:
+        """(n×3) points, row ``i`` in transition ``i``'s (mirrored) reference frame → world (:meth:`Frame.point_out`)."""
+        return (p * _AXIS_SIGNS[self.mirrored.view(np.int8)]) @ self.frame.rotation.T + self.frame.origin
+
+    def vector_out(self, v: np.ndarray) -> np.ndarray:
+        """(n×3) vectors, row ``i`` in transition ``i``'s (mirrored) reference frame → world (:meth:`Frame.vector_out`)."""
+        return (v * _AXIS_SIGNS[self.mirrored.view(np.int8)]) @ self.frame.rotation.T
+
+
+def encode_batch(parent: Stance, moves: Sequence[tuple[str, ActionType]], positions: Sequence[np.ndarray],
+                 rotations: Sequence[np.ndarray], com: np.ndarray, com_velocity: np.ndarray) -> EncodedBatch:
     """:func:`encode` of many transitions out of one parent (one planner expansion), vectorised.
 
-    ``moves`` holds ``(end_effector, kind, new position, new rotation)`` (``None`` for ``break``).
-    Returns the categories, the input vectors and the reference frames.
+    Parameters
+    ----------
+    parent
+        The stance every transition starts from.
+    moves
+        Per transition, ``(end_effector, kind)``.
+    positions, rotations
+        The new contact (3-vectors, 3×3 matrices) of each move that is not a
+        ``break``, in the order of ``moves``.
+    com, com_velocity
+        The parent's CoM position and velocity (world).
+
+    Returns
+    -------
+    EncodedBatch
+        Row ``i`` holds what ``encode(parent, child_i, *moves[i], com, com_velocity)``
+        returns. The operations are :func:`encode`'s (the products with the
+        ±1 matrices ``MIRROR`` and ``PALM_ENCODING`` as the exact sign flips
+        and column permutations they are), batched: the poses of the parent's
+        contacts once per side (mirrored or not) instead of once per
+        transition, all poses in one pass, the CoM once per side, and the
+        category once per distinct move.
+
+    Raises
+    ------
+    AssertionError
+        A move whose input does not have its category's dimension (as :func:`encode`).
     """
     n = len(moves)
-    categories = np.array([category_of(parent, ee, kind) for ee, kind, _, _ in moves], dtype=np.int64)
-    mirrored = np.array([is_mirrored(ee) for ee, _, _, _ in moves], dtype=bool)
-    frames = {flag: Frame(parent.feet_midpoint.copy(), parent.heading, flag) for flag in (False, True)}
-    prefix: dict[bool, dict[str, np.ndarray]] = {}
-    tail: dict[bool, np.ndarray] = {}
-    for flag, frame in frames.items():
-        swap = _SWAP if flag else {ee: ee for ee in _SWAP}
-        prefix[flag] = {canonical: pose_vector(frame, parent[swap[canonical]].position,
-                                               parent[swap[canonical]].rotation, canonical in HANDS)
-                        for canonical in (LEFT_FOOT, RIGHT_FOOT, LEFT_HAND, RIGHT_HAND) if swap[canonical] in parent}
-        tail[flag] = np.concatenate([frame.point_in(com), frame.vector_in(com_velocity)])
-    new = np.zeros((n, 6))
-    has_new = np.array([kind is not ActionType.BREAK for _, kind, _, _ in moves], dtype=bool)
-    for flag, frame in frames.items():
-        for palm in (False, True):
-            rows = [i for i in range(n) if has_new[i] and mirrored[i] == flag and (moves[i][0] in HANDS) == palm]
-            if not rows:
-                continue
-            positions = np.array([moves[i][2] for i in rows], dtype=float)
-            rotations = np.array([moves[i][3] for i in rows], dtype=float)
-            local = np.einsum("ji,njk->nik", frame.rotation, rotations)
-            if flag:
-                local = MIRROR @ local @ MIRROR
-            if palm:
-                local = local @ PALM_ENCODING
-            new[rows, :3] = frame.point_in(positions)
-            new[rows, 3:] = tait_bryan_batch(local)
-    vectors = []
-    for i in range(n):
-        parts = [part for part in prefix[bool(mirrored[i])].values()]
-        if has_new[i]:
-            parts.append(new[i])
-        parts.append(tail[bool(mirrored[i])])
-        vectors.append(np.concatenate(parts))
-    return categories, vectors, [frames[bool(flag)] for flag in mirrored]
+    index: dict[tuple[str, ActionType], int] = {}
+    codes = [index.setdefault(move, len(index)) for move in moves]
+    p = sum(ee in parent for ee in _CANONICAL)
+    table = []                    # per distinct move: category, mirrored, places a contact, is a palm
+    for ee, kind in index:
+        category = category_of(parent, ee, kind)
+        has_new = kind is not ActionType.BREAK
+        if 6 * p + 6 * (1 + has_new) != DIMENSIONS[category]:
+            raise AssertionError(f"category {category}: {6 * p + 6 * (1 + has_new)} inputs, "
+                                 f"expected {DIMENSIONS[category]}")
+        table.append((category, is_mirrored(ee), has_new, ee in HANDS))
+    info = np.array(table, dtype=np.int64).reshape(-1, 4)[np.array(codes, dtype=np.intp)]
+    categories = info[:, 0]
+    side = info[:, 1].astype(np.int8)            # 1: mirrored
+    has_new = info[:, 2].astype(bool)
+    m = len(positions)
+    if m != np.count_nonzero(has_new):
+        raise ValueError(f"{m} new contacts for {np.count_nonzero(has_new)} moves that place one")
+    frame = Frame(parent.feet_midpoint.copy(), parent.heading, False)
+    # poses to encode: the parent's contacts as seen from each side (canonical end effector `c`
+    # shows the pose of `c`, or of its mirror image `swap(c)`), then the new contacts
+    seen = [parent[ee] for ee in _CANONICAL if ee in parent]
+    seen += [parent[_SWAP[ee]] for ee in _CANONICAL if _SWAP[ee] in parent]
+    all_positions = np.empty((2 * p + m, 3))
+    all_rotations = np.empty((2 * p + m, 3, 3))
+    for k, contact in enumerate(seen):
+        all_positions[k] = contact.position
+        all_rotations[k] = contact.rotation
+    if m:
+        all_positions[2 * p:] = np.concatenate(positions).reshape(m, 3)
+        all_rotations[2 * p:] = np.concatenate(rotations).reshape(m, 3, 3)
+    pose_side = np.empty(2 * p + m, dtype=np.int8)
+    pose_side[:p] = 0
+    pose_side[p:2 * p] = 1
+    pose_side[2 * p:] = side if m == n else side[has_new]
+    palm = np.empty(2 * p + m, dtype=bool)
+    palm[:2 * p] = [contact.end_effector in HANDS for contact in seen]
+    palm[2 * p:] = info[:, 3] if m == n else info[has_new, 3]
+    # Frame.point_in and Frame.rotation_in, then PALM_ENCODING and tait_bryan, on every row
+    poses = np.empty((2 * p + m, 6))
+    np.multiply(np.dot(all_positions - frame.origin, frame.rotation), _AXIS_SIGNS[pose_side], out=poses[:, :3])
+    local = np.matmul(frame.rotation.T, all_rotations)
+    local *= _MIRROR_SIGNS[pose_side]
+    if palm.any():
+        local[palm] = local[palm] @ PALM_ENCODING
+    poses[:, 3:] = tait_bryan_batch(local)
+    prefix = poses[:2 * p].reshape(2, 6 * p)
+    tail = np.empty(6)
+    tail[:3] = (np.asarray(com, dtype=float) - frame.origin) @ frame.rotation
+    tail[3:] = np.asarray(com_velocity, dtype=float) @ frame.rotation
+    tail = tail * _TAIL_SIGNS
+    if m == n:
+        inputs = np.concatenate([prefix[side], poses[2 * p:], tail[side]], axis=1)
+    else:
+        inputs = np.zeros((n, 6 * p + 12))
+        inputs[:, :6 * p] = prefix[side]
+        inputs[has_new, 6 * p:6 * p + 6] = poses[2 * p:]
+        inputs[has_new, 6 * p + 6:] = tail[side[has_new]]
+        inputs[~has_new, 6 * p:6 * p + 6] = tail[side[~has_new]]
+    present = tuple(sorted({row[0] for row in table}))
+    return EncodedBatch(categories, side.view(bool), inputs, frame, present)
 
 
 def encode_outputs(frame: Frame, objective: float, final_com: np.ndarray, final_velocity: np.ndarray) -> np.ndarray:

@@ -6,23 +6,34 @@ and the CoM position and velocity it ends in — one network call per
 category present in the batch (a planner expansion is one batch). The
 parent's CoM state is ``state.com``/``state.com_velocity``, or the nominal
 CoM at rest when unset (the start state).
+
+The planner calls it once per expansion, with some 60–80 transitions, so the
+whole call is kept vectorised: one Python pass over the transitions (their
+moves and new contacts), the encoding of the batch in a few array operations
+(:func:`~clamber_dynamics.categories.encode_batch`), one fused float32
+forward pass per category (:class:`~clamber_dynamics.networks.FusedNetworks`)
+and one mapping of the outputs back to the world frame.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
 from clamber.robot import RobotModel
-from clamber.types import Transition
+from clamber.types import ActionType, State, Transition
 
-from clamber_dynamics.categories import Frame, encode_batch
+from clamber_dynamics.categories import EncodedBatch, encode_batch
 from clamber_dynamics.sequence import nominal_com
 
+if TYPE_CHECKING:
+    from clamber_dynamics.networks import FusedNetworks
+
 MODELS_DIR = Path(__file__).resolve().parent / "models"
+_BREAK = ActionType.BREAK
 
 
 def default_models(robot: str) -> Path:
@@ -35,6 +46,13 @@ def _cached_models(directory: str, robot: str) -> dict:  # type: ignore[type-arg
     from clamber_dynamics.networks import load_models  # torch is imported only when a model is used
 
     return load_models(directory, robot)
+
+
+@lru_cache(maxsize=8)
+def _cached_networks(directory: str, robot: str) -> FusedNetworks:
+    from clamber_dynamics.networks import FusedNetworks
+
+    return FusedNetworks(_cached_models(directory, robot))
 
 
 @dataclass
@@ -52,16 +70,42 @@ class Predictions:
 class LearnedDynamics:
     """The 10 per-category networks of one robot, loaded once (cached per folder).
 
-    ``threads`` > 0 sets torch's intra-op threads (process-wide) — 1 by
-    default: the planner is single-threaded, as in §6.7, and a batch of one
-    expansion is too small to gain from more.
+    Parameters
+    ----------
+    robot
+        The robot; its name selects the shipped models and is checked against the model files.
+    models
+        Folder of the trained models; ``None``: the ones shipped for the robot.
+    threshold
+        A transition is feasible when the classifier's probability is at least this.
+    threads
+        > 0 sets torch's intra-op threads (process-wide) — 1 by default: the
+        planner is single-threaded, as in §6.7, and a batch of one expansion
+        is too small to gain from more.
+
+    Attributes
+    ----------
+    models : dict
+        Per category, the loaded :class:`~clamber_dynamics.networks.CategoryModel`
+        (the torch modules, as training uses them).
+    networks
+        What :meth:`predict` calls, once per batch: ``networks.predict(inputs,
+        categories) -> (probability, outputs)`` for the encoded rows of all
+        categories — :class:`~clamber_dynamics.networks.FusedNetworks`, the
+        fused float32 forward pass of the same weights. The reference path (the
+        torch modules, per category) has the same contract in
+        ``benchmarks/bench_dynamics.py``.
+    calls : int
+        Network calls so far (one per category present in each batch).
     """
 
     def __init__(self, robot: RobotModel, models: str | Path | None = None, threshold: float = 0.5,
                  threads: int = 1) -> None:
         self.robot = robot
         self.directory = Path(models) if models else default_models(robot.name)
-        self.models = _cached_models(str(self.directory.resolve()), robot.name)
+        key = (str(self.directory.resolve()), robot.name)
+        self.models = _cached_models(*key)
+        self.networks = _cached_networks(*key)
         if threads > 0:
             import torch
 
@@ -70,43 +114,63 @@ class LearnedDynamics:
         self.calls = 0
 
     def predict(self, transitions: Sequence[Transition]) -> Predictions:
+        """Feasibility, cost, final CoM and velocity of each transition (world frame).
+
+        Transitions are encoded per parent state (normally the batch is one
+        expansion: one parent), then each category present in the whole batch
+        is one network call.
+        """
         n = len(transitions)
-        feasible = np.zeros(n, dtype=bool)
-        probability = np.zeros(n)
-        cost = np.zeros(n)
+        groups = [(rows, self._encode(parent, transitions if rows is None else [transitions[i] for i in rows]))
+                  for parent, rows in _by_parent(transitions)]
+        if len(groups) == 1:
+            batch = groups[0][1]
+            inputs, categories = batch.inputs, batch.categories
+        else:
+            inputs = np.zeros((n, max((b.inputs.shape[1] for _, b in groups), default=0)))
+            categories = np.zeros(n, dtype=np.int64)
+            for rows, batch in groups:
+                inputs[rows, :batch.inputs.shape[1]] = batch.inputs
+                categories[rows] = batch.categories
+        probability, outputs = self.networks.predict(inputs, categories)
+        self.calls += len({c for _, batch in groups for c in batch.present})
         com = np.zeros((n, 3))
         velocity = np.zeros((n, 3))
-        categories = np.zeros(n, dtype=np.int64)
-        by_parent: dict[int, list[int]] = {}
-        for i, t in enumerate(transitions):
-            by_parent.setdefault(id(t.parent), []).append(i)
-        groups: dict[int, list[tuple[int, np.ndarray, Frame]]] = {}
-        for members in by_parent.values():
-            parent = transitions[members[0]].parent
-            r0 = nominal_com(parent.stance, self.robot) if parent.com is None else parent.com
-            v0 = np.zeros(3) if parent.com_velocity is None else parent.com_velocity
-            moves = []
-            for i in members:
-                t = transitions[i]
-                contact = t.contact
-                moves.append((t.action.end_effector, t.action.type, None if contact is None else contact.position,
-                              None if contact is None else contact.rotation))
-            cats, vectors, frames = encode_batch(parent.stance, moves, r0, v0)
-            for i, category, x, frame in zip(members, cats, vectors, frames):
-                categories[i] = category
-                groups.setdefault(int(category), []).append((i, x, frame))
-        for category, entries in groups.items():
-            p, outputs = self.models[category].predict(np.array([e[1] for e in entries]))
-            self.calls += 1
-            rows = np.array([e[0] for e in entries])
-            probability[rows] = p
-            feasible[rows] = p >= self.threshold
-            cost[rows] = outputs[:, 0]
-            by_frame: dict[int, list[int]] = {}
-            for k, entry in enumerate(entries):
-                by_frame.setdefault(id(entry[2]), []).append(k)
-            for subset in by_frame.values():
-                frame = entries[subset[0]][2]
-                com[rows[subset]] = frame.point_out(outputs[subset, 1:4])
-                velocity[rows[subset]] = frame.vector_out(outputs[subset, 4:7])
-        return Predictions(feasible, probability, np.maximum(cost, 0.0), com, velocity, categories)
+        for rows, batch in groups:
+            target = slice(None) if rows is None else rows
+            com[target] = batch.point_out(outputs[target, 1:4])
+            velocity[target] = batch.vector_out(outputs[target, 4:7])
+        probability = probability.astype(float)
+        return Predictions(probability >= self.threshold, probability, np.maximum(outputs[:, 0], 0.0).astype(float),
+                           com, velocity, categories.astype(np.int64))
+
+    def _encode(self, parent: State, transitions: Sequence[Transition]) -> EncodedBatch:
+        """The network inputs of one parent's transitions (one Python pass, then :func:`encode_batch`)."""
+        moves = []
+        positions = []
+        rotations = []
+        for t in transitions:
+            action = t.action
+            ee, kind = action.end_effector, action.type
+            moves.append((ee, kind))
+            if kind is not _BREAK:
+                contact = t.child.stance.contacts[ee]
+                positions.append(contact.position)
+                rotations.append(contact.rotation)
+        stance = parent.stance
+        r0 = nominal_com(stance, self.robot) if parent.com is None else parent.com
+        v0 = np.zeros(3) if parent.com_velocity is None else parent.com_velocity
+        return encode_batch(stance, moves, positions, rotations, r0, v0)
+
+
+def _by_parent(transitions: Sequence[Transition]) -> list[tuple[State, np.ndarray | None]]:
+    """``(parent, rows)`` per distinct parent (by identity); ``rows`` is ``None`` when there is only one."""
+    if not transitions:
+        return []
+    first = transitions[0].parent
+    if all(t.parent is first for t in transitions):
+        return [(first, None)]
+    groups: dict[int, tuple[State, list[int]]] = {}
+    for i, t in enumerate(transitions):
+        groups.setdefault(id(t.parent), (t.parent, []))[1].append(i)
+    return [(parent, np.array(rows)) for parent, rows in groups.values()]

@@ -90,6 +90,133 @@ class CategoryModel:
         return p.numpy().astype(float), y.numpy().astype(float)
 
 
+class _FusedLayers:
+    """One category's classifier and regressor laid out for :class:`FusedNetworks` (float32, ``inputs × outputs``)."""
+
+    def __init__(self, model: CategoryModel) -> None:
+        classifier = [m for m in model.classifier.body if isinstance(m, nn.Linear)]
+        regressor = [m for m in model.regressor.body if isinstance(m, nn.Linear)]
+        if len(classifier) != len(HIDDEN) + 1 or len(regressor) != len(HIDDEN) + 1:
+            raise ValueError(f"category {model.category}: expected {len(HIDDEN) + 1} linear layers per network")
+        outputs = regressor[-1].out_features
+
+        def weight(layer: nn.Linear, columns: int = 0) -> torch.Tensor:
+            w = layer.weight.detach().to(torch.float32).t()
+            return torch.cat([w, w.new_zeros(w.shape[0], columns - w.shape[1])], dim=1) if columns else w
+
+        def bias(layer: nn.Linear, columns: int = 0) -> torch.Tensor:
+            b = layer.bias.detach().to(torch.float32)
+            return torch.cat([b, b.new_zeros(columns - len(b))]) if columns else b
+
+        self.inputs = DIMENSIONS[model.category]
+        self.width = HIDDEN[0]
+        self.w_in = torch.cat([weight(classifier[0]), weight(regressor[0])], dim=1).contiguous()
+        self.b_in = torch.cat([bias(classifier[0]), bias(regressor[0])])
+        self.hidden = [(torch.stack([weight(c), weight(r)]).contiguous(), torch.stack([bias(c), bias(r)])[:, None, :])
+                       for c, r in zip(classifier[1:-1], regressor[1:-1])]
+        self.w_out = torch.stack([weight(classifier[-1], outputs), weight(regressor[-1])]).contiguous()
+        self.b_out = torch.stack([bias(classifier[-1], outputs), bias(regressor[-1])])[:, None, :]
+
+    def forward(self, z: np.ndarray) -> torch.Tensor:
+        """(2 × n × 7): the classifier's logit (column 0 of ``[0]``) and the regressor's raw outputs (``[1]``)."""
+        n = len(z)     # (the bias added after each product: cheaper than torch's broadcast into addmm/baddbmm)
+        h = torch.mm(torch.from_numpy(z), self.w_in).add_(self.b_in).relu_().view(n, 2, self.width).transpose(0, 1)
+        for w, b in self.hidden:
+            h = torch.bmm(h, w).add_(b).relu_()
+        return torch.bmm(h, self.w_out).add_(self.b_out)
+
+
+class FusedNetworks:
+    """The networks of every category, run as one float32 forward pass per category (the MLP of Fig. 6.5).
+
+    The planner asks, per expansion, for some 60–80 rows spread over two or
+    three categories. For batches that small, calling the two :class:`Mlp`
+    modules of each :class:`CategoryModel` costs about as much in per-call
+    overhead (module dispatch, eight ``linear`` calls on transposed weights,
+    the output concatenation, the normalisation and conversions per call) as
+    in arithmetic. Here the weights are laid out once, as contiguous float32
+    ``inputs × outputs`` matrices, and per category present the classifier
+    and the regressor run side by side:
+
+    * layer 1: one matrix product with both first layers side by side
+      (``dim × 512``), since both networks read the same normalised inputs;
+    * layers 2 and 3: one batched product each over the pair (``2 × 256 × 256``);
+    * output layer: one batched product (``2 × 256 × 7``, the classifier's
+      single logit padded with zero columns),
+
+    each followed by its bias (and a ReLU but for the output layer). The
+    input normalisation, the classifier's sigmoid, the objective's ReLU and the
+    output de-normalisation are done once for the whole batch, with each row's
+    category's statistics. Per expansion that is 4 matrix products per category
+    present instead of the modules' 8 linear layers, and no per-call
+    conversions. The products stay torch's (MKL, single-threaded by default):
+    on this work they are faster than numpy's, whose OpenBLAS threads also
+    contend with torch's when both run in one process.
+
+    The operations are those of :meth:`CategoryModel.predict` (the modules in
+    evaluation mode): the same float32 inputs, normalised with the same
+    float32 operations, the same weights, biases and non-linearities, so the
+    results agree with it up to float32 rounding — the matrix products may
+    sum in another order, which the inputs far outside the training
+    distribution (a feature whose training spread was nil has a standard
+    deviation of 10⁻⁶) can amplify. torch's intra-op thread setting applies
+    (see :class:`~clamber_dynamics.model.LearnedDynamics`).
+
+    Parameters
+    ----------
+    models
+        The loaded (or trained) category models, by category; their modules are left as they are.
+    """
+
+    def __init__(self, models: dict[int, CategoryModel]) -> None:
+        self.layers = {c: _FusedLayers(model) for c, model in models.items()}
+        top, width = max(models), max(DIMENSIONS[c] for c in models)
+        self.x_mean = np.zeros((top + 1, width), dtype=np.float32)   # padding columns: mean 0, std 1
+        self.x_std = np.ones((top + 1, width), dtype=np.float32)
+        self.y_mean = np.zeros((top + 1, 7), dtype=np.float32)
+        self.y_std = np.ones((top + 1, 7), dtype=np.float32)
+        for c, model in models.items():
+            self.x_mean[c, :DIMENSIONS[c]] = model.x_mean.numpy()
+            self.x_std[c, :DIMENSIONS[c]] = model.x_std.numpy()
+            self.y_mean[c] = model.y_mean.numpy()
+            self.y_std[c] = model.y_std.numpy()
+
+    def predict(self, inputs: np.ndarray, categories: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Feasibility probability (n,) and the 7 outputs (n×7), float32, of rows of several categories.
+
+        Parameters
+        ----------
+        inputs
+            (n × w) raw inputs; row ``i`` is ``inputs[i, :DIMENSIONS[categories[i]]]`` (zero padded to ``w``).
+        categories
+            (n,) each row's category.
+
+        Returns
+        -------
+        probability, outputs
+            What :meth:`CategoryModel.predict` of each row's category returns for it, to float32 rounding.
+        """
+        n = len(categories)
+        if n == 0:
+            return np.zeros(0, dtype=np.float32), np.zeros((0, 7), dtype=np.float32)
+        order = np.argsort(categories, kind="stable")
+        ordered = categories[order]
+        cuts = np.flatnonzero(ordered[1:] != ordered[:-1]) + 1
+        starts, ends = [0, *cuts.tolist()], [*cuts.tolist(), n]
+        w = inputs.shape[1]
+        z = (inputs[order].astype(np.float32) - self.x_mean[ordered, :w]) / self.x_std[ordered, :w]
+        raw = [self.layers[int(ordered[a])].forward(z[a:b, :self.layers[int(ordered[a])].inputs])
+               for a, b in zip(starts, ends)]
+        out = torch.cat(raw, dim=1) if len(raw) > 1 else raw[0]
+        probability = np.empty(n, dtype=np.float32)
+        probability[order] = torch.sigmoid(out[0, :, 0]).numpy()
+        y = out[1].numpy()
+        np.maximum(y[:, 0], 0.0, out=y[:, 0])          # the objective's ReLU (Mlp.forward, evaluation mode)
+        outputs = np.empty((n, 7), dtype=np.float32)
+        outputs[order] = y * self.y_std[ordered] + self.y_mean[ordered]
+        return probability, outputs
+
+
 def output_normalisation(y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Target mean/std; the objective is only scaled (mean 0, so the ReLU output stays ≥ 0).
 
