@@ -1,86 +1,517 @@
 #!/usr/bin/env python
-"""Benchmark of the Ch. VI planners (§6.7) — a script, not a test.
+"""Benchmark of the Ch. VI planners (§6.7, Figs. 6.8, 6.9, 6.11) — a script, not a test.
 
-``experiment=ch6_dynamic`` against ``experiment=ch6_quasistatic_baseline`` on
-``steep_slope`` and ``rubble_field`` (``--seeds``); on ``wide_gap``
-``ch6_dynamic_wide_gap`` against ``ch6_quasistatic_wide_gap``; for each, the
-status, validation, planning time, dynamics-optimization time and the
-whole-sequence objective (the quasi-static plan's contact sequence is
-optimized afterwards, as in §6.7).
+Runs, for every case, the dynamics-aware planner (``experiment=ch6_dynamic``)
+and the quasi-static baseline (``experiment=ch6_quasistatic_baseline``) through
+the same code path as ``clamber plan`` (:func:`clamber.cli.run_plan`), with
+the planner object captured so that *every* anytime solution (states and
+edges) is available, not only the plan kept.
+
+Cases: ``steep_slope`` (30°, μ = 0.5: no plan for either planner, since
+tan 30° > μ), ``slope_25``, ``wide_gap`` (with the gap presets
+``ch6_dynamic_wide_gap`` / ``ch6_quasistatic_wide_gap``, plus the quasi-static
+one with the default ``transition=contact_projection``), ``rubble_field`` and
+``rubble_corridor`` seeds ``0 .. S-1`` (``--seeds``).
+
+Each anytime solution of each run is optimized as a whole sequence with
+``sequence_problem(stances, actions, talos, OptimizerSettings(), env).solve()``
+(the §6.7 post-processing), in the order found (at most ``--max-sequences``
+of them, evenly spread, always including the first ones up to the first
+feasible one and the last one).
+
+Per run (``planners``):
+
+* ``status``, ``validation`` (``clamber validate``'s verdict on the plan),
+  ``transitions``, ``palm_contacts`` (transitions placing a palm: ``add`` or
+  ``move`` of a hand) and ``palm_transitions`` (any hand transition);
+* ``first_solution_s`` — ``solutions[0].time_s``: seconds from the start of
+  ``run_plan`` (environment loading and planner construction included) to
+  the first contact sequence, dynamics unchecked;
+* ``feasible_kept_s`` — time to the dynamically feasible plan the planner
+  returned, had its search stopped as soon as it could: for ``pfs_dynamic``
+  (latest solution first, §6.7) the search time of the *latest* anytime
+  solution (the first one it optimizes; the kept one when no later one
+  failed) plus the dynamics-optimization time of its attempts up to and
+  including the kept one (``stats.dynamics_optimization``); for the baseline
+  the search time of its final solution plus the optimization of that
+  sequence. ``None`` when no sequence is dynamically feasible;
+* ``feasible_online_s`` — time to the *first* dynamically feasible sequence
+  had each anytime solution been optimized as soon as found (search paused
+  meanwhile): ``min_j {time_s(j) + Σ_{i ≤ j} opt_s(i)}`` over the feasible
+  ``j``, from this script's optimizations (the analogue of Fig. 6.8);
+* ``as_run_s`` — what the implementation really took: the search time
+  (``stats.planning_time_s``, the whole time limit unless the search space
+  was exhausted) plus all dynamics optimization after it;
+* ``objective`` — whole-sequence dynamics objective of the plan (the
+  ``dynamics`` block for ``pfs_dynamic``; the optimized final sequence for the
+  baseline); ``predicted`` — Σ over its transitions of the network's
+  predicted objective (``cost.terms.dynamics / w_dyn``);
+* ``motion`` (rubble scenes) — :mod:`clamber_dynamics.trajectory_metrics` of
+  that trajectory: mean/max of ‖l‖ (kg m/s), ‖l̇‖ (N), ‖k‖ (kg m²/s), ‖k̇‖
+  (N m) over the samples/steps, mean/min CoP clearance (m) to the footprint
+  edge over the contact-steps and the share of contact-steps with the CoP
+  within 1 mm of the edge ("CoP at edge").
+
+``fig_6_9``: per rubble scene and planner, the mean over the seeds where
+*both* planners have a trajectory of each per-run quantity above (and the
+number of such pairs). ``fig_6_11``: over the feasible anytime solutions of
+the ``pfs_dynamic`` runs on the rubble scenes, the Pearson r and Spearman ρ
+between the summed predicted objective and the optimized whole-sequence
+objective, the ratio predicted / optimized (median, quartiles) and a robust
+line fit (IRLS, Tukey bisquare, c = 4.685, MAD scale — MATLAB ``robustfit``,
+after Holland & Welsch 1977), pooled, per scene and per run. Successive ANA*
+solutions share most of their contacts, so the samples are not independent
+(``n_distinct`` counts distinct contact sequences); the per-run rows show the
+correlation that is not due to differences between scenes and seeds.
+Dynamics-optimization times are this script's, measured after the search (the
+plan's own for ``feasible_kept_s``), on whatever else the machine is running.
 
 Prints one JSON object on stdout, progress on stderr. Usage::
 
-    .venv/bin/python benchmarks/bench_dynamics_planners.py [--seeds 2] [--time-limit 30]
+    .venv/bin/python benchmarks/bench_dynamics_planners.py [--seeds 2] [--time-limit 30] [--markdown PATH]
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
 import platform
 import sys
 import time
 from pathlib import Path
 from tempfile import TemporaryDirectory
+from typing import Any, Iterator, Sequence
+
+import numpy as np
 
 from clamber.robot import load_robot
+from clamber.types import HANDS, ActionType, Contact, Stance
+
+DYNAMIC, BASELINE = "ch6_dynamic", "ch6_quasistatic_baseline"
+RUBBLE = ("rubble_field", "rubble_corridor")
+MOTION_KEYS = ("lmom", "lmom_rate", "amom", "amom_rate", "cop_clearance")
 
 
-def bench_planners(seeds: int, time_limit: float) -> list[dict]:
+def log(message: str) -> None:
+    print(f"bench_dynamics: {message}", file=sys.stderr, flush=True)
+
+
+def cases(seeds: int) -> list[tuple[str, int, tuple[str, ...], list[str]]]:
+    """(scene, seed, experiments, extra overrides) of every case."""
+    out = [("steep_slope", 0, (DYNAMIC, BASELINE), []), ("slope_25", 0, (DYNAMIC, BASELINE), []),
+           ("wide_gap", 0, ("ch6_dynamic_wide_gap", "ch6_quasistatic_wide_gap"), []),
+           ("wide_gap", 0, ("ch6_quasistatic_wide_gap",), ["transition=contact_projection"])]
+    for scene in RUBBLE:
+        out += [(scene, s, (DYNAMIC, BASELINE), []) for s in range(seeds)]
+    return out
+
+
+class _Recorder:
+    """Wraps a search so that the result (every anytime solution) stays readable after the plan."""
+
+    def __init__(self, inner: Any) -> None:
+        self.inner, self.result = inner, None
+
+    def search(self, problem: Any, limits: Any) -> Any:
+        self.result = self.inner.search(problem, limits)
+        return self.result
+
+
+@contextlib.contextmanager
+def capture_planner() -> Iterator[dict[str, Any]]:
+    """Patch ``clamber.compose.build_planner`` (``run_plan`` imports it per call) to keep the planner."""
+    import clamber.compose as compose_module
+
+    original, box = compose_module.build_planner, {}
+
+    def build(*args: Any, **kwargs: Any) -> Any:
+        planner = original(*args, **kwargs)
+        if not hasattr(planner.search, "result"):      # pfs_dynamic records already
+            planner.search = _Recorder(planner.search)
+        box["planner"] = planner
+        return planner
+
+    compose_module.build_planner = build
+    try:
+        yield box
+    finally:
+        compose_module.build_planner = original
+
+
+def run_once(scene: str, seed: int, experiment: str, extra: Sequence[str], time_limit: float,
+             tmp: Path) -> tuple[dict[str, Any], Any, Any]:
+    """(plan document, planner, composed config) of one ``clamber plan`` run."""
     from clamber.cli import compose, run_plan
-    from clamber.compose import load_env
-    from clamber.types import ActionType, Contact, Stance
-    from clamber_dynamics.optimizer import OptimizerSettings
-    from clamber_dynamics.sequence import sequence_problem
 
+    cfg, registry = compose([f"experiment={experiment}", f"env={scene}", f"seed={seed}", f"out={tmp / 'plan.json'}",
+                             "plot=null", "progress=false", f"time_limit={time_limit}", *extra])
+    with capture_planner() as box:
+        _, doc = run_plan(cfg, registry, quiet=True)
+    return doc, box["planner"], cfg
+
+
+def sequence_of(solution: Any) -> tuple[list[Stance], list[tuple[str, ActionType]]]:
+    stances = [s.stance for s in solution.states]
+    actions = [(e.info.transition.action.end_effector, e.info.transition.action.type) for e in solution.edges]
+    return stances, actions
+
+
+def doc_sequence(doc: dict[str, Any]) -> tuple[list[Stance], list[tuple[str, ActionType]]]:
+    stances = [Stance({ee: Contact.from_quaternion(ee, c["position"], c["quaternion"], c["surface"])
+                       for ee, c in s["contacts"].items()}) for s in doc["stances"]]
+    return stances, [(t["end_effector"], ActionType(t["type"])) for t in doc["transitions"]]
+
+
+def sequence_key(stances: Sequence[Stance], actions: Sequence[tuple[str, ActionType]]) -> tuple:
+    return tuple(s.key() for s in stances), tuple((ee, a.value) for ee, a in actions)
+
+
+class Optimizer:
+    """Whole-sequence optimization with a cache (identical sequences are solved once, timed once)."""
+
+    def __init__(self, robot: Any, environment: Any) -> None:
+        from clamber_dynamics.optimizer import OptimizerSettings
+
+        self.robot, self.environment, self.settings = robot, environment, OptimizerSettings()
+        self.cache: dict[tuple, tuple[Any, float]] = {}
+
+    def __call__(self, stances: list[Stance], actions: list[tuple[str, ActionType]]) -> tuple[Any, float, bool]:
+        """(result, seconds, cached)."""
+        from clamber_dynamics.sequence import sequence_problem
+
+        key = sequence_key(stances, actions)
+        if key in self.cache:
+            return (*self.cache[key], True)
+        started = time.perf_counter()
+        result = sequence_problem(stances, actions, self.robot, self.settings, self.environment).solve()
+        self.cache[key] = (result, time.perf_counter() - started)
+        return (*self.cache[key], False)
+
+
+def chosen_indices(n: int, cap: int, feasible_prefix: int) -> list[int]:
+    """Indices to optimize: ``0 .. feasible_prefix`` and up to ``cap`` spread evenly (first and last kept)."""
+    spread = range(n) if cap <= 0 or n <= cap else np.unique(np.linspace(0, n - 1, cap).round().astype(int))
+    return sorted(set(range(min(feasible_prefix + 1, n))) | {int(i) for i in spread})
+
+
+def optimize_solutions(solutions: Sequence[Any], optimizer: Optimizer, w_dyn: float | None,
+                       cap: int) -> list[dict[str, Any]]:
+    """One record per optimized anytime solution, in the order found."""
+    records: dict[int, dict[str, Any]] = {}
+
+    def record(i: int) -> dict[str, Any]:
+        stances, actions = sequence_of(solutions[i])
+        result, seconds, cached = optimizer(stances, actions)
+        predicted = None
+        if w_dyn:
+            predicted = sum(e.info.cost_terms.get("dynamics", 0.0) for e in solutions[i].edges) / w_dyn
+        return {"index": i, "time_s": solutions[i].time_s, "cost": solutions[i].cost, "transitions": len(actions),
+                "status": result.status, "feasible": result.feasible, "opt_s": 0.0 if cached else seconds,
+                "objective": result.objective if result.feasible else None, "predicted": predicted,
+                "key": hash(sequence_key(stances, actions))}
+
+    prefix = 0                                  # optimize in order until the first feasible one
+    while prefix < len(solutions):
+        records[prefix] = record(prefix)
+        if records[prefix]["feasible"]:
+            break
+        prefix += 1
+    for i in chosen_indices(len(solutions), cap, prefix):
+        if i not in records:
+            records[i] = record(i)
+    return [records[i] for i in sorted(records)]
+
+
+def online_time(records: Sequence[dict[str, Any]]) -> float | None:
+    """``time_s(j) + Σ_{i≤j} opt_s(i)`` for the first feasible ``j`` (records must hold the prefix)."""
+    spent = 0.0
+    for expected, r in enumerate(records):
+        if r["index"] != expected:
+            return None
+        spent += r["opt_s"]
+        if r["feasible"]:
+            return r["time_s"] + spent
+    return None
+
+
+def palm_counts(doc: dict[str, Any]) -> tuple[int, int]:
+    hands = [t for t in doc["transitions"] if t["end_effector"] in HANDS]
+    return sum(t["type"] in ("add", "move") for t in hands), len(hands)
+
+
+def base_row(scene: str, seed: int, experiment: str, extra: Sequence[str], doc: dict[str, Any],
+             wall: float, w_dyn: float | None) -> dict[str, Any]:
+    palms, hand_transitions = palm_counts(doc)
+    validation = doc["stats"].get("validation")
+    return {"scene": scene, "seed": seed, "experiment": experiment, "overrides": list(extra),
+            "status": doc["status"], "message": doc["message"], "balance": doc["balance"],
+            "validation_ok": validation == "passed", "validation": validation,
+            "transitions": len(doc["transitions"]), "palm_contacts": palms, "palm_transitions": hand_transitions,
+            "solutions": len(doc["solutions"]), "wall_s": wall, "candidates": doc["stats"].get("candidates"),
+            "rejections": doc["stats"].get("rejections"),
+            "planning_time_s": doc["stats"].get("planning_time_s"),
+            "first_solution_s": doc["solutions"][0]["time_s"] if doc["solutions"] else None,
+            "predicted": (sum(t["cost"]["terms"].get("dynamics", 0.0) for t in doc["transitions"]) / w_dyn
+                          if w_dyn and doc["transitions"] else None)}
+
+
+def dynamic_timing(doc: dict[str, Any], solutions: Sequence[Any]) -> dict[str, Any]:
+    """``feasible_kept_s`` / ``as_run_s`` of a ``pfs_dynamic`` run from its stats (see the docstring)."""
+    attempts = doc["stats"].get("dynamics_optimization", [])
+    spent = sum(a["time_s"] for a in attempts)
+    out: dict[str, Any] = {"dynamics_attempts": len(attempts), "dynamics_optimization_s": spent,
+                           "as_run_s": (doc["stats"].get("planning_time_s") or 0.0) + spent,
+                           "feasible_kept_s": None, "kept_solution": None}
+    if "dynamics" in doc and attempts and solutions:
+        out["kept_solution"] = attempts[-1]["solution"]
+        out["feasible_kept_s"] = solutions[-1].time_s + spent      # attempts stop at the kept one
+        out["objective"] = doc["dynamics"]["objective"]
+    return out
+
+
+def baseline_timing(doc: dict[str, Any], optimizer: Optimizer, solutions: Sequence[Any]) -> tuple[dict, Any]:
+    """Optimize the baseline plan's sequence (§6.7); its timings and the result (None without a plan)."""
+    if doc["status"] != "success":
+        return {"as_run_s": doc["stats"].get("planning_time_s"), "feasible_kept_s": None}, None
+    result, seconds, _ = optimizer(*doc_sequence(doc))
+    out = {"dynamics_status": result.status, "dynamics_optimization_s": seconds,
+           "as_run_s": (doc["stats"].get("planning_time_s") or 0.0) + seconds, "feasible_kept_s": None}
+    if result.feasible:
+        out["objective"] = result.objective
+        out["feasible_kept_s"] = (solutions[-1].time_s if solutions else doc["solutions"][-1]["time_s"]) + seconds
+    return out, (result if result.feasible else None)
+
+
+def motion(doc: dict[str, Any], result: Any, robot: Any) -> dict[str, Any] | None:
+    """Fig. 6.9 measures of the plan's trajectory (the dynamics block, else the baseline's optimization)."""
+    from clamber_dynamics.trajectory_metrics import result_metrics, robot_sizes, trajectory_metrics
+
+    if "dynamics" in doc:
+        return trajectory_metrics(doc["dynamics"], doc["stances"], robot_sizes(robot))
+    if result is not None:
+        return result_metrics(result, doc_sequence(doc)[0], robot)
+    return None
+
+
+def bench_run(scene: str, seed: int, experiment: str, extra: Sequence[str], args: argparse.Namespace,
+              robot: Any, tmp: Path) -> dict[str, Any]:
+    started = time.perf_counter()
+    doc, planner, cfg = run_once(scene, seed, experiment, extra, args.time_limit, tmp)
+    dynamic = str(cfg.planner.name) == "pfs_dynamic"
+    w_dyn = float(cfg.edge_cost.dynamics.w_dyn) if dynamic else None
+    row = base_row(scene, seed, experiment, extra, doc, time.perf_counter() - started, w_dyn)
+    search = planner.search.result
+    solutions = list(search.solutions) if search is not None else []
+    optimizer = Optimizer(robot, planner.context.environment)
+    records = optimize_solutions(solutions, optimizer, w_dyn, args.max_sequences)
+    if dynamic:
+        row.update(dynamic_timing(doc, solutions))
+        result = None
+    else:
+        timing, result = baseline_timing(doc, optimizer, solutions)
+        row.update(timing)
+    row["feasible_online_s"] = online_time(records)
+    row["anytime_found"], row["anytime"] = len(solutions), records
+    if scene in RUBBLE:
+        row["motion"] = motion(doc, result, robot)
+    return row
+
+
+def bench_planners(args: argparse.Namespace) -> list[dict[str, Any]]:
     robot = load_robot("talos")
     rows = []
-    pairs = ("ch6_dynamic", "ch6_quasistatic_baseline")
-    cases = [("steep_slope", 0, pairs, []), ("wide_gap", 0, ("ch6_dynamic_wide_gap", "ch6_quasistatic_wide_gap"), []),
-             ("wide_gap", 0, ("ch6_quasistatic_wide_gap",), ["transition=contact_projection"])]
-    cases += [("rubble_field", s, pairs, []) for s in range(seeds)]
     with TemporaryDirectory() as tmp:
-        for scene, seed, experiments, extra in cases:
+        for scene, seed, experiments, extra in cases(args.seeds):
             for experiment in experiments:
-                print(f"bench_dynamics: {experiment} on {scene} seed {seed}", file=sys.stderr, flush=True)
-                out = Path(tmp) / "plan.json"
-                cfg, registry = compose([f"experiment={experiment}", f"env={scene}", f"seed={seed}", f"out={out}",
-                                         "plot=null", "progress=false", f"time_limit={time_limit}", *extra])
-                started = time.perf_counter()
-                code, doc = run_plan(cfg, registry)
-                row = {"scene": scene, "seed": seed, "experiment": experiment, "overrides": extra,
-                       "status": doc["status"],
-                       "exit": code, "validation": doc["stats"].get("validation"), "balance": doc["balance"],
-                       "transitions": len(doc["transitions"]), "wall_s": time.perf_counter() - started,
-                       "planning_time_s": doc["stats"].get("planning_time_s"),
-                       "first_solution_s": doc["solutions"][0]["time_s"] if doc["solutions"] else None,
-                       "message": doc["message"]}
-                if "dynamics" in doc:
-                    row["dynamics_objective"] = doc["dynamics"]["objective"]
-                    row["dynamics_optimization_time_s"] = doc["stats"].get("dynamics_optimization_time_s")
-                    row["predicted_dynamics_cost"] = sum(t["cost"]["terms"].get("dynamics", 0.0)
-                                                         for t in doc["transitions"]) / 0.1
-                elif doc["status"] == "success":
-                    env = load_env(scene, seed)
-                    stances = [Stance({ee: Contact.from_quaternion(ee, c["position"], c["quaternion"], c["surface"])
-                                       for ee, c in s["contacts"].items()}) for s in doc["stances"]]
-                    actions = [(t["end_effector"], ActionType(t["type"])) for t in doc["transitions"]]
-                    t0 = time.perf_counter()
-                    result = sequence_problem(stances, actions, robot, OptimizerSettings(), env).solve()
-                    row["dynamics_status"] = result.status
-                    row["dynamics_objective"] = result.objective if result.feasible else None
-                    row["dynamics_optimization_time_s"] = time.perf_counter() - t0
+                log(f"{experiment} on {scene} seed {seed} {' '.join(extra)}")
+                row = bench_run(scene, seed, experiment, extra, args, robot, Path(tmp))
+                log(f"  {row['status']}, {row['transitions']} transitions, {row['palm_contacts']} palms, "
+                    f"objective {row.get('objective')}, {row['anytime_found']} anytime solutions "
+                    f"({len(row['anytime'])} optimized), {row['wall_s']:.1f} s")
                 rows.append(row)
     return rows
 
 
+# ------------------------------------------------------------------ Fig. 6.9 and Fig. 6.11
+
+def _mean(values: Sequence[float | None]) -> float | None:
+    kept = [v for v in values if v is not None and math.isfinite(v)]
+    return float(np.mean(kept)) if kept else None
+
+
+def fig_6_9(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per rubble scene and planner: means over the seeds where both planners have a trajectory."""
+    out = []
+    for scene in RUBBLE:
+        by = {(r["experiment"], r["seed"]): r for r in rows if r["scene"] == scene and not r["overrides"]}
+        seeds = sorted({s for (_, s) in by if all(by.get((e, s), {}).get("motion") for e in (DYNAMIC, BASELINE))})
+        for experiment in (BASELINE, DYNAMIC):
+            runs = [by[(experiment, s)] for s in seeds]
+            entry: dict[str, Any] = {"scene": scene, "experiment": experiment, "pairs": len(seeds), "seeds": seeds,
+                                     "objective": _mean([r.get("objective") for r in runs]),
+                                     "transitions": _mean([r["transitions"] for r in runs]),
+                                     "palm_contacts": _mean([r["palm_contacts"] for r in runs])}
+            for key in MOTION_KEYS:
+                stats = ("mean", "min", "edge_fraction") if key == "cop_clearance" else ("mean", "max")
+                entry[key] = {s: _mean([r["motion"][key][s] for r in runs]) for s in stats}
+            out.append(entry)
+    return out
+
+
+def robust_line(x: np.ndarray, y: np.ndarray, c: float = 4.685, iterations: int = 50) -> tuple[float, float]:
+    """(slope, intercept) of y ≈ a x + b by IRLS with Tukey's bisquare weights (MAD scale)."""
+    A = np.column_stack([x, np.ones_like(x)])
+    w = np.ones_like(x)
+    coef = np.zeros(2)
+    for _ in range(iterations):
+        sw = np.sqrt(w)
+        new = np.linalg.lstsq(A * sw[:, None], y * sw, rcond=None)[0]
+        residual = y - A @ new
+        scale = np.median(np.abs(residual - np.median(residual))) / 0.6745
+        u = residual / (c * max(scale, 1e-12))
+        w = np.where(np.abs(u) < 1.0, (1.0 - u ** 2) ** 2, 0.0)
+        if np.allclose(new, coef, rtol=1e-10, atol=1e-12):
+            break
+        coef = new
+    return float(coef[0]), float(coef[1])
+
+
+def correlation(samples: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    from scipy import stats
+
+    x = np.array([s["predicted"] for s in samples], dtype=float)
+    y = np.array([s["objective"] for s in samples], dtype=float)
+    out: dict[str, Any] = {"n": len(x), "n_distinct": len({s["key"] for s in samples})}
+    if len(x) < 3:
+        return out
+    ratio = x / y
+    slope, intercept = robust_line(x, y)
+    out.update({"pearson_r": float(stats.pearsonr(x, y)[0]), "spearman_rho": float(stats.spearmanr(x, y)[0]),
+                "ratio_median": float(np.median(ratio)), "ratio_q25": float(np.quantile(ratio, 0.25)),
+                "ratio_q75": float(np.quantile(ratio, 0.75)), "robust_slope": slope,
+                "robust_intercept": intercept, "predicted_range": [float(x.min()), float(x.max())],
+                "objective_range": [float(y.min()), float(y.max())]})
+    return out
+
+
+def fig_6_11(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Σ predicted vs optimized objective over the feasible anytime solutions of the rubble pfs_dynamic runs."""
+    samples = {scene: [a for r in rows if r["scene"] == scene and r["experiment"] == DYNAMIC
+                       for a in r["anytime"] if a["feasible"] and a["predicted"] is not None] for scene in RUBBLE}
+    infeasible = sum(not a["feasible"] for r in rows if r["scene"] in RUBBLE and r["experiment"] == DYNAMIC
+                     for a in r["anytime"])
+    runs = []
+    for r in rows:
+        if r["scene"] in RUBBLE and r["experiment"] == DYNAMIC:
+            run = [a for a in r["anytime"] if a["feasible"] and a["predicted"] is not None]
+            runs.append({"scene": r["scene"], "seed": r["seed"], **correlation(run)})
+    return {"pooled": correlation([s for scene in RUBBLE for s in samples[scene]]),
+            **{scene: correlation(samples[scene]) for scene in RUBBLE},
+            "runs": runs, "infeasible_sequences": infeasible}
+
+
+# ------------------------------------------------------------------ report
+
+def _f(value: Any, digits: int = 2) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    if isinstance(value, bool):
+        return "yes" if value else "NO"
+    if isinstance(value, float):
+        return f"{value:.{digits}f}" if abs(value) < 1e4 else f"{value:.0f}"
+    return str(value)
+
+
+def _short(experiment: str, overrides: Sequence[str]) -> str:
+    name = {DYNAMIC: "dynamic", BASELINE: "quasi-static", "ch6_dynamic_wide_gap": "dynamic (gap)",
+            "ch6_quasistatic_wide_gap": "quasi-static (gap)"}.get(experiment, experiment)
+    return name + (f" [{', '.join(overrides)}]" if overrides else "")
+
+
+def runs_table(rows: Sequence[dict[str, Any]]) -> list[str]:
+    lines = ["| scene | seed | planner | status | valid | trans. | palms | anytime (optimized, feasible) | "
+             "first sol. (s) | feasible kept (s) | feasible online (s) | as run (s) | objective | Σ predicted |",
+             "|" + "---|" * 14]
+    for r in rows:
+        feasible = sum(a["feasible"] for a in r["anytime"])
+        lines.append(f"| {r['scene']} | {r['seed']} | {_short(r['experiment'], r['overrides'])} | {r['status']} | "
+                     f"{_f(r['validation_ok'])} | {r['transitions']} | {r['palm_contacts']} | "
+                     f"{r['anytime_found']} ({len(r['anytime'])}, {feasible}) | {_f(r['first_solution_s'])} | "
+                     f"{_f(r.get('feasible_kept_s'))} | {_f(r.get('feasible_online_s'))} | "
+                     f"{_f(r.get('as_run_s'))} | {_f(r.get('objective'), 0)} | {_f(r.get('predicted'), 0)} |")
+    return lines
+
+
+def fig_6_9_table(entries: Sequence[dict[str, Any]]) -> list[str]:
+    lines = ["| scene | planner | pairs | trans. | palms | objective | ‖l‖ mean / max (kg m/s) | "
+             "‖l̇‖ mean / max (N) | ‖k‖ mean / max (kg m²/s) | ‖k̇‖ mean / max (N m) | "
+             "CoP clearance mean / min (mm) | CoP at edge |", "|" + "---|" * 12]
+    for e in entries:
+        if not e["pairs"]:
+            lines.append(f"| {e['scene']} | {_short(e['experiment'], [])} | 0 |" + " – |" * 9)
+            continue
+        cells = [f"{_f(e[k]['mean'])} / {_f(e[k]['max'])}" for k in ("lmom", "lmom_rate", "amom", "amom_rate")]
+        cop = e["cop_clearance"]
+        cells.append(f"{_f(cop['mean'] * 1e3, 1)} / {_f(cop['min'] * 1e3, 1)}")
+        cells.append(f"{_f(cop['edge_fraction'] * 100, 0)} %")
+        lines.append(f"| {e['scene']} | {_short(e['experiment'], [])} | {e['pairs']} | {_f(e['transitions'], 1)} | "
+                     f"{_f(e['palm_contacts'], 1)} | {_f(e['objective'], 0)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def fig_6_11_table(fig: dict[str, Any]) -> list[str]:
+    lines = ["| data | n (distinct) | Pearson r | Spearman ρ | ratio Σpred/opt median [IQR] | robust fit opt ≈ a·pred + b |",
+             "|---|---|---|---|---|---|"]
+    entries = [(name, fig[name]) for name in ("pooled", *RUBBLE)]
+    entries += [(f"{run['scene']} seed {run['seed']}", run) for run in fig["runs"]]
+    for name, c in entries:
+        if "pearson_r" not in c:
+            lines.append(f"| {name} | {c['n']} ({c['n_distinct']}) | – | – | – | – |")
+            continue
+        lines.append(f"| {name} | {c['n']} ({c['n_distinct']}) | {c['pearson_r']:.3f} | {c['spearman_rho']:.3f} | "
+                     f"{c['ratio_median']:.2f} [{c['ratio_q25']:.2f}, {c['ratio_q75']:.2f}] | "
+                     f"a = {c['robust_slope']:.2f}, b = {c['robust_intercept']:.0f} |")
+    lines.append(f"\nInfeasible anytime sequences (excluded): {fig['infeasible_sequences']}.")
+    return lines
+
+
+def markdown(report: dict[str, Any]) -> str:
+    a = report["arguments"]
+    parts = [f"# Ch. VI §6.7 planners (seeds {a['seeds']}, time limit {a['time_limit']:g} s, "
+             f"max sequences {a['max_sequences']})", "", "Times in s from the start of `run_plan`; "
+             "see the script's docstring for each definition.", "", "## Runs", "", *runs_table(report["planners"]),
+             "", "## Fig. 6.9: motion of the paired rubble plans (means over seeds)", "",
+             *fig_6_9_table(report["fig_6_9"]), "",
+             "## Fig. 6.11: Σ predicted transition objectives vs whole-sequence objective", "",
+             *fig_6_11_table(report["fig_6_11"]), ""]
+    return "\n".join(parts)
+
+
+def _public(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Rows for the JSON: sequence keys (process-specific hashes) dropped."""
+    return [{**r, "anytime": [{k: v for k, v in a.items() if k != "key"} for a in r["anytime"]]} for r in rows]
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--seeds", type=int, default=2)
-    parser.add_argument("--time-limit", type=float, default=30.0)
+    parser.add_argument("--seeds", type=int, default=2, help="rubble_field / rubble_corridor seeds 0..S-1")
+    parser.add_argument("--time-limit", type=float, default=30.0, help="planner time limit (s)")
+    parser.add_argument("--max-sequences", type=int, default=40,
+                        help="anytime solutions optimized per run (evenly spread; 0: all)")
+    parser.add_argument("--markdown", type=Path, default=None, help="also write the tables to this file")
     args = parser.parse_args()
-    report: dict = {"machine": {"python": platform.python_version(), "processor": platform.processor(),
-                                "machine": platform.machine()}}
-    report["planners"] = bench_planners(args.seeds, args.time_limit)
+    started = time.perf_counter()
+    rows = bench_planners(args)
+    report: dict[str, Any] = {
+        "machine": {"python": platform.python_version(), "processor": platform.processor(),
+                    "machine": platform.machine()},
+        "arguments": {"seeds": args.seeds, "time_limit": args.time_limit, "max_sequences": args.max_sequences},
+        "fig_6_9": fig_6_9(rows), "fig_6_11": fig_6_11(rows), "planners": _public(rows),
+        "total_s": time.perf_counter() - started}
+    if args.markdown is not None:
+        args.markdown.write_text(markdown(report))
+        log(f"tables -> {args.markdown}")
     json.dump(report, sys.stdout, indent=1)
     print()
     return 0
