@@ -97,18 +97,32 @@ def _fit(model: nn.Module, x: torch.Tensor, y: torch.Tensor, loss_fn: nn.Module,
 
 
 def evaluate(model: CategoryModel, x: np.ndarray, feasible: np.ndarray, y: np.ndarray) -> dict[str, Any]:
-    """Held-out metrics: accuracy (and the majority baseline), objective/CoM/velocity MAE on feasible rows."""
+    """Held-out metrics: accuracy (and the majority baseline), objective/CoM/velocity MAE on feasible rows.
+
+    The objective is heavy-tailed, so besides its MAE come its median
+    absolute error and its MAE without the rows above the held-out 99th
+    percentile; ``infeasible_recall`` is the share of infeasible rows the
+    classifier rejects (the few it must catch in mostly feasible data).
+    """
     out: dict[str, Any] = {"samples": int(len(x)), "feasible_fraction": float(feasible.mean()) if len(x) else None}
     if not len(x):
         return out
     p, pred = model.predict(x)
     out["accuracy"] = float(np.mean((p >= 0.5) == (feasible == 1)))
     out["baseline_accuracy"] = float(max(feasible.mean(), 1.0 - feasible.mean()))
+    infeasible = feasible == 0
+    out["infeasible_samples"] = int(infeasible.sum())
+    out["infeasible_recall"] = float(np.mean(p[infeasible] < 0.5)) if infeasible.any() else None
     rows = feasible == 1
     if rows.any():
         error = np.abs(pred[rows] - y[rows])
+        typical = y[rows, 0] <= np.quantile(y[rows, 0], 0.99)
         out["mean_objective"] = float(y[rows, 0].mean())
+        out["median_objective"] = float(np.median(y[rows, 0]))
         out["mae_objective"] = float(error[:, 0].mean())
+        out["median_ae_objective"] = float(np.median(error[:, 0]))
+        out["mae_objective_below_p99"] = float(error[typical, 0].mean())
+        out["mean_objective_below_p99"] = float(y[rows, 0][typical].mean())
         out["mae_com_mm"] = float(1000.0 * error[:, 1:4].mean())
         out["mae_com_velocity_mm_s"] = float(1000.0 * error[:, 4:7].mean())
         out["mean_com_error_mm"] = float(1000.0 * np.linalg.norm(pred[rows, 1:4] - y[rows, 1:4], axis=1).mean())
