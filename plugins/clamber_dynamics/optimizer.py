@@ -147,8 +147,9 @@ class DynamicsResult:
     """Outcome of one optimization.
 
     ``status`` is ``optimal`` (SCP converged), ``iteration_limit`` (feasible,
-    SCP stopped at ``max_iterations``), ``infeasible`` (no trajectory
-    satisfies the constraints) or ``solver_error``. Trajectories are ``None``
+    SCP stopped at ``max_iterations`` or at the deadline), ``infeasible`` (no
+    trajectory satisfies the constraints), ``time_limit`` (the deadline came
+    before the first convex solve decided feasibility) or ``solver_error``. Trajectories are ``None``
     unless ``feasible``. Samples: ``com``/``lmom``/``amom`` have ``T + 1``
     rows; per-step series (``forces``, ``torques``, ``cops``, world frame, N,
     N m, m; zero when not held) and ``labels``/``in_contact`` have ``T``.
@@ -450,7 +451,8 @@ class CentroidalProblem:
         """Objective / M² at ``x`` (whose ``h`` must be integrated exactly)."""
         return float(0.5 * x @ (self._P_full @ x))
 
-    def _solve(self, angular: _Coo, x_bar: np.ndarray | None, radius: float) -> tuple[str, np.ndarray | None]:
+    def _solve(self, angular: _Coo, x_bar: np.ndarray | None, radius: float,
+               deadline: float | None = None) -> tuple[str, np.ndarray | None]:
         n = self.n
         a_ang, b_ang = angular.matrix(n)
         blocks_a = [self._eq_m, a_ang, self._in_m]
@@ -471,13 +473,19 @@ class CentroidalProblem:
                  clarabel.NonnegativeConeT(self._in_m.shape[0] + n_trust)]
         cones += [clarabel.SecondOrderConeT(3)] * self._n_soc3
         cones += [clarabel.SecondOrderConeT(4)] * self._n_kin
-        solver = clarabel.DefaultSolver(self._P, self._q, A, b, cones, _SETTINGS)
+        settings = _SETTINGS
+        if deadline is not None:
+            settings = _clarabel_settings()
+            settings.time_limit = max(deadline - time.monotonic(), 1e-3)
+        solver = clarabel.DefaultSolver(self._P, self._q, A, b, cones, settings)
         solution = solver.solve()
         status = str(solution.status)
         if status in ("Solved", "AlmostSolved"):
             return "solved", np.array(solution.x)
         if "PrimalInfeasible" in status:
             return "infeasible", None
+        if "MaxTime" in status:
+            return "time_limit", None
         return status, None
 
     def _trust_columns(self) -> tuple[np.ndarray, np.ndarray]:
@@ -493,23 +501,34 @@ class CentroidalProblem:
             self._tc = (np.array(cols), np.array(scale))
         return self._tc
 
-    def solve(self) -> DynamicsResult:
-        """SCP: full re-linearisation steps while they lower the true objective, then trust-region steps."""
+    def solve(self, deadline: float | None = None) -> DynamicsResult:
+        """SCP: full re-linearisation steps while they lower the true objective, then trust-region steps.
+
+        ``deadline`` (``time.monotonic()`` seconds) bounds the work: every
+        convex solve gets the time left (clarabel's ``time_limit``) and no SCP
+        step starts after it. Cut short after the first solve, the result is
+        still feasible (``iteration_limit``); before, it is ``time_limit``
+        (feasibility undecided, never reported as infeasible).
+        """
         started = time.perf_counter()
         s = self.s
-        status, x = self._solve(self._angular_rows(self._initial_guess()), None, 0.0)
+        status, x = self._solve(self._angular_rows(self._initial_guess()), None, 0.0, deadline)
         if x is None:
-            return DynamicsResult("infeasible" if status == "infeasible" else "solver_error", False,
-                                  iterations=1, solve_time_s=time.perf_counter() - started,
+            kind = status if status in ("infeasible", "time_limit") else "solver_error"
+            return DynamicsResult(kind, False, iterations=1, solve_time_s=time.perf_counter() - started,
                                   mass=self.mass, dt=s.dt)
         x = self._integrate_angular(x)
         best = self.true_objective(x)
         radius: float | None = None          # None: full steps; else the trust-region half size
         iterations, converged = 1, False
         while iterations < s.max_iterations:
+            if deadline is not None and time.monotonic() >= deadline:
+                break
             iterations += 1
             status, candidate = self._solve(self._angular_rows(x), None if radius is None else x,
-                                            0.0 if radius is None else radius)
+                                            0.0 if radius is None else radius, deadline)
+            if status == "time_limit":
+                break
             value = math.inf
             if candidate is not None:
                 candidate = self._integrate_angular(candidate)

@@ -26,6 +26,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from clamber.builtin.pfs import ContactGraph, Pfs, PfsConfig
+from clamber.errors import InputError
 from clamber.interfaces import Edge, EdgeCost, FeasibilityChecker, PlanOutcome, SearchLimits, StrategyConfig
 from clamber.types import State, Transition
 
@@ -131,11 +132,18 @@ class PfsDynamicConfig(PfsConfig):
         it has not checked: status ``no_plan``).
     max_sequences
         At most this many anytime solutions are optimized (latest first); 0: all.
+    optimize_share
+        Share of ``time_limit`` kept for the whole-sequence optimization: the
+        search stops at ``(1 − optimize_share) · time_limit`` and the
+        optimizations stop at ``time_limit`` (the clock of the command), so the
+        limit holds for the whole plan. A search that ends earlier leaves the
+        optimization all the time left.
     """
 
     name: str = "pfs_dynamic"
     optimize: bool = True
     max_sequences: int = 0
+    optimize_share: float = 0.1
 
 
 class DynamicGraph(ContactGraph):
@@ -160,6 +168,8 @@ class PfsDynamic(Pfs):
     Config = PfsDynamicConfig
 
     def __init__(self, config: PfsDynamicConfig, context: Any, **components: Any) -> None:
+        if not 0.0 <= config.optimize_share < 1.0:
+            raise InputError(f"planner.optimize_share must be in [0, 1), got {config.optimize_share}")
         super().__init__(config, context, **components)
         self.search = _RecordingSearch(self.search)  # type: ignore[assignment]
         self.graph = DynamicGraph(context, components["transition"], components["feasibility"],
@@ -168,12 +178,17 @@ class PfsDynamic(Pfs):
 
     def plan(self, limits: SearchLimits) -> PlanOutcome:
         config: PfsDynamicConfig = self.config  # type: ignore[assignment]
-        outcome = super().plan(limits)
+        clock = time.monotonic() if limits.started is None else limits.started
+        deadline = clock + limits.time_limit
+        share = config.optimize_share if config.optimize else 0.0
+        outcome = super().plan(replace(limits, started=clock, time_limit=(1.0 - share) * limits.time_limit))
         result = self.search.result  # type: ignore[attr-defined]
         result_solutions = list(result.solutions) if result is not None else []
         if outcome.status != "success" or not result_solutions:
+            if result is not None and result.reason == "time_limit" and share > 0.0:
+                outcome.message += f" (the search's share; planner.optimize_share={share:g} is kept for the dynamics)"
             return outcome
-        attempts = []
+        attempts: list[dict[str, Any]] = []
         robot, environment = self.context.robot, self.context.environment
         candidates = list(reversed(result_solutions))
         if config.max_sequences > 0:
@@ -182,11 +197,13 @@ class PfsDynamic(Pfs):
             outcome.status, outcome.message = "no_plan", "pfs_dynamic.optimize=false: dynamics not verified"
             return outcome
         for index, solution in zip(range(len(result_solutions) - 1, -1, -1), candidates):
+            if time.monotonic() >= deadline or limits.stop.is_set():
+                break
             stances = [s.stance for s in solution.states]
             actions = [(e.info.transition.action.end_effector, e.info.transition.action.type)
                        for e in solution.edges]
             started = time.perf_counter()
-            result = sequence_problem(stances, actions, robot, self.settings, environment).solve()
+            result = sequence_problem(stances, actions, robot, self.settings, environment).solve(deadline)
             predicted = float(sum(e.info.cost_terms.get("dynamics", 0.0) for e in solution.edges))
             attempts.append({"solution": index, "status": result.status, "time_s": time.perf_counter() - started,
                              "objective": result.objective if result.feasible else None,
@@ -204,9 +221,16 @@ class PfsDynamic(Pfs):
                                        f"latest whose whole sequence is dynamically feasible").lstrip("; ")
                 return outcome
         outcome.stats["dynamics_optimization"] = attempts
-        return PlanOutcome("no_plan", f"none of the {len(attempts)} contact sequences found is dynamically "
-                                      f"feasible (whole-sequence optimization)", [self.graph.start.stance], [],
-                           outcome.solutions, outcome.stats)
+        outcome.stats["dynamics_optimization_time_s"] = sum(a["time_s"] for a in attempts)
+        ran_out = limits.stop.is_set() or time.monotonic() >= deadline
+        if ran_out and (len(attempts) < len(candidates) or attempts[-1]["status"] == "time_limit"):
+            cause = "interrupted" if limits.stop.is_set() else f"time limit of {limits.time_limit:g} s reached"
+            message = (f"{cause} during the whole-sequence dynamics optimization: {len(attempts)} of "
+                       f"{len(candidates)} contact sequences optimized, none confirmed dynamically feasible")
+        else:
+            message = (f"none of the {len(attempts)} contact sequences found is dynamically feasible "
+                       f"(whole-sequence optimization)")
+        return PlanOutcome("no_plan", message, [self.graph.start.stance], [], outcome.solutions, outcome.stats)
 
 
 class _RecordingSearch:

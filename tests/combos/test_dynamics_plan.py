@@ -71,7 +71,7 @@ def test_latest_feasible_sequence_is_kept(tmp_path, monkeypatch) -> None:  # typ
     calls = []
 
     class _Infeasible:
-        def solve(self):  # type: ignore[no-untyped-def]
+        def solve(self, deadline=None):  # type: ignore[no-untyped-def]
             from clamber_dynamics.optimizer import DynamicsResult
 
             return DynamicsResult("infeasible", False)
@@ -89,6 +89,42 @@ def test_latest_feasible_sequence_is_kept(tmp_path, monkeypatch) -> None:  # typ
         assert code == 0 and attempts[0]["status"] == "infeasible" and doc["balance"] == "dynamic"
         assert len(doc["solutions"]) == attempts[1]["solution"] + 1
         assert validate_plan(doc, load_env("flat")).ok
+
+
+def test_the_time_limit_covers_the_dynamics_optimization(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The search gets (1 − optimize_share) of the limit; every whole-sequence solve ends by the command's deadline."""
+    import time
+
+    import clamber_dynamics.planner as planner_module
+    from clamber.builtin.pfs import Pfs
+
+    searched, deadlines = [], []
+    real_plan, real_problem = Pfs.plan, planner_module.sequence_problem
+
+    def search_limits(self, limits):  # type: ignore[no-untyped-def]
+        searched.append(limits)
+        return real_plan(self, limits)
+
+    def problem(*args, **kwargs):  # type: ignore[no-untyped-def]
+        built = real_problem(*args, **kwargs)
+        solve = built.solve
+        built.solve = lambda deadline=None: deadlines.append(deadline) or solve(deadline)
+        return built
+
+    monkeypatch.setattr(Pfs, "plan", search_limits)
+    monkeypatch.setattr(planner_module, "sequence_problem", problem)
+    before = time.monotonic()
+    code, doc = _plan(tmp_path, "experiment=ch6_dynamic", "env=flat", "time_limit=20", "search.stop_at_first=true",
+                      "planner.optimize_share=0.25")
+    after = time.monotonic()
+    assert code == 0 and doc["balance"] == "dynamic"
+    assert len(searched) == 1 and searched[0].time_limit == pytest.approx(15.0)
+    assert before <= searched[0].started <= after
+    assert deadlines and all(searched[0].started + 20.0 == pytest.approx(d, abs=1e-9) for d in deadlines)
+    from clamber.errors import InputError
+
+    with pytest.raises(InputError, match=r"planner.optimize_share must be in \[0, 1\), got 1.5"):
+        _plan(tmp_path, "experiment=ch6_dynamic", "env=flat", "planner.optimize_share=1.5")
 
 
 def test_the_gap_stride_is_dynamic_not_quasi_static() -> None:

@@ -93,6 +93,22 @@ def test_standing_on_the_30_degree_slope_is_infeasible() -> None:
     assert sequence_problem([_stance(normal=gentle)], [], ROBOT, OptimizerSettings()).solve().feasible
 
 
+def test_a_deadline_bounds_the_solve_and_never_claims_infeasibility() -> None:
+    import time
+
+    parent = _stance()
+    child = parent.replace(Contact(LEFT_FOOT, np.array([0.3, 0.1, 0.0]), parent[LEFT_FOOT].rotation, 0))
+
+    def problem():  # type: ignore[no-untyped-def]
+        return transition_problem(parent, child, LEFT_FOOT, ActionType.MOVE, ROBOT, None, None, OptimizerSettings())
+
+    past = problem().solve(deadline=time.monotonic() - 1.0)
+    assert past.status == "time_limit" and not past.feasible and past.com is None
+    free = problem().solve()
+    later = problem().solve(deadline=time.monotonic() + 600.0)
+    assert free.feasible and later.feasible and later.objective == pytest.approx(free.objective, rel=1e-9)
+
+
 def test_a_foot_three_metres_away_in_one_second_is_infeasible() -> None:
     parent = _stance()
     child = parent.replace(Contact(LEFT_FOOT, np.array([3.0, 0.1, 0.0]), parent[LEFT_FOOT].rotation, 0))
