@@ -207,7 +207,7 @@ class PfsDynamic(Pfs):
             predicted = float(sum(e.info.cost_terms.get("dynamics", 0.0) for e in solution.edges))
             attempts.append({"solution": index, "status": result.status, "time_s": time.perf_counter() - started,
                              "objective": result.objective if result.feasible else None,
-                             "predicted_dynamics_cost": predicted, "transitions": len(actions)})
+                             "dynamics_cost_terms": predicted, "transitions": len(actions)})
             if result.feasible:
                 steps = [edge.info for edge in solution.edges]
                 outcome.stances, outcome.steps = stances, steps
