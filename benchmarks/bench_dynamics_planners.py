@@ -107,17 +107,6 @@ def cases(seeds: int) -> list[tuple[str, int, tuple[str, ...], list[str]]]:
     return out
 
 
-class _Recorder:
-    """Wraps a search so that the result (every anytime solution) stays readable after the plan."""
-
-    def __init__(self, inner: Any) -> None:
-        self.inner, self.result = inner, None
-
-    def search(self, problem: Any, limits: Any) -> Any:
-        self.result = self.inner.search(problem, limits)
-        return self.result
-
-
 @contextlib.contextmanager
 def capture_planner() -> Iterator[dict[str, Any]]:
     """Patch ``clamber.compose.build_planner`` (``run_plan`` imports it per call) to keep the planner."""
@@ -127,8 +116,6 @@ def capture_planner() -> Iterator[dict[str, Any]]:
 
     def build(*args: Any, **kwargs: Any) -> Any:
         planner = original(*args, **kwargs)
-        if not hasattr(planner.search, "result"):      # pfs_dynamic records already
-            planner.search = _Recorder(planner.search)
         box["planner"] = planner
         return planner
 
@@ -301,7 +288,7 @@ def bench_run(scene: str, seed: int, experiment: str, extra: Sequence[str], args
     dynamic = str(cfg.planner.name) == "pfs_dynamic"
     w_dyn = float(cfg.edge_cost.dynamics.w_dyn) if dynamic else None
     row = base_row(scene, seed, experiment, extra, doc, time.perf_counter() - started, w_dyn)
-    search = planner.search.result
+    search = planner.search_result
     solutions = list(search.solutions) if search is not None else []
     optimizer = Optimizer(robot, planner.context.environment)
     records = optimize_solutions(solutions, optimizer, w_dyn, args.max_sequences)

@@ -171,7 +171,6 @@ class PfsDynamic(Pfs):
         if not 0.0 <= config.optimize_share < 1.0:
             raise InputError(f"planner.optimize_share must be in [0, 1), got {config.optimize_share}")
         super().__init__(config, context, **components)
-        self.search = _RecordingSearch(self.search)  # type: ignore[assignment]
         self.graph = DynamicGraph(context, components["transition"], components["feasibility"],
                                   components["edge_cost"], components["heuristic"])
         self.settings = OptimizerSettings()
@@ -182,7 +181,7 @@ class PfsDynamic(Pfs):
         deadline = clock + limits.time_limit
         share = config.optimize_share if config.optimize else 0.0
         outcome = super().plan(replace(limits, started=clock, time_limit=(1.0 - share) * limits.time_limit))
-        result = self.search.result  # type: ignore[attr-defined]
+        result = self.search_result
         result_solutions = list(result.solutions) if result is not None else []
         if outcome.status != "success" or not result_solutions:
             if result is not None and result.reason == "time_limit" and share > 0.0:
@@ -231,18 +230,6 @@ class PfsDynamic(Pfs):
             message = (f"none of the {len(attempts)} contact sequences found is dynamically feasible "
                        f"(whole-sequence optimization)")
         return PlanOutcome("no_plan", message, [self.graph.start.stance], [], outcome.solutions, outcome.stats)
-
-
-class _RecordingSearch:
-    """Wraps the search so that :meth:`PfsDynamic.plan` sees every anytime solution (states and edges)."""
-
-    def __init__(self, inner: Any) -> None:
-        self.inner = inner
-        self.result: Any = None
-
-    def search(self, problem: Any, limits: SearchLimits) -> Any:
-        self.result = self.inner.search(problem, limits)
-        return self.result
 
 
 __all__ = ["DynamicsChecker", "DynamicsCost", "PfsDynamic", "DynamicGraph"]

@@ -26,6 +26,7 @@ from clamber.interfaces import (
     PlanStep,
     SearchAlgorithm,
     SearchLimits,
+    SearchResult,
     StrategyConfig,
     TransitionModel,
 )
@@ -98,7 +99,12 @@ class ContactGraph:
 
 
 class Pfs(Planner):
-    """Plain PFS: one search from the start stance to the goal region (Ch. III)."""
+    """Plain PFS: one search from the start stance to the goal region (Ch. III).
+
+    ``search_result`` keeps the last search's :class:`~clamber.interfaces.SearchResult`
+    (every anytime solution with its states and edges) for planners built on
+    PFS, which post-process the solutions, and for benchmarks.
+    """
 
     Config = PfsConfig
     components = ("search", "transition", "feasibility", "edge_cost", "heuristic")
@@ -109,9 +115,10 @@ class Pfs(Planner):
         super().__init__(config, context)
         self.search = search
         self.graph = ContactGraph(context, transition, feasibility, edge_cost, heuristic)
+        self.search_result: SearchResult | None = None
 
     def plan(self, limits: SearchLimits) -> PlanOutcome:
-        result = self.search.search(self.graph, limits)
+        result = self.search_result = self.search.search(self.graph, limits)
         best = result.best
         stats: dict[str, Any] = {
             "planning_time_s": result.elapsed_s, "expansions": result.expansions,
