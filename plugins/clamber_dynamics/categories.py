@@ -55,7 +55,6 @@ DESCRIPTIONS = {
     9: "feet + both palms: move a palm", 10: "feet + both palms: break a palm",
 }
 OUTPUTS = ("objective", "com_x", "com_y", "com_z", "com_vx", "com_vy", "com_vz")
-MIRROR = np.diag([1.0, -1.0, 1.0])
 #: palm frame → encoding frame (x_enc = −z_palm, y_enc = y_palm, z_enc = x_palm)
 PALM_ENCODING = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
 _SWAP = {LEFT_FOOT: RIGHT_FOOT, RIGHT_FOOT: LEFT_FOOT, LEFT_HAND: RIGHT_HAND, RIGHT_HAND: LEFT_HAND}
@@ -117,10 +116,6 @@ class Frame:
         v = v * np.array([1.0, -1.0, 1.0]) if self.mirrored else v
         return v @ self.rotation.T
 
-    def rotation_in(self, rotation: np.ndarray) -> np.ndarray:
-        local = self.rotation.T @ rotation
-        return MIRROR @ local @ MIRROR if self.mirrored else local
-
 
 def reference_frame(parent: Stance, end_effector: str) -> Frame:
     """The parent's feet mean frame (mean position, mean heading), mirrored for right-side moves."""
@@ -128,16 +123,8 @@ def reference_frame(parent: Stance, end_effector: str) -> Frame:
 
 
 def tait_bryan(rotation: np.ndarray) -> np.ndarray:
-    """``roll, pitch, yaw`` (rad, in [−π, π)) with ``R = Rz(yaw) Ry(pitch) Rx(roll)``."""
-    r = rotation
-    pitch = math.asin(max(-1.0, min(1.0, -float(r[2, 0]))))
-    if abs(float(r[2, 0])) < 1.0 - 1e-9:
-        roll = math.atan2(float(r[2, 1]), float(r[2, 2]))
-        yaw = math.atan2(float(r[1, 0]), float(r[0, 0]))
-    else:  # gimbal lock: put everything in yaw
-        roll = 0.0
-        yaw = math.atan2(-float(r[0, 1]), float(r[1, 1]))
-    return wrap(np.array([roll, pitch, yaw]))
+    """``roll, pitch, yaw`` (rad, in [−π, π)) with ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (gimbal lock: all in yaw)."""
+    return tait_bryan_batch(rotation)[0]
 
 
 def wrap(angles: np.ndarray) -> np.ndarray:
@@ -145,36 +132,18 @@ def wrap(angles: np.ndarray) -> np.ndarray:
     return (np.asarray(angles) + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def pose_vector(frame: Frame, position: np.ndarray, rotation: np.ndarray, palm: bool) -> np.ndarray:
-    """``x, y, z, roll, pitch, yaw`` of a contact in the reference frame."""
-    local = frame.rotation_in(np.asarray(rotation, dtype=float))
-    if palm:
-        local = local @ PALM_ENCODING
-    return np.concatenate([frame.point_in(position), tait_bryan(local)])
-
-
 def encode(parent: Stance, child: Stance, end_effector: str, kind: ActionType, com: np.ndarray,
            com_velocity: np.ndarray) -> tuple[int, np.ndarray, Frame]:
-    """Category, input vector (Fig. 6.4 dimension) and reference frame of one transition."""
-    category = category_of(parent, end_effector, kind)
-    frame = reference_frame(parent, end_effector)
-    swap = _SWAP if frame.mirrored else {ee: ee for ee in _SWAP}
-    # after mirroring, the pose of canonical end effector `ee` is the one of `swap[ee]`
-    parts = []
-    for canonical in (LEFT_FOOT, RIGHT_FOOT, LEFT_HAND, RIGHT_HAND):
-        actual = swap[canonical]
-        if actual in parent:
-            c = parent[actual]
-            parts.append(pose_vector(frame, c.position, c.rotation, canonical in HANDS))
-    if kind is not ActionType.BREAK:
-        c = child[end_effector]
-        parts.append(pose_vector(frame, c.position, c.rotation, end_effector in HANDS))
-    parts.append(frame.point_in(com))
-    parts.append(frame.vector_in(com_velocity))
-    vector = np.concatenate(parts)
-    if len(vector) != DIMENSIONS[category]:
-        raise AssertionError(f"category {category}: {len(vector)} inputs, expected {DIMENSIONS[category]}")
-    return category, vector, frame
+    """Category, input vector (Fig. 6.4 dimension) and reference frame of one transition.
+
+    The one-move case of :func:`encode_batch`, so data generation and the
+    planner share a single encoding.
+    """
+    new = [] if kind is ActionType.BREAK else [child[end_effector]]
+    batch = encode_batch(parent, [(end_effector, kind)], [c.position for c in new], [c.rotation for c in new],
+                         com, com_velocity)
+    category = int(batch.categories[0])
+    return category, batch.inputs[0, :DIMENSIONS[category]].copy(), reference_frame(parent, end_effector)
 
 
 def tait_bryan_batch(rotation: np.ndarray) -> np.ndarray:
@@ -191,7 +160,7 @@ def tait_bryan_batch(rotation: np.ndarray) -> np.ndarray:
     return wrap(angles)
 
 
-#: element-wise form of ``MIRROR @ local @ MIRROR`` (exact sign flips), by mirrored flag
+#: element-wise form of ``M @ local @ M``, ``M = diag(1, −1, 1)`` (exact sign flips), by mirrored flag
 _MIRROR_SIGNS = np.array([np.ones((3, 3)), np.outer([1.0, -1.0, 1.0], [1.0, -1.0, 1.0])])
 #: per mirrored flag, the factors of ``[1, −1, 1]`` applied to reference-frame points and vectors
 _AXIS_SIGNS = np.array([[1.0, 1.0, 1.0], [1.0, -1.0, 1.0]])
@@ -212,7 +181,7 @@ class EncodedBatch:
         (n,) whether the transition is mirrored (a right-side move).
     inputs : numpy.ndarray
         (n, w) inputs, zero padded: row ``i``'s input vector is
-        ``inputs[i, :DIMENSIONS[categories[i]]]``, the same as :func:`encode`'s.
+        ``inputs[i, :DIMENSIONS[categories[i]]]``.
     frame : Frame
         The parent's reference frame, unmirrored (mirrored rows use its mirror image).
     present : tuple of int
@@ -236,7 +205,7 @@ class EncodedBatch:
 
 def encode_batch(parent: Stance, moves: Sequence[tuple[str, ActionType]], positions: Sequence[np.ndarray],
                  rotations: Sequence[np.ndarray], com: np.ndarray, com_velocity: np.ndarray) -> EncodedBatch:
-    """:func:`encode` of many transitions out of one parent (one planner expansion), vectorised.
+    """The network inputs (module docstring) of many transitions out of one parent, vectorised.
 
     Parameters
     ----------
@@ -253,18 +222,16 @@ def encode_batch(parent: Stance, moves: Sequence[tuple[str, ActionType]], positi
     Returns
     -------
     EncodedBatch
-        Row ``i`` holds what ``encode(parent, child_i, *moves[i], com, com_velocity)``
-        returns. The operations are :func:`encode`'s (the products with the
-        ±1 matrices ``MIRROR`` and ``PALM_ENCODING`` as the exact sign flips
-        and column permutations they are), batched: the poses of the parent's
-        contacts once per side (mirrored or not) instead of once per
-        transition, all poses in one pass, the CoM once per side, and the
-        category once per distinct move.
+        Row ``i`` is transition ``i``'s category and input vector. The
+        mirror ``y → −y`` and ``PALM_ENCODING`` are applied as the exact sign
+        flips and column permutations they are; the poses of the parent's
+        contacts are encoded once per side (mirrored or not), all poses in one
+        pass, the CoM once per side, and the category once per distinct move.
 
     Raises
     ------
     AssertionError
-        A move whose input does not have its category's dimension (as :func:`encode`).
+        A move whose input does not have its category's dimension.
     """
     n = len(moves)
     index: dict[tuple[str, ActionType], int] = {}
@@ -305,7 +272,7 @@ def encode_batch(parent: Stance, moves: Sequence[tuple[str, ActionType]], positi
     palm = np.empty(2 * p + m, dtype=bool)
     palm[:2 * p] = [contact.end_effector in HANDS for contact in seen]
     palm[2 * p:] = info[:, 3] if m == n else info[has_new, 3]
-    # Frame.point_in and Frame.rotation_in, then PALM_ENCODING and tait_bryan, on every row
+    # into the (mirrored) reference frame, then PALM_ENCODING and tait_bryan, on every row
     poses = np.empty((2 * p + m, 6))
     np.multiply(np.dot(all_positions - frame.origin, frame.rotation), _AXIS_SIGNS[pose_side], out=poses[:, :3])
     local = np.matmul(frame.rotation.T, all_rotations)
