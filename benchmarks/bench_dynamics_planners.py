@@ -85,8 +85,9 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
+from clamber.plan import stance_from_document
 from clamber.robot import load_robot
-from clamber.types import HANDS, ActionType, Contact, Stance
+from clamber.types import HANDS, ActionType, Stance
 
 DYNAMIC, BASELINE = "ch6_dynamic", "ch6_quasistatic_baseline"
 RUBBLE = ("rubble_field", "rubble_corridor")
@@ -145,8 +146,7 @@ def sequence_of(solution: Any) -> tuple[list[Stance], list[tuple[str, ActionType
 
 
 def doc_sequence(doc: dict[str, Any]) -> tuple[list[Stance], list[tuple[str, ActionType]]]:
-    stances = [Stance({ee: Contact.from_quaternion(ee, c["position"], c["quaternion"], c["surface"])
-                       for ee, c in s["contacts"].items()}) for s in doc["stances"]]
+    stances = [stance_from_document(s) for s in doc["stances"]]
     return stances, [(t["end_effector"], ActionType(t["type"])) for t in doc["transitions"]]
 
 

@@ -6,11 +6,11 @@ import math
 import os
 import tempfile
 from pathlib import Path
-from typing import IO, Any, Callable
+from typing import IO, Any, Callable, Mapping
 
 from clamber.interfaces import PlanOutcome
 from clamber.robot import RobotModel
-from clamber.types import Environment, Stance
+from clamber.types import Contact, Environment, Stance
 
 PLAN_FORMAT = "clamber.plan/1"
 
@@ -19,6 +19,12 @@ def stance_document(stance: Stance) -> dict[str, Any]:
     return {"contacts": {c.end_effector: {"position": [float(v) for v in c.position],
                                           "quaternion": [float(v) for v in c.quaternion],
                                           "surface": int(c.surface)} for c in stance}}
+
+
+def stance_from_document(entry: Mapping[str, Any]) -> Stance:
+    """The :class:`Stance` of a plan file's ``stances[i]`` (the inverse of :func:`stance_document`; unchecked)."""
+    return Stance({ee: Contact.from_quaternion(ee, c["position"], c["quaternion"], int(c["surface"]))
+                   for ee, c in entry["contacts"].items()})
 
 
 def _finite(value: float) -> float | None:

@@ -31,8 +31,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from clamber.plan import stance_from_document
 from clamber.robot import RobotModel
-from clamber.types import Contact, Stance
+from clamber.types import Stance
 
 from clamber_dynamics.optimizer import DynamicsResult
 from clamber_dynamics.sequence import dynamics_document
@@ -40,11 +41,7 @@ from clamber_dynamics.sequence import dynamics_document
 
 def _pose(stance: Stance | Mapping[str, Any], end_effector: str) -> tuple[np.ndarray, np.ndarray]:
     """(footprint centre, rotation world←contact) of ``end_effector`` in a Stance or a plan-file stance."""
-    if isinstance(stance, Stance):
-        contact = stance[end_effector]
-    else:
-        c = stance["contacts"][end_effector]
-        contact = Contact.from_quaternion(end_effector, c["position"], c["quaternion"], int(c.get("surface", -1)))
+    contact = (stance if isinstance(stance, Stance) else stance_from_document(stance))[end_effector]
     return np.asarray(contact.position, dtype=float), np.asarray(contact.rotation, dtype=float)
 
 

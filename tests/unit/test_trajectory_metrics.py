@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from clamber.geometry import frame_from_normal_and_heading
+from clamber.plan import stance_document
 from clamber.robot import load_robot
 from clamber.types import LEFT_FOOT, RIGHT_FOOT, ActionType, Contact, Stance
 from clamber_dynamics.optimizer import OptimizerSettings
@@ -22,11 +23,6 @@ def _stance(left=(0.0, 0.1, 0.0), right=(0.0, -0.1, 0.0), normal=(0.0, 0.0, 1.0)
     rotation = frame_from_normal_and_heading(np.array(normal, dtype=float), heading)
     return Stance({LEFT_FOOT: Contact(LEFT_FOOT, np.array(left, dtype=float), rotation, 0),
                    RIGHT_FOOT: Contact(RIGHT_FOOT, np.array(right, dtype=float), rotation, 0)})
-
-
-def _plan_stance(stance: Stance) -> dict:
-    return {"contacts": {c.end_effector: {"position": c.position.tolist(), "quaternion": c.quaternion.tolist(),
-                                          "surface": c.surface} for c in stance}}
 
 
 def test_standing_still_has_zero_momenta_and_the_cop_at_the_foot_centre() -> None:
@@ -66,7 +62,7 @@ def test_a_turning_step_on_a_slope_agrees_with_the_result_arrays() -> None:
     assert len(clearance) == sum(len(names) for names in result.in_contact)
     assert np.all(clearance >= -1e-6) and np.all(clearance <= 0.06 + 1e-6)
     # the plan-file form of the stances (quaternions) gives the same numbers
-    as_file = trajectory_metrics(dynamics_document(result), [_plan_stance(parent), _plan_stance(child)], SIZES)
+    as_file = trajectory_metrics(dynamics_document(result), [stance_document(parent), stance_document(child)], SIZES)
     assert as_file["cop_clearance"] == pytest.approx(metrics["cop_clearance"])
 
 
