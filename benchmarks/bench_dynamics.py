@@ -33,7 +33,7 @@ from collections import defaultdict
 
 import numpy as np
 
-from clamber.robot import load_robot
+from clamber.model.robot import load_robot
 
 
 def bench_optimizer(n: int, seed: int) -> dict:
@@ -98,7 +98,7 @@ def bench_network(expansions: int, seed: int, rounds: int = 3) -> dict:
     from clamber.builtin.transition import ContactProjection
     from clamber.interfaces import PlanningContext
     from clamber.scenes import load_scene
-    from clamber.types import State
+    from clamber.model.types import State
     from clamber_dynamics.model import LearnedDynamics
 
     context = PlanningContext(load_scene("rubble_corridor", seed), load_robot("talos"), seed)

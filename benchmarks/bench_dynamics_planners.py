@@ -3,7 +3,7 @@
 
 Runs, for every case, the dynamics-aware planner (``experiment=ch6_dynamic``)
 and the quasi-static baseline (``experiment=ch6_quasistatic_baseline``) through
-the same code path as ``clamber plan`` (:func:`clamber.cli.run_plan`), with
+the same code path as ``clamber plan`` (:func:`clamber.app.cli.run_plan`), with
 the planner object captured so that *every* anytime solution (states and
 edges) is available, not only the plan kept.
 
@@ -85,9 +85,9 @@ from typing import Any, Iterator, Sequence
 
 import numpy as np
 
-from clamber.plan import stance_from_document
-from clamber.robot import load_robot
-from clamber.types import HANDS, ActionType, Stance
+from clamber.formats.plan import stance_from_document
+from clamber.model.robot import load_robot
+from clamber.model.types import HANDS, ActionType, Stance
 
 DYNAMIC, BASELINE = "ch6_dynamic", "ch6_quasistatic_baseline"
 RUBBLE = ("rubble_field", "rubble_corridor")
@@ -110,8 +110,8 @@ def cases(seeds: int) -> list[tuple[str, int, tuple[str, ...], list[str]]]:
 
 @contextlib.contextmanager
 def capture_planner() -> Iterator[dict[str, Any]]:
-    """Patch ``clamber.compose.build_planner`` (``run_plan`` imports it per call) to keep the planner."""
-    import clamber.compose as compose_module
+    """Patch ``clamber.app.compose.build_planner`` (``run_plan`` imports it per call) to keep the planner."""
+    import clamber.app.compose as compose_module
 
     original, box = compose_module.build_planner, {}
 
@@ -130,7 +130,7 @@ def capture_planner() -> Iterator[dict[str, Any]]:
 def run_once(scene: str, seed: int, experiment: str, extra: Sequence[str], time_limit: float,
              tmp: Path) -> tuple[dict[str, Any], Any, Any]:
     """(plan document, planner, composed config) of one ``clamber plan`` run."""
-    from clamber.cli import compose, run_plan
+    from clamber.app.cli import compose, run_plan
 
     cfg, registry = compose([f"experiment={experiment}", f"env={scene}", f"seed={seed}", f"out={tmp / 'plan.json'}",
                              "plot=null", "progress=false", f"time_limit={time_limit}", *extra])

@@ -33,10 +33,10 @@ from typing import Any
 
 import numpy as np
 
-from clamber.cli import compose
-from clamber.compose import build_planner, load_env, robot_of
+from clamber.app.cli import compose
+from clamber.app.compose import build_planner, load_env, robot_of
 from clamber.interfaces import SearchLimits
-from clamber.types import State, Transition
+from clamber.model.types import State, Transition
 from clamber_kinematics.checker import Kinematics
 from clamber_kinematics.motion import MotionGenerator, MotionSettings
 

@@ -17,8 +17,8 @@ import time
 
 from clamber.builtin.pfs import Pfs
 from clamber.builtin.transition import ContactProjection
-from clamber.cli import compose
-from clamber.compose import build_planner, load_env, robot_of
+from clamber.app.cli import compose
+from clamber.app.compose import build_planner, load_env, robot_of
 from clamber.interfaces import PlanningContext, SearchLimits
 from clamber.search import AnaStar
 from clamber_distance.cost import DistanceCost

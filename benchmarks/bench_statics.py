@@ -1,15 +1,15 @@
 #!/usr/bin/env python
-"""Benchmark of clamber.statics on random multi-contact stances (a script, not a test).
+"""Benchmark of clamber.physics.statics on random multi-contact stances (a script, not a test).
 
 Generates random stances — two feet on patches tilted up to ±25° near the
 ground at random positions and yaws within reach, 0–2 palms on walls or
 tilted surfaces near shoulder height, one friction coefficient μ ∈ [0.3, 1]
 per stance — each with a random CoM XY near the feet, and measures
 
-(a) :func:`clamber.statics.is_static_equilibrium` (NNLS on the CWC generators):
+(a) :func:`clamber.physics.statics.is_static_equilibrium` (NNLS on the CWC generators):
     time per check and checks per second;
-(b) :func:`clamber.statics.static_equilibrium_polygon`: time per stance, then
-    the point-in-polygon test (:func:`clamber.statics.polygon_distance` == 0);
+(b) :func:`clamber.physics.statics.static_equilibrium_polygon`: time per stance, then
+    the point-in-polygon test (:func:`clamber.physics.statics.polygon_distance` == 0);
 (c) agreement of both with an exact LP (scipy ``linprog``, HiGHS) on force
     generators built independently from the contact poses;
 (d) that LP's own time per check, the baseline.
@@ -34,8 +34,8 @@ import numpy as np
 from scipy.optimize import linprog
 from scipy.spatial.transform import Rotation
 
-from clamber.geometry import frame_from_normal_and_heading, frame_from_normal_up
-from clamber.statics import contact_patch, is_static_equilibrium, polygon_distance, static_equilibrium_polygon
+from clamber.model.geometry import frame_from_normal_and_heading, frame_from_normal_up
+from clamber.physics.statics import contact_patch, is_static_equilibrium, polygon_distance, static_equilibrium_polygon
 
 FOOT = (0.22, 0.12)
 PALM = (0.10, 0.08)
@@ -104,7 +104,7 @@ def stats(times_s: list[float]) -> dict:
 
 def signed_distance(polygon: np.ndarray, point: np.ndarray) -> float:
     """Distance outside (> 0) or minus the depth inside (< 0) of a CCW polygon."""
-    from clamber.geometry import polygon_halfplanes
+    from clamber.model.geometry import polygon_halfplanes
 
     if len(polygon) < 3:
         return polygon_distance(polygon, point)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""Compare clamber.statics with hpp-centroidal-dynamics on the stances of bench_statics.py.
+"""Compare clamber.physics.statics with hpp-centroidal-dynamics on the stances of bench_statics.py.
 
 hpp-centroidal-dynamics (LAAS, Del Prete et al.) is not a clamber dependency:
 its PyPI wheel may pull a pinocchio other than the one clamber pins, so run this
@@ -12,7 +12,7 @@ script from a separate virtual environment::
 
 The wheel's shared libraries live in ``<site-packages>/cmeel.prefix/lib``; the
 script re-executes itself with that on ``LD_LIBRARY_PATH`` when needed. It
-imports ``clamber.statics`` from ``core/`` (numpy and scipy only).
+imports ``clamber.physics.statics`` from ``core/`` (numpy and scipy only).
 
 hpp places a 4-edge pyramid at every contact point with edges along the
 diagonals of ``T1 = n × ŷ`` and ``T2 = n × T1``; clamber's pyramids follow the
@@ -56,7 +56,7 @@ _ensure_library_path()
 import hpp_centroidal_dynamics as hpp  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "core"))
-from clamber.statics import ContactPatch, is_static_equilibrium  # noqa: E402
+from clamber.physics.statics import ContactPatch, is_static_equilibrium  # noqa: E402
 
 
 class _QuietNative:

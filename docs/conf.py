@@ -62,7 +62,7 @@ autodoc_default_options = {
     "member-order": "bysource",
 }
 autodoc_typehints = "signature"
-autodoc_type_aliases = {"FloatArray": "clamber.geometry.FloatArray"}
+autodoc_type_aliases = {"FloatArray": "clamber.model.geometry.FloatArray"}
 napoleon_google_docstring = False
 napoleon_numpy_docstring = True
 napoleon_use_rtype = False

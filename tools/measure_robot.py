@@ -66,7 +66,7 @@ def load(urdf_rel: str = URDF_REL, srdf_rel: str = SRDF_REL) -> Talos:
     """Load the URDF (free-flyer root) and its collision geometry; pose it in half-sitting."""
     import pinocchio as pin
 
-    from clamber.robot import ros_share_directory
+    from clamber.model.robot import ros_share_directory
 
     share = ros_share_directory()
     urdf = share / urdf_rel
@@ -471,7 +471,7 @@ def measure(t: Talos | None = None, ik: bool = True) -> dict[str, Any]:
 
 def _kept(key: str) -> float:
     """A reach value of the current conf/robot/talos.yaml (for --no-ik)."""
-    from clamber.robot import load_robot
+    from clamber.model.robot import load_robot
 
     return float(getattr(load_robot("talos").reach, key))
 

@@ -23,8 +23,8 @@ if TYPE_CHECKING:
         SearchAlgorithm,
         TransitionModel,
     )
-    from clamber.robot import RobotModel
-    from clamber.types import Environment
+    from clamber.model.robot import RobotModel
+    from clamber.model.types import Environment
 
 PROJECT = "clamber"
 hookspec = pluggy.HookspecMarker(PROJECT)

@@ -24,12 +24,12 @@ from clamber.interfaces import (
     SearchLimits,
     TransitionModel,
 )
-from clamber.types import FEET, ActionType, State, Transition
+from clamber.model.types import FEET, ActionType, State, Transition
 
 
 def small_context(scene: str = "walk_flat_with_wall", seed: int = 0, robot: str = "talos") -> PlanningContext:
     """A planning context on a small builtin scene with the default robot."""
-    from clamber.robot import load_robot
+    from clamber.model.robot import load_robot
     from clamber.scenes import load_scene
 
     return PlanningContext(load_scene(scene, seed), load_robot(robot), seed)

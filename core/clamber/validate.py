@@ -60,9 +60,9 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from clamber.errors import InputError
-from clamber.geometry import FloatArray, quaternion_to_matrix, rectangle_corners
-from clamber.robot import RobotModel, load_robot
-from clamber.types import END_EFFECTORS, FEET, Contact, Environment, Stance
+from clamber.model.geometry import FloatArray, quaternion_to_matrix, rectangle_corners
+from clamber.model.robot import RobotModel, load_robot
+from clamber.model.types import END_EFFECTORS, FEET, Contact, Environment, Stance
 
 PLAN_FORMAT = "clamber.plan/1"
 STATUSES = ("success", "no_plan", "timeout", "error")
@@ -488,7 +488,7 @@ def validate_plan(document: dict[str, Any], environment: Environment | None = No
 
 
 def _environment_from_plan(env_doc: Mapping[str, Any], source: str) -> Environment:
-    from clamber.io import environment_from_document
+    from clamber.formats.environment import environment_from_document
 
     return environment_from_document(env_doc["document"], source=f"{source}: environment.document",
                                      sha256=env_doc.get("sha256"))
@@ -610,7 +610,7 @@ def _torso_xy(stance: dict[str, _PlanContact]) -> FloatArray | None:
 
 def _check_quasi_static(stances: list[dict[str, _PlanContact]], env: Environment, robot: RobotModel,
                         mass: float, report: ValidationReport) -> None:
-    from clamber.statics import contact_patch, polygon_distance, static_equilibrium_polygon
+    from clamber.physics.statics import contact_patch, polygon_distance, static_equilibrium_polygon
 
     limit = robot.reach.com_offset_max
     for t in range(len(stances) - 1):

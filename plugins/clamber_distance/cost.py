@@ -6,9 +6,9 @@ from typing import Sequence
 
 import numpy as np
 
-from clamber.geometry import wrap_angle
+from clamber.model.geometry import wrap_angle
 from clamber.interfaces import EdgeCost, StrategyConfig
-from clamber.types import ActionType, Transition
+from clamber.model.types import ActionType, Transition
 
 
 @dataclass

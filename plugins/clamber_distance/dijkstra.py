@@ -20,9 +20,9 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from clamber.collision import CollisionWorld
+from clamber.model.collision import CollisionWorld
 from clamber.interfaces import Heuristic, StrategyConfig
-from clamber.types import State
+from clamber.model.types import State
 
 
 @dataclass

@@ -6,9 +6,9 @@ from typing import Sequence
 
 import numpy as np
 
-from clamber.geometry import wrap_angle
+from clamber.model.geometry import wrap_angle
 from clamber.interfaces import Heuristic, StrategyConfig
-from clamber.types import FEET, State
+from clamber.model.types import FEET, State
 
 
 @dataclass

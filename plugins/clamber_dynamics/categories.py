@@ -44,7 +44,7 @@ from typing import Sequence
 
 import numpy as np
 
-from clamber.types import FEET, HANDS, LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, RIGHT_HAND, ActionType, Stance
+from clamber.model.types import FEET, HANDS, LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, RIGHT_HAND, ActionType, Stance
 
 CATEGORIES = tuple(range(1, 11))
 DIMENSIONS = {1: 24, 2: 24, 3: 30, 4: 30, 5: 24, 6: 30, 7: 30, 8: 36, 9: 36, 10: 30}

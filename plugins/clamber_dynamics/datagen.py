@@ -38,8 +38,8 @@ from typing import Any, Sequence
 import numpy as np
 
 from clamber.errors import InputError
-from clamber.robot import RobotModel, load_robot
-from clamber.types import HANDS
+from clamber.model.robot import RobotModel, load_robot
+from clamber.model.types import HANDS
 
 from clamber_dynamics.categories import CATEGORIES, DIMENSIONS, category_of, encode, encode_outputs
 from clamber_dynamics.optimizer import OptimizerSettings

@@ -23,8 +23,8 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
-from clamber.robot import RobotModel
-from clamber.types import ActionType, State, Transition
+from clamber.model.robot import RobotModel
+from clamber.model.types import ActionType, State, Transition
 
 from clamber_dynamics.categories import EncodedBatch, encode_batch
 from clamber_dynamics.sequence import nominal_com

@@ -28,7 +28,7 @@ import numpy as np
 from clamber.builtin.pfs import ContactGraph, Pfs, PfsConfig
 from clamber.errors import InputError
 from clamber.interfaces import Edge, EdgeCost, FeasibilityChecker, PlanOutcome, SearchLimits, StrategyConfig
-from clamber.types import State, Transition
+from clamber.model.types import State, Transition
 
 from clamber_dynamics.model import LearnedDynamics
 from clamber_dynamics.optimizer import OptimizerSettings

@@ -21,10 +21,10 @@ from typing import Any
 
 import numpy as np
 
-from clamber.geometry import frame_from_normal_and_heading, frame_from_normal_up
-from clamber.io import environment_from_document
-from clamber.robot import RobotModel
-from clamber.types import FEET, HANDS, LEFT_FOOT, RIGHT_FOOT, ActionType, Contact, Environment, Stance
+from clamber.model.geometry import frame_from_normal_and_heading, frame_from_normal_up
+from clamber.formats.environment import environment_from_document
+from clamber.model.robot import RobotModel
+from clamber.model.types import FEET, HANDS, LEFT_FOOT, RIGHT_FOOT, ActionType, Contact, Environment, Stance
 
 GROUND, WALL = "ground", "wall"
 

@@ -16,8 +16,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from clamber.robot import RobotModel
-from clamber.types import FEET, ActionType, Environment, Stance
+from clamber.model.robot import RobotModel
+from clamber.model.types import FEET, ActionType, Environment, Stance
 
 from clamber_dynamics.optimizer import (
     CentroidalProblem,

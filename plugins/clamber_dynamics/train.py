@@ -31,7 +31,7 @@ import torch
 from torch import nn
 
 from clamber.errors import InputError
-from clamber.robot import load_robot
+from clamber.model.robot import load_robot
 
 from clamber_dynamics.categories import CATEGORIES, DESCRIPTIONS, DIMENSIONS, duplicate_near_pi
 from clamber_dynamics.datagen import parse_options, read_shard

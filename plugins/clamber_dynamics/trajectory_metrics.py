@@ -31,9 +31,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from clamber.plan import stance_from_document
-from clamber.robot import RobotModel
-from clamber.types import Stance
+from clamber.formats.plan import stance_from_document
+from clamber.model.robot import RobotModel
+from clamber.model.types import Stance
 
 from clamber_dynamics.optimizer import DynamicsResult
 from clamber_dynamics.sequence import dynamics_document

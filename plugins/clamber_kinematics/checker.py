@@ -26,7 +26,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from clamber.interfaces import FeasibilityChecker, StrategyConfig
-from clamber.types import ActionType, State, Transition
+from clamber.model.types import ActionType, State, Transition
 from clamber_kinematics.collision import CollisionScene
 from clamber_kinematics.ik import IKSettings
 from clamber_kinematics.model import load_body

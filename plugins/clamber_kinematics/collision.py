@@ -9,7 +9,7 @@ kinematics pass:
   of hulls is confirmed on the meshes themselves;
 * environment: the same hulls against every
   surface (the polygon extruded ``thickness`` below its plane, as in
-  :mod:`clamber.collision`) and every obstacle box.
+  :mod:`clamber.model.collision`) and every obstacle box.
 
 The end-effector bodies (the geometry on the joint subtree of each end
 effector's frame: the foot, the wrist and gripper) may sink ``clearance`` into
@@ -21,8 +21,8 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from clamber.collision import SURFACE_THICKNESS
-from clamber.types import Environment
+from clamber.model.collision import SURFACE_THICKNESS
+from clamber.model.types import Environment
 from clamber_kinematics.model import Body
 
 

@@ -8,8 +8,8 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from clamber.errors import InputError
-from clamber.robot import RobotModel
-from clamber.types import Environment
+from clamber.model.robot import RobotModel
+from clamber.model.types import Environment
 from clamber_kinematics.motion import MotionGenerator, MotionResult, MotionSettings, trajectory_block
 from clamber_kinematics.planfile import plan_sequence, read_plan
 
@@ -73,7 +73,7 @@ def add_motion(document: dict[str, Any], environment: Environment, robot: RobotM
 
 def motion_main(argv: Sequence[str]) -> int:
     """``clamber motion PLAN.json [out=PATH] [dt=...]``: exit 0 (motion found), 1 (optimization failure), 2."""
-    from clamber.plan import check_writable, write_json_atomic
+    from clamber.formats.plan import check_writable, write_json_atomic
 
     allowed = {"out"} | {f.name for f in dataclasses.fields(MotionSettings)}
     path, options = _arguments(argv, MOTION_USAGE, allowed)
@@ -94,7 +94,7 @@ def motion_main(argv: Sequence[str]) -> int:
 
 def view_main(argv: Sequence[str]) -> int:
     """``clamber view PLAN.json [out=PLAN.html]``: one self-contained HTML page."""
-    from clamber.plan import check_writable
+    from clamber.formats.plan import check_writable
     from clamber_kinematics.viewer import write_viewer
 
     path, options = _arguments(argv, VIEW_USAGE, {"out", "meshes", "fps"})

@@ -10,7 +10,7 @@ Each iteration solves, for the configuration step ``Δq``,
   an unreachable pose shows as a residual error);
 * joint limits (hard inequalities; placo);
 * static balance (hard): the CoM's XY inside the static-equilibrium polygon of
-  the support (Bretl & Lall 2008, :func:`clamber.statics.static_equilibrium_polygon`)
+  the support (Bretl & Lall 2008, :func:`clamber.physics.statics.static_equilibrium_polygon`)
   shrunk by ``com_margin`` (placo ``CoMPolygonConstraint``);
 * soft regularisation: CoM height ``com_height`` above the supporting feet, an
   upright pelvis facing the stance heading, the reference posture (with the

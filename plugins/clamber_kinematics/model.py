@@ -2,7 +2,7 @@
 
 Loaded once per process and per robot description (:func:`load_body`) and
 shared by the checker, the motion generator and the viewer. Meshes resolve
-through :func:`clamber.robot.ros_share_directory` (example-robot-data's
+through :func:`clamber.model.robot.ros_share_directory` (example-robot-data's
 ``cmeel.prefix/share``); nothing has to be set up by hand.
 
 Configuration layout (the ``q`` of every function here and of the plan's
@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from clamber.errors import InputError
-from clamber.robot import RobotModel, ros_share_directory
+from clamber.model.robot import RobotModel, ros_share_directory
 
 DEFAULT_POSTURE = "half_sitting"
 BASE_LAYOUT = ("x", "y", "z", "qx", "qy", "qz", "qw")

@@ -41,9 +41,9 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from clamber.robot import RobotModel
-from clamber.statics import polygon_distance
-from clamber.types import FEET, Action, ActionType, Environment, Stance
+from clamber.model.robot import RobotModel
+from clamber.physics.statics import polygon_distance
+from clamber.model.types import FEET, Action, ActionType, Environment, Stance
 from clamber_kinematics.collision import CollisionScene
 from clamber_kinematics.ik import IKSettings
 from clamber_kinematics.model import BASE_LAYOUT, Body, load_body

@@ -5,8 +5,8 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from clamber.errors import InputError
-from clamber.robot import RobotModel, load_robot, robot_from_mapping
-from clamber.types import END_EFFECTORS, Action, ActionType, Contact, Environment, Stance
+from clamber.model.robot import RobotModel, load_robot, robot_from_mapping
+from clamber.model.types import END_EFFECTORS, Action, ActionType, Contact, Environment, Stance
 
 
 @dataclass
@@ -35,7 +35,7 @@ def plan_robot(document: Mapping[str, Any], source: str) -> RobotModel:
 
 def read_plan(path: str) -> PlanData:
     """Load and interpret a plan file; every problem is a one-line :class:`InputError`."""
-    from clamber.io import environment_from_document
+    from clamber.formats.environment import environment_from_document
     from clamber.validate import load_plan_document
 
     document = load_plan_document(path)

@@ -10,9 +10,9 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from clamber.robot import RobotModel
-from clamber.statics import SupportPolygons, polygon_distance
-from clamber.types import FEET, Contact, Environment, Stance
+from clamber.model.robot import RobotModel
+from clamber.physics.statics import SupportPolygons, polygon_distance
+from clamber.model.types import FEET, Contact, Environment, Stance
 from clamber_kinematics.ik import IKResult, IKSettings, WholeBodyIK
 from clamber_kinematics.model import Body, stance_base_guess
 

@@ -124,7 +124,7 @@ def _footprints(scene: _Scene, data: PlanData) -> int:
 def _geometry_objects(data: PlanData, meshes: str) -> tuple[Any, Any, Any]:
     import pinocchio as pin
 
-    from clamber.robot import ros_share_directory
+    from clamber.model.robot import ros_share_directory
     from clamber_kinematics.model import load_body
 
     body = load_body(data.robot)

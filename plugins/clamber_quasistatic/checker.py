@@ -6,10 +6,10 @@ from typing import Any, Hashable, Sequence
 
 import numpy as np
 
-from clamber.collision import CollisionWorld, boxes_overlap, link_box_pose
-from clamber.geometry import distances_to_convex_polygon, rectangle_corners
+from clamber.model.collision import CollisionWorld, boxes_overlap, link_box_pose
+from clamber.model.geometry import distances_to_convex_polygon, rectangle_corners
 from clamber.interfaces import FeasibilityChecker, StrategyConfig
-from clamber.types import FEET, LEFT_FOOT, RIGHT_FOOT, ActionType, Stance, Transition
+from clamber.model.types import FEET, LEFT_FOOT, RIGHT_FOOT, ActionType, Stance, Transition
 
 
 @dataclass

@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from clamber.cli import compose, run_plan
-from clamber.compose import load_env
+from clamber.app.cli import compose, run_plan
+from clamber.app.compose import load_env
 from clamber.testing import check_edge_cost, check_feasibility_checker, small_context
 from clamber.validate import validate_plan
 from clamber_dynamics.planner import DynamicsChecker, DynamicsCost
@@ -52,7 +52,7 @@ def test_dynamic_plan_on_flat_ground_validates(tmp_path) -> None:  # type: ignor
 
 
 def test_states_carry_the_predicted_com() -> None:
-    from clamber.compose import build_planner, robot_of
+    from clamber.app.compose import build_planner, robot_of
 
     cfg, registry = compose(["experiment=ch6_dynamic", "env=flat"])
     environment = load_env("flat")
@@ -134,7 +134,7 @@ def test_the_gap_stride_is_dynamic_not_quasi_static() -> None:
     swing foot reaches that far (reason ``balance``); the centroidal optimizer moves the CoM during the
     swing and finds the transition feasible, and the learned classifier agrees.
     """
-    from clamber.types import Action, ActionType, Contact, Stance, State, Transition
+    from clamber.model.types import Action, ActionType, Contact, Stance, State, Transition
     from clamber_dynamics.model import LearnedDynamics
     from clamber_dynamics.optimizer import OptimizerSettings
     from clamber_dynamics.sequence import nominal_com, transition_problem

@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from clamber.cli import compose, run_plan
-from clamber.compose import load_env
+from clamber.app.cli import compose, run_plan
+from clamber.app.compose import load_env
 from clamber.validate import validate_plan
 
 SCENES = ["flat", "stairs", "walk_flat_with_wall", "rubble_corridor"]

@@ -7,7 +7,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-CLAMBER = [sys.executable, "-m", "clamber.cli"]
+CLAMBER = [sys.executable, "-m", "clamber.app.cli"]
 
 
 def test_sigint_writes_best_plan_so_far(tmp_path: Path) -> None:

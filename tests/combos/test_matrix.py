@@ -8,8 +8,8 @@ import itertools
 
 import pytest
 
-from clamber.cli import compose, run_plan
-from clamber.compose import load_env
+from clamber.app.cli import compose, run_plan
+from clamber.app.compose import load_env
 from clamber.registry import LIST_GROUPS, build_registry
 from clamber.validate import validate_plan
 

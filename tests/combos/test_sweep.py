@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-CLAMBER = [sys.executable, "-m", "clamber.cli"]
+CLAMBER = [sys.executable, "-m", "clamber.app.cli"]
 
 
 def _session_members(session: int) -> list[int]:

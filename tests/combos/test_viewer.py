@@ -13,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from clamber.cli import main
-from clamber.io import environment_from_document
-from clamber.robot import load_robot
+from clamber.app.cli import main
+from clamber.formats.environment import environment_from_document
+from clamber.model.robot import load_robot
 from clamber_kinematics.commands import add_motion
 from clamber_kinematics.motion import MotionSettings
 from tests.unit.test_kinematics_plans import flat_plan, write_plan

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import pytest
 
-from clamber.cli import compose, run_plan
-from clamber.compose import build_planner, load_env, robot_of
+from clamber.app.cli import compose, run_plan
+from clamber.app.compose import build_planner, load_env, robot_of
 from clamber.errors import InputError
 from clamber.interfaces import SearchLimits
 from clamber.registry import LIST_GROUPS, build_registry

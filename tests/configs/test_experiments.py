@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from clamber.bench import parse_args, run_bench
-from clamber.cli import compose
-from clamber.robot import CONF_DIR
+from clamber.app.bench import parse_args, run_bench
+from clamber.app.cli import compose
+from clamber.model.robot import CONF_DIR
 from clamber.scenes import SCENES
 
 EXPERIMENTS = sorted(p.stem for p in (CONF_DIR / "experiment").glob("*.yaml"))
@@ -39,7 +39,7 @@ def test_bench_sweeps_over_strategies(tmp_path: Path) -> None:
     import subprocess
     import sys
 
-    result = subprocess.run([sys.executable, "-m", "clamber.cli", "bench", "-m", "heuristic=euclidean,dijkstra_grid",
+    result = subprocess.run([sys.executable, "-m", "clamber.app.cli", "bench", "-m", "heuristic=euclidean,dijkstra_grid",
                              "scenes=[walk_flat_with_wall]", "seeds=1", "time_limit=2",
                              f"hydra.sweep.dir={tmp_path / 'sweep'}"], cwd=tmp_path, capture_output=True, text=True)
     assert result.returncode == 0, result.stderr

@@ -7,7 +7,7 @@ import pytest
 from clamber.builtin.pfs import ContactGraph
 from clamber.builtin.transition import ContactProjection
 from clamber.interfaces import Heuristic, PlanningContext, SearchLimits
-from clamber.robot import load_robot
+from clamber.model.robot import load_robot
 from clamber.scenes import load_scene
 from clamber.search import AStar
 from clamber_distance.cost import DistanceCost

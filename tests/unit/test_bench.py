@@ -8,8 +8,8 @@ import json
 
 import pytest
 
-from clamber.bench import default_scenes, parse_args, run_bench
-from clamber.cli import main
+from clamber.app.bench import default_scenes, parse_args, run_bench
+from clamber.app.cli import main
 from clamber.errors import InputError
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"

@@ -18,7 +18,7 @@ EXAMPLES = Path(__file__).resolve().parents[2] / ".." / "shared" / "examples"
 
 
 def clamber(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "clamber.cli", *args], cwd=cwd,
+    return subprocess.run([sys.executable, "-m", "clamber.app.cli", *args], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout)
 
 

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 
 from clamber.builtin.transition import ContactProjection
-from clamber.geometry import frame_from_normal_and_heading, frame_from_normal_up
+from clamber.model.geometry import frame_from_normal_and_heading, frame_from_normal_up
 from clamber.interfaces import PlanningContext
-from clamber.robot import load_robot
+from clamber.model.robot import load_robot
 from clamber.scenes import load_scene
 from clamber.testing import sample_transitions, small_context
-from clamber.types import (FEET, HANDS, LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, RIGHT_HAND, Action, ActionType, Contact,
+from clamber.model.types import (FEET, HANDS, LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, RIGHT_HAND, Action, ActionType, Contact,
                            Stance, State, Transition)
 from clamber_dynamics.categories import CATEGORIES, DIMENSIONS, decode_outputs, encode, encode_batch
 from clamber_dynamics.model import LearnedDynamics, default_models

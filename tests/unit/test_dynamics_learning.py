@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from clamber.cli import main as cli
+from clamber.app.cli import main as cli
 from clamber.errors import ModelFileError
-from clamber.geometry import frame_from_normal_and_heading, frame_from_normal_up
-from clamber.robot import load_robot
-from clamber.types import LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, RIGHT_HAND, ActionType, Contact, Stance
+from clamber.model.geometry import frame_from_normal_and_heading, frame_from_normal_up
+from clamber.model.robot import load_robot
+from clamber.model.types import LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, RIGHT_HAND, ActionType, Contact, Stance
 from clamber_dynamics.categories import (
     CATEGORIES,
     DIMENSIONS,

@@ -4,9 +4,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from clamber.geometry import frame_from_normal_and_heading
-from clamber.robot import load_robot
-from clamber.types import LEFT_FOOT, RIGHT_FOOT, ActionType, Contact, Stance
+from clamber.model.geometry import frame_from_normal_and_heading
+from clamber.model.robot import load_robot
+from clamber.model.types import LEFT_FOOT, RIGHT_FOOT, ActionType, Contact, Stance
 from clamber_dynamics.optimizer import GRAVITY, ContactSpec, OptimizerSettings, Phase, optimize
 from clamber_dynamics.sequence import dynamics_document, nominal_com, sequence_problem, transition_problem
 
@@ -136,7 +136,7 @@ def test_whole_sequence_stops_and_labels_every_step() -> None:
 
 def test_dynamics_block_passes_clamber_validate() -> None:
     from clamber.interfaces import PlanOutcome
-    from clamber.plan import plan_document
+    from clamber.formats.plan import plan_document
     from clamber.scenes import load_scene
     from clamber.validate import validate_plan
 

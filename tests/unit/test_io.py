@@ -1,4 +1,4 @@
-"""Tests of clamber.io: SPEC §1 environment files, one test per rejection.
+"""Tests of clamber.formats.environment: SPEC §1 environment files, one test per rejection.
 
 Every rejection must raise :class:`InputError` with a one-line message that
 names the file, the field (or surface index) and the reason.
@@ -24,7 +24,7 @@ import pytest
 import yaml
 
 from clamber.errors import InputError
-from clamber.io import environment_from_document, load_environment, read_document
+from clamber.formats.environment import environment_from_document, load_environment, read_document
 
 EXAMPLES = Path(__file__).resolve().parents[2] / ".." / "shared" / "examples"
 

@@ -13,14 +13,14 @@ import numpy as np
 import pytest
 
 from clamber import testing
-from clamber.cli import main
+from clamber.app.cli import main
 from clamber.errors import InputError
-from clamber.geometry import frame_from_normal_up
+from clamber.model.geometry import frame_from_normal_up
 from clamber.interfaces import PlanningContext
-from clamber.io import environment_from_document
-from clamber.robot import load_robot, robot_from_mapping
-from clamber.statics import contact_patch, polygon_distance, static_equilibrium_polygon
-from clamber.types import Action, ActionType, Contact, Stance, State, Transition
+from clamber.formats.environment import environment_from_document
+from clamber.model.robot import load_robot, robot_from_mapping
+from clamber.physics.statics import contact_patch, polygon_distance, static_equilibrium_polygon
+from clamber.model.types import Action, ActionType, Contact, Stance, State, Transition
 from clamber_kinematics.checker import Kinematics
 from clamber_kinematics.commands import add_motion
 from clamber_kinematics.motion import MotionSettings
@@ -128,7 +128,7 @@ def test_unreachable_palm_is_rejected_reachable_steps_are_not(checker, context) 
 
 
 def test_checker_is_selectable_and_counts_its_rejections(tmp_path: Path) -> None:
-    from clamber.cli import compose, run_plan
+    from clamber.app.cli import compose, run_plan
 
     cfg, registry = compose(["env=walk_flat_with_wall", "feasibility=[quasistatic,kinematics]",
                              f"out={tmp_path / 'plan.json'}", "plot=null", "max_expansions=15",
@@ -142,7 +142,7 @@ def test_checker_is_selectable_and_counts_its_rejections(tmp_path: Path) -> None
 def test_bad_frame_names_are_input_errors(context: PlanningContext) -> None:
     import yaml
 
-    from clamber.robot import CONF_DIR
+    from clamber.model.robot import CONF_DIR
 
     data = yaml.safe_load((CONF_DIR / "robot" / "talos.yaml").read_text())
     data["end_effectors"]["left_hand"]["frame"] = "no_such_frame"
@@ -226,7 +226,7 @@ def test_motion_command(tmp_path: Path, capsys) -> None:  # type: ignore[no-unty
 
 
 def test_plan_option_motion_true(tmp_path: Path) -> None:
-    from clamber.cli import compose, run_plan
+    from clamber.app.cli import compose, run_plan
 
     cfg, registry = compose(["env=flat", "feasibility=[quasistatic,kinematics]", f"out={tmp_path / 'p.json'}",
                              "plot=null", "time_limit=30", "search.stop_at_first=true", "progress=false",
@@ -292,6 +292,6 @@ def test_unreachable_contacts_are_a_motion_failure_not_an_error(tmp_path: Path, 
 def _robot_yaml() -> dict:  # type: ignore[type-arg]
     import yaml
 
-    from clamber.robot import CONF_DIR
+    from clamber.model.robot import CONF_DIR
 
     return yaml.safe_load((CONF_DIR / "robot" / "talos.yaml").read_text())

@@ -5,10 +5,10 @@ import json
 from pathlib import Path
 from typing import Any, Sequence
 
-from clamber.io import environment_from_document
-from clamber.plan import stance_document
-from clamber.robot import load_robot
-from clamber.types import Contact, Stance
+from clamber.formats.environment import environment_from_document
+from clamber.formats.plan import stance_document
+from clamber.model.robot import load_robot
+from clamber.model.types import Contact, Stance
 
 Y = [0.0, 0.0, 0.0, 1.0]   # identity quaternion [x, y, z, w]
 

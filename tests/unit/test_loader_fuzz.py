@@ -13,8 +13,8 @@ from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from clamber.errors import InputError
-from clamber.io import TOP_KEYS, environment_from_document
-from clamber.types import Environment
+from clamber.formats.environment import TOP_KEYS, environment_from_document
+from clamber.model.types import Environment
 
 # numpy's divide-by-zero / overflow warnings mean a polygon slipped past validation
 pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")

@@ -1,4 +1,4 @@
-"""clamber.plot: PNG pictures of plans and environments."""
+"""clamber.app.plot: PNG pictures of plans and environments."""
 from __future__ import annotations
 
 import copy
@@ -11,8 +11,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from clamber.io import environment_from_document
-from clamber.plot import EE_COLOURS, plot_environment, plot_plan
+from clamber.formats.environment import environment_from_document
+from clamber.app.plot import EE_COLOURS, plot_environment, plot_plan
 
 EXAMPLES = Path("/work/shared/examples")
 if not EXAMPLES.is_dir():  # a checkout that carries its own copy of the shared examples

@@ -11,12 +11,12 @@ import pluggy
 import pytest
 
 from clamber import hookspecs
-from clamber.cli import compose
+from clamber.app.cli import compose
 from clamber.errors import InputError
 from clamber.hookspecs import hookimpl
 from clamber.registry import Registry, build_registry
 
-CLAMBER = [sys.executable, "-m", "clamber.cli"]
+CLAMBER = [sys.executable, "-m", "clamber.app.cli"]
 
 
 def _run(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:  # type: ignore[type-arg]

@@ -11,8 +11,8 @@ import pytest
 import yaml
 
 from clamber.errors import InputError
-from clamber.robot import CONF_DIR, load_robot, robot_from_mapping
-from clamber.types import END_EFFECTORS, HANDS
+from clamber.model.robot import CONF_DIR, load_robot, robot_from_mapping
+from clamber.model.types import END_EFFECTORS, HANDS
 
 TOOL = Path(__file__).resolve().parents[2] / "tools" / "measure_robot.py"
 YAML = CONF_DIR / "robot" / "talos.yaml"

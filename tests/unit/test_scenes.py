@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from clamber.errors import InputError
-from clamber.io import environment_from_document
+from clamber.formats.environment import environment_from_document
 from clamber.scenes import SCENES, SceneInfo, list_scenes, load_scene, scene_document
 
 NAMES = [

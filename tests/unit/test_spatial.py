@@ -1,4 +1,4 @@
-"""Tests of clamber.spatial.SurfaceIndex: vertical projection, ray casting, and locality of the grid."""
+"""Tests of clamber.model.spatial.SurfaceIndex: vertical projection, ray casting, and locality of the grid."""
 from __future__ import annotations
 
 import math
@@ -7,8 +7,8 @@ import warnings
 import numpy as np
 import pytest
 
-from clamber.spatial import MAX_CELLS_PER_SURFACE, SurfaceIndex
-from clamber.types import Surface
+from clamber.model.spatial import MAX_CELLS_PER_SURFACE, SurfaceIndex
+from clamber.model.types import Surface
 
 
 def rectangle(index, x0, y0, x1, y1, z=0.0, kind="ground", friction=0.5) -> Surface:

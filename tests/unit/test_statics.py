@@ -1,4 +1,4 @@
-"""Unit tests of clamber.statics: contact wrench cone and static-equilibrium polygon."""
+"""Unit tests of clamber.physics.statics: contact wrench cone and static-equilibrium polygon."""
 from __future__ import annotations
 
 import math
@@ -9,13 +9,13 @@ from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
 from scipy.spatial.transform import Rotation
 
-from clamber.geometry import (
+from clamber.model.geometry import (
     frame_from_normal_and_heading,
     frame_from_normal_up,
     is_convex_ccw,
     polygon_halfplanes,
 )
-from clamber.statics import (
+from clamber.physics.statics import (
     ContactPatch,
     contact_patch,
     is_static_equilibrium,
@@ -87,7 +87,7 @@ def patches_of(contacts) -> list[ContactPatch]:
 
 def exact_lp_feasible(contacts, com_xy: np.ndarray, mass: float = MASS) -> bool:
     """Independent exact test: forces at the corners of each rectangle, in its 4-edge pyramid,
-    built straight from the contact pose (not from clamber.statics), checked by an LP."""
+    built straight from the contact pose (not from clamber.physics.statics), checked by an LP."""
     blocks = []
     for position, rotation, (lx, ly), mu in contacts:
         edges = np.array([(mu, 0, 1), (0, mu, 1), (-mu, 0, 1), (0, -mu, 1)], dtype=float) @ rotation.T
@@ -320,7 +320,7 @@ def test_agreement_with_independent_exact_lp():
 
 
 def test_polygon_distance_matches_geometry():
-    from clamber.geometry import distance_point_to_convex_polygon
+    from clamber.model.geometry import distance_point_to_convex_polygon
 
     rng = np.random.default_rng(13)
     for _ in range(20):
@@ -351,7 +351,7 @@ def test_custom_pyramid_tangent():
 def test_clarabel_numerical_failure_falls_back_to_highs(monkeypatch):
     import clarabel
 
-    import clamber.statics as statics
+    import clamber.physics.statics as statics
 
     class Stalled:
         status = clarabel.SolverStatus.MaxIterations

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 from clamber.errors import InputError
-from clamber.io import environment_from_document, load_environment
-from clamber.robot import load_robot
-from clamber.types import Contact, Stance
+from clamber.formats.environment import environment_from_document, load_environment
+from clamber.model.robot import load_robot
+from clamber.model.types import Contact, Stance
 from clamber.validate import link_collisions, load_plan_document, validate_plan
 
 EXAMPLES = Path(__file__).resolve().parents[2] / ".." / "shared" / "examples"

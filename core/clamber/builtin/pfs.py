@@ -30,7 +30,7 @@ from clamber.interfaces import (
     StrategyConfig,
     TransitionModel,
 )
-from clamber.types import State, Transition
+from clamber.model.types import State, Transition
 
 
 @dataclass

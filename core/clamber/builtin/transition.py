@@ -14,10 +14,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from clamber.geometry import frame_from_normal_and_heading, frame_from_normal_up, rectangle_corners
+from clamber.model.geometry import frame_from_normal_and_heading, frame_from_normal_up, rectangle_corners
 from clamber.interfaces.base import StrategyConfig
 from clamber.interfaces.transition_model import TransitionModel
-from clamber.types import (
+from clamber.model.types import (
     FEET,
     HANDS,
     LEFT_FOOT,

@@ -11,11 +11,11 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from clamber.robot import RobotModel
-from clamber.types import Environment
+from clamber.model.robot import RobotModel
+from clamber.model.types import Environment
 
 if TYPE_CHECKING:
-    from clamber.statics import SupportPolygons
+    from clamber.physics.statics import SupportPolygons
 
 
 @dataclass
@@ -40,7 +40,7 @@ class PlanningContext:
     @cached_property
     def support_polygons(self) -> "SupportPolygons":
         """Static-equilibrium polygons of contact sets, shared by every strategy of this problem."""
-        from clamber.statics import SupportPolygons
+        from clamber.physics.statics import SupportPolygons
 
         return SupportPolygons(self.environment, self.robot)
 

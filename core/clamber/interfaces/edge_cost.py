@@ -7,7 +7,7 @@ from typing import Sequence
 import numpy as np
 
 from clamber.interfaces.base import Strategy
-from clamber.types import Transition
+from clamber.model.types import Transition
 
 
 class EdgeCost(Strategy):

@@ -5,7 +5,7 @@ from abc import abstractmethod
 from typing import ClassVar, Sequence
 
 from clamber.interfaces.base import Strategy
-from clamber.types import Transition
+from clamber.model.types import Transition
 
 
 class FeasibilityChecker(Strategy):

@@ -7,7 +7,7 @@ from typing import ClassVar, Sequence
 import numpy as np
 
 from clamber.interfaces.base import Strategy
-from clamber.types import State
+from clamber.model.types import State
 
 
 class Heuristic(Strategy):

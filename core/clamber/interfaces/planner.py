@@ -7,7 +7,7 @@ from typing import Any
 
 from clamber.interfaces.base import Strategy
 from clamber.interfaces.search import SearchLimits
-from clamber.types import Stance, Transition
+from clamber.model.types import Stance, Transition
 
 
 @dataclass

@@ -4,7 +4,7 @@ from __future__ import annotations
 from abc import abstractmethod
 
 from clamber.interfaces.base import Strategy
-from clamber.types import State, Transition
+from clamber.model.types import State, Transition
 
 
 class TransitionModel(Strategy):

@@ -28,7 +28,7 @@ from clamber.scenes.basic import flat, narrow_flat, slope_25, stairs, steep_slop
 from clamber.scenes.corridors import two_corridor, two_staircase
 from clamber.scenes.platform import oil_platform
 from clamber.scenes.rubble import random_surfaces, rubble_corridor, rubble_field, rubble_with_wall
-from clamber.types import Environment
+from clamber.model.types import Environment
 
 
 @dataclass(frozen=True)
@@ -115,7 +115,7 @@ def scene_document(name: str, seed: int = 0) -> dict[str, Any]:
 
 def load_scene(name: str, seed: int = 0) -> Environment:
     """Generate and validate built-in scene ``name`` (source ``builtin:<name>?seed=<seed>``)."""
-    from clamber.io import environment_from_document
+    from clamber.formats.environment import environment_from_document
 
     return environment_from_document(scene_document(name, seed), source=f"builtin:{name}?seed={seed}")
 

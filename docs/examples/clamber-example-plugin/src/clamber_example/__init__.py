@@ -8,7 +8,7 @@ import numpy as np
 
 from clamber.hookspecs import hookimpl
 from clamber.interfaces import EdgeCost, Heuristic, StrategyConfig
-from clamber.types import State, Transition
+from clamber.model.types import State, Transition
 
 
 @dataclass

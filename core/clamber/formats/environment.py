@@ -16,9 +16,9 @@ import numpy as np
 import yaml
 
 from clamber.errors import InputError
-from clamber.geometry import best_fit_plane, is_convex_ccw, newell_normal
-from clamber.spatial import SurfaceIndex
-from clamber.types import (
+from clamber.model.geometry import best_fit_plane, is_convex_ccw, newell_normal
+from clamber.model.spatial import SurfaceIndex
+from clamber.model.types import (
     FEET,
     HANDS,
     SURFACE_KINDS,

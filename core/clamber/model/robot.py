@@ -17,10 +17,10 @@ import numpy as np
 import yaml
 
 from clamber.errors import InputError
-from clamber.geometry import FloatArray
-from clamber.types import END_EFFECTORS, FEET, HANDS
+from clamber.model.geometry import FloatArray
+from clamber.model.types import END_EFFECTORS, FEET, HANDS
 
-CONF_DIR = Path(__file__).resolve().parent / "conf"
+CONF_DIR = Path(__file__).resolve().parents[1] / "conf"
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,8 @@ from typing import Iterable
 import fcl
 import numpy as np
 
-from clamber.geometry import FloatArray
-from clamber.types import Environment, Surface
+from clamber.model.geometry import FloatArray
+from clamber.model.types import Environment, Surface
 
 SURFACE_THICKNESS = 0.02
 

@@ -25,7 +25,7 @@ iterative projection (support-function linear programs).
 
 The dissertation (Ch. III §3.3) applies this check at the two critical
 configurations of a transition, where the support is the stance minus the
-moving end effector (:attr:`clamber.types.Transition.support`).
+moving end effector (:attr:`clamber.model.types.Transition.support`).
 
 All positions are world-frame metres; forces are normalised by ``m·9.81``
 internally, so the results do not depend on ``mass`` (kept for clarity).
@@ -42,11 +42,11 @@ import scipy.sparse as sp
 from scipy.optimize import linprog, nnls
 from scipy.spatial import ConvexHull, QhullError
 
-from clamber.geometry import FloatArray, rectangle_corners
+from clamber.model.geometry import FloatArray, rectangle_corners
 
 if TYPE_CHECKING:
-    from clamber.robot import RobotModel
-    from clamber.types import Environment, Stance
+    from clamber.model.robot import RobotModel
+    from clamber.model.types import Environment, Stance
 
 GRAVITY = 9.81
 """Magnitude of gravity (m/s²); gravity is ``(0, 0, -GRAVITY)``."""

@@ -9,8 +9,8 @@ from pathlib import Path
 from typing import IO, Any, Callable, Mapping
 
 from clamber.interfaces import PlanOutcome
-from clamber.robot import RobotModel
-from clamber.types import Contact, Environment, Stance
+from clamber.model.robot import RobotModel
+from clamber.model.types import Contact, Environment, Stance
 
 PLAN_FORMAT = "clamber.plan/1"
 

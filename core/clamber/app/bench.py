@@ -8,7 +8,7 @@ Usage::
 
 For each (scene, seed) the plan config is composed exactly as ``clamber plan``
 would compose it from the plan overrides plus ``env=<scene> seed=<seed>
-out=<tmp> plot=null progress=false`` and run through :func:`clamber.cli.run_plan`
+out=<tmp> plot=null progress=false`` and run through :func:`clamber.app.cli.run_plan`
 (plan, plan document, independent validation). One line per run goes to stderr;
 ``<out_dir>/results.json``, ``results.md`` (rewritten after every run, so an
 interrupted benchmark keeps what it measured) and ``results.png`` are written.
@@ -38,8 +38,8 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Sequence
 
-from clamber.cli import run_plan
-from clamber.plan import write_atomic
+from clamber.app.cli import run_plan
+from clamber.formats.plan import write_atomic
 from clamber.errors import InputError
 
 BENCH_KEYS = ("scenes", "seeds", "out_dir", "keep_plans", "warmup")
@@ -161,7 +161,7 @@ def experiment_preset(plan_overrides: Sequence[str]) -> dict[str, Any]:
     """The ``bench`` block (scenes, seeds) of the experiment selected in ``plan_overrides``."""
     from omegaconf import OmegaConf
 
-    from clamber.cli import compose
+    from clamber.app.cli import compose
 
     cfg, _ = compose(list(plan_overrides))
     preset = OmegaConf.to_container(cfg.bench, resolve=True) if "bench" in cfg else {}
@@ -172,8 +172,8 @@ def experiment_preset(plan_overrides: Sequence[str]) -> dict[str, Any]:
 
 def _compose_run(plan_overrides: Sequence[str], scene: str, seed: int, out: Path,
                  **extra: Any):  # type: ignore[no-untyped-def]
-    """``clamber.cli.compose`` of the plan overrides for one (scene, seed), without picture or progress."""
-    from clamber.cli import compose
+    """``clamber.app.cli.compose`` of the plan overrides for one (scene, seed), without picture or progress."""
+    from clamber.app.cli import compose
 
     quoted = str(out).replace("\\", "\\\\").replace("'", "\\'")
     fixed = [f"env={scene}", f"seed={seed}", f"out='{quoted}'", "plot=null", "progress=false"]
@@ -515,7 +515,7 @@ def _bench_sweep(argv: Sequence[str]) -> int:
     Each job benchmarks its own overrides (e.g. one heuristic of ``heuristic=glob(*)``) and writes its
     results under ``<job folder>/bench``; ``hydra/launcher=joblib`` runs the jobs on all local cores.
     """
-    from clamber.cli import _multirun
+    from clamber.app.cli import _multirun
 
     def is_bench_key(item: str) -> bool:
         return item.split("=", 1)[0].lstrip("~+") in BENCH_KEYS

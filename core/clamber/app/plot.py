@@ -19,7 +19,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from clamber.types import END_EFFECTORS, LEFT_FOOT, RIGHT_FOOT, Environment, Surface
+from clamber.model.types import END_EFFECTORS, LEFT_FOOT, RIGHT_FOOT, Environment, Surface
 
 __all__ = ["plot_plan", "plot_environment", "EE_COLOURS"]
 
@@ -480,8 +480,8 @@ def _legend_handles(surfaces: Sequence[Surface], obstacles: list[np.ndarray],
 
 
 def _save(fig: Any, path: str | Path) -> Path:
-    """Write the figure as PNG atomically (:func:`clamber.plan.write_atomic`)."""
-    from clamber.plan import write_atomic
+    """Write the figure as PNG atomically (:func:`clamber.formats.plan.write_atomic`)."""
+    from clamber.formats.plan import write_atomic
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

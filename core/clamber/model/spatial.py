@@ -14,8 +14,8 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
-from clamber.geometry import FloatArray
-from clamber.types import Surface
+from clamber.model.geometry import FloatArray
+from clamber.model.types import Surface
 
 VERTICAL_EPS = 1e-6
 MAX_CELLS_PER_SURFACE = 4096   # a larger surface is kept in a list every query checks, not in the grid

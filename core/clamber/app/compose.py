@@ -8,10 +8,10 @@ from omegaconf import DictConfig, OmegaConf
 
 from clamber.errors import InputError
 from clamber.interfaces import Planner, PlanningContext
-from clamber.io import load_environment
+from clamber.formats.environment import load_environment
 from clamber.registry import LIST_GROUPS, Registry
-from clamber.robot import RobotModel, robot_from_mapping
-from clamber.types import Environment
+from clamber.model.robot import RobotModel, robot_from_mapping
+from clamber.model.types import Environment
 
 
 def load_env(spec: str, seed: int = 0) -> Environment:

@@ -71,7 +71,7 @@ def _hydra_error(exc: Exception, registry) -> InputError:  # type: ignore[no-unt
         except InputError as error:
             return error
     if "Could not find" in text and "robot" in text:
-        from clamber.robot import CONF_DIR
+        from clamber.model.robot import CONF_DIR
 
         available = sorted(p.stem for p in (CONF_DIR / "robot").glob("*.yaml"))
         return InputError(f"{text.splitlines()[0]}; available robots: {available}")
@@ -85,7 +85,7 @@ def compose(overrides: Sequence[str], config_name: str = "config"):  # type: ign
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
-    from clamber.robot import CONF_DIR
+    from clamber.model.robot import CONF_DIR
 
     registry = prepare_registry(overrides)
     GlobalHydra.instance().clear()
@@ -124,9 +124,9 @@ def run_plan(cfg, registry, quiet: bool = False) -> tuple[int, dict[str, Any]]: 
     """
     from omegaconf import OmegaConf
 
-    from clamber.compose import build_planner, load_env, robot_of
+    from clamber.app.compose import build_planner, load_env, robot_of
     from clamber.interfaces import SearchLimits
-    from clamber.plan import check_writable, plan_document, write_json_atomic
+    from clamber.formats.plan import check_writable, plan_document, write_json_atomic
     from clamber.validate import validate_plan
 
     started = time.monotonic()
@@ -156,7 +156,7 @@ def run_plan(cfg, registry, quiet: bool = False) -> tuple[int, dict[str, Any]]: 
     document["stats"]["validation"] = "passed" if report.ok else report.summary().splitlines()
     write_json_atomic(document, out)
     if picture is not None:
-        from clamber.plot import plot_plan
+        from clamber.app.plot import plot_plan
 
         plot_plan(document, environment, picture)
     steps = len(document["transitions"])
@@ -183,7 +183,7 @@ def _multirun(argv: Sequence[str], task: Callable[[Any, Any], int]) -> int:
 
     import hydra
 
-    from clamber.robot import CONF_DIR
+    from clamber.model.robot import CONF_DIR
 
     registry = prepare_registry(argv)
 
@@ -262,7 +262,7 @@ def cmd_plan(argv: Sequence[str]) -> int:
 
 
 def cmd_validate(argv: Sequence[str]) -> int:
-    from clamber.compose import load_env
+    from clamber.app.compose import load_env
     from clamber.validate import load_plan_document, validate_plan
 
     paths = [a for a in argv if "=" not in a]
@@ -310,7 +310,7 @@ def cmd_envs(argv: Sequence[str]) -> int:
 
 
 def cmd_bench(argv: Sequence[str]) -> int:
-    from clamber.bench import run_bench
+    from clamber.app.bench import run_bench
 
     return run_bench(argv)
 

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any, Iterator, Mapping
 
 import numpy as np
 
-from clamber.geometry import (
+from clamber.model.geometry import (
     FloatArray,
     matrix_to_quaternion,
     polygon_halfplanes,
@@ -23,7 +23,7 @@ from clamber.geometry import (
 )
 
 if TYPE_CHECKING:
-    from clamber.spatial import SurfaceIndex
+    from clamber.model.spatial import SurfaceIndex
 
 LEFT_FOOT, RIGHT_FOOT, LEFT_HAND, RIGHT_HAND = "left_foot", "right_foot", "left_hand", "right_hand"
 FEET: tuple[str, str] = (LEFT_FOOT, RIGHT_FOOT)
@@ -79,7 +79,7 @@ class Surface:
     @staticmethod
     def from_vertices(index: int, vertices: FloatArray, friction: float, kind: str = "any") -> "Surface":
         """Build a surface from CCW world vertices (validation is the loader's job)."""
-        from clamber.geometry import newell_normal
+        from clamber.model.geometry import newell_normal
 
         vertices = np.asarray(vertices, dtype=float)
         normal = newell_normal(vertices)

@@ -1,0 +1,1 @@
+"""The application: the `clamber` command, config composition, benchmarks and pictures."""

@@ -1,0 +1,1 @@
+"""The file formats of SPEC.md: environment files (§1) and plan documents (§2)."""

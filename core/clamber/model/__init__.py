@@ -1,0 +1,1 @@
+"""The domain model: surfaces, contacts, stances, states, the robot, geometry and collision."""
