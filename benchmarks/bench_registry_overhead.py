@@ -21,9 +21,9 @@ from clamber.app.cli import compose
 from clamber.app.compose import build_planner, load_env, robot_of
 from clamber.interfaces import PlanningContext, SearchLimits
 from clamber.search import AnaStar
-from clamber_distance.cost import DistanceCost
-from clamber_distance.euclidean import Euclidean
-from clamber_quasistatic.checker import QuasiStatic
+from clamber.builtin.distance.cost import DistanceCost
+from clamber.builtin.distance.euclidean import Euclidean
+from clamber.builtin.quasistatic.checker import QuasiStatic
 
 
 def direct_planner(environment, robot, seed: int) -> Pfs:  # type: ignore[no-untyped-def]

@@ -32,7 +32,7 @@ from clamber.interfaces import (
 
 ENTRY_POINT_GROUP = "clamber.plugins"
 AUTOLOAD_ENV = "CLAMBER_DISABLE_PLUGIN_AUTOLOAD"
-BUILTIN_PLUGINS = ("clamber.builtin", "clamber_distance", "clamber_quasistatic", "clamber_kinematics", "clamber_dynamics")
+BUILTIN_PLUGINS = ("clamber.builtin", "clamber_kinematics", "clamber_dynamics")
 
 #: config group -> (hook name, interface)
 GROUPS: dict[str, tuple[str, type[Strategy]]] = {

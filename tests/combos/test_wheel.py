@@ -19,7 +19,7 @@ def test_wheel_installs_into_clean_venv_and_plans(tmp_path: Path) -> None:
     wheel = next(dist.glob("clamber-*.whl"))
     names = set(zipfile.ZipFile(wheel).namelist())
     for required in ("clamber/conf/config.yaml", "clamber/conf/robot/talos.yaml", "clamber/py.typed",
-                     "clamber_distance/__init__.py", "clamber_quasistatic/__init__.py",
+                     "clamber/builtin/distance/dijkstra.py", "clamber/builtin/quasistatic/checker.py",
                      "clamber_kinematics/__init__.py", "clamber_dynamics/models/talos/category_1.pt"):
         assert required in names, required
     assert not any(n.startswith(("core/", "plugins/")) for n in names)

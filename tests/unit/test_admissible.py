@@ -10,9 +10,9 @@ from clamber.interfaces import Heuristic, PlanningContext, SearchLimits
 from clamber.model.robot import load_robot
 from clamber.scenes import load_scene
 from clamber.search import AStar
-from clamber_distance.cost import DistanceCost
-from clamber_distance.euclidean import Euclidean
-from clamber_quasistatic.checker import QuasiStatic
+from clamber.builtin.distance.cost import DistanceCost
+from clamber.builtin.distance.euclidean import Euclidean
+from clamber.builtin.quasistatic.checker import QuasiStatic
 
 
 class ZeroHeuristic(Heuristic):

@@ -34,7 +34,7 @@ def test_autoload_can_be_disabled_and_plugins_blocked() -> None:
     assert "straight_line" not in build_registry(autoload=False).names("heuristic")
     assert "straight_line" not in build_registry(block=["example"]).names("heuristic")
     result = _run("plugins", env={"CLAMBER_DISABLE_PLUGIN_AUTOLOAD": "1"})
-    assert "example" not in result.stdout and "clamber_distance" in result.stdout
+    assert "example" not in result.stdout and "clamber.builtin" in result.stdout
     with pytest.raises(InputError, match="straight_line"):
         compose(["plugins.block=[example]", "heuristic=straight_line"])
 
@@ -47,7 +47,7 @@ def test_plugin_heuristic_plans_and_preset_from_its_searchpath() -> None:
 def test_duplicate_strategy_names_name_both_plugins() -> None:
     duplicate = types.ModuleType("rogue_plugin")
 
-    from clamber_distance.euclidean import Euclidean as Builtin
+    from clamber.builtin.distance.euclidean import Euclidean as Builtin
 
     @hookimpl
     def clamber_heuristics():  # type: ignore[no-untyped-def]
@@ -56,13 +56,13 @@ def test_duplicate_strategy_names_name_both_plugins() -> None:
     duplicate.clamber_heuristics = clamber_heuristics  # type: ignore[attr-defined]
     manager = pluggy.PluginManager(hookspecs.PROJECT)
     manager.add_hookspecs(hookspecs)
-    import clamber_distance
+    import clamber.builtin
 
-    manager.register(clamber_distance, name="clamber_distance")
+    manager.register(clamber.builtin, name="clamber.builtin")
     manager.register(duplicate, name="rogue_plugin")
     with pytest.raises(InputError) as error:
         Registry(manager)
-    assert "clamber_distance" in str(error.value) and "rogue_plugin" in str(error.value)
+    assert "clamber.builtin" in str(error.value) and "rogue_plugin" in str(error.value)
 
 
 def test_broken_plugin_is_reported_and_the_others_still_load(tmp_path: Path) -> None:
@@ -75,4 +75,4 @@ def test_broken_plugin_is_reported_and_the_others_still_load(tmp_path: Path) -> 
     assert result.returncode == 0
     assert "broken (failed to load: ModuleNotFoundError" in result.stdout
     assert "plugin 'broken' failed to load" in result.stderr
-    assert "example 0.1.0" in result.stdout and "clamber_quasistatic" in result.stdout
+    assert "example 0.1.0" in result.stdout and "clamber.builtin" in result.stdout

@@ -1,13 +1,4 @@
-"""Contract checks for every interface, for clamber's own tests and for third-party plugins.
-
-Each ``check_*`` function takes a strategy class and a :class:`PlanningContext`
-and raises ``AssertionError`` when the strategy breaks its interface's
-contract. A plugin's test suite can run them on its own strategies::
-
-    from clamber.testing import check_heuristic, small_context
-    def test_my_heuristic():
-        check_heuristic(MyHeuristic, small_context())
-"""
+"""Contract checks of the strategy interfaces (transition model, checker, edge cost, heuristic, search)."""
 from __future__ import annotations
 
 import math
