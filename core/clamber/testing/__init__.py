@@ -1,0 +1,25 @@
+"""Contract checks for every interface, for clamber's own tests and for third-party plugins.
+
+Each ``check_*`` function takes a strategy class and a :class:`PlanningContext`
+(or a small problem) and raises ``AssertionError`` when the strategy breaks
+its interface's contract. A plugin's test suite can run them on its own
+strategies::
+
+    from clamber.testing import check_heuristic, small_context
+    def test_my_heuristic():
+        check_heuristic(MyHeuristic, small_context())
+"""
+from clamber.testing.strategies import (
+    check_edge_cost,
+    check_feasibility_checker,
+    check_heuristic,
+    check_search_algorithm,
+    check_transition_model,
+    sample_transitions,
+    small_context,
+)
+
+__all__ = [
+    "check_edge_cost", "check_feasibility_checker", "check_heuristic", "check_search_algorithm",
+    "check_transition_model", "sample_transitions", "small_context",
+]
