@@ -38,9 +38,9 @@ from clamber.model.robot import load_robot
 
 def bench_optimizer(n: int, seed: int) -> dict:
     from clamber_dynamics.categories import category_of
-    from clamber_dynamics.optimizer import OptimizerSettings
+    from clamber.physics.centroidal import OptimizerSettings, nominal_com
     from clamber_dynamics.sampling import SamplerSettings, candidate_transitions, random_environment
-    from clamber_dynamics.sequence import nominal_com, transition_problem
+    from clamber_dynamics.sequence import transition_problem
 
     robot, settings, sampler = load_robot("talos"), OptimizerSettings(), SamplerSettings()
     rng = np.random.default_rng(seed)

@@ -158,7 +158,7 @@ class Optimizer:
     """Whole-sequence optimization with a cache (identical sequences are solved once, timed once)."""
 
     def __init__(self, robot: Any, environment: Any) -> None:
-        from clamber_dynamics.optimizer import OptimizerSettings
+        from clamber.physics.centroidal import OptimizerSettings
 
         self.robot, self.environment, self.settings = robot, environment, OptimizerSettings()
         self.cache: dict[tuple, tuple[Any, float]] = {}

@@ -1,7 +1,7 @@
 """clamber_dynamics: learned centroidal dynamics for contact planning (Ch. VI).
 
-Provides the centroidal momentum optimizer of §6.3 (:mod:`.optimizer`,
-:mod:`.sequence`), the transition categories and encodings of Fig. 6.4
+Provides the §6.7 timing of the core's centroidal momentum optimizer (:mod:`.sequence`;
+the optimizer is :mod:`clamber.physics.centroidal`), the transition categories and encodings of Fig. 6.4
 (:mod:`.categories`), data generation and training (``clamber datagen
 dynamics``, ``clamber train dynamics``), the per-category networks of
 Fig. 6.5 (:mod:`.networks`, shipped for Talos in ``models/talos``), and for

@@ -42,9 +42,9 @@ from clamber.model.robot import RobotModel, load_robot
 from clamber.model.types import HANDS
 
 from clamber_dynamics.categories import CATEGORIES, DIMENSIONS, category_of, encode, encode_outputs
-from clamber_dynamics.optimizer import OptimizerSettings
+from clamber.physics.centroidal import OptimizerSettings, nominal_com
 from clamber_dynamics.sampling import SamplerSettings, candidate_transitions, random_environment
-from clamber_dynamics.sequence import nominal_com, transition_problem
+from clamber_dynamics.sequence import transition_problem
 
 DATA_FORMAT = "clamber.dynamics-data/1"
 STATUS_CODES = {"optimal": 0, "iteration_limit": 1, "infeasible": 2, "solver_error": 3}

@@ -25,9 +25,9 @@ import numpy as np
 
 from clamber.model.robot import RobotModel
 from clamber.model.types import ActionType, State, Transition
+from clamber.physics.centroidal import nominal_com
 
 from clamber_dynamics.categories import EncodedBatch, encode_batch
-from clamber_dynamics.sequence import nominal_com
 
 if TYPE_CHECKING:
     from clamber_dynamics.networks import FusedNetworks

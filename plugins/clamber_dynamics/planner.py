@@ -29,10 +29,12 @@ from clamber.builtin.pfs import ContactGraph, Pfs, PfsConfig
 from clamber.errors import InputError
 from clamber.interfaces import Edge, EdgeCost, FeasibilityChecker, PlanOutcome, SearchLimits, StrategyConfig
 from clamber.model.types import State, Transition
+from clamber.interfaces.options import option
+
+from clamber.physics.centroidal import OptimizerSettings, dynamics_document
 
 from clamber_dynamics.model import LearnedDynamics
-from clamber_dynamics.optimizer import OptimizerSettings
-from clamber_dynamics.sequence import dynamics_document, sequence_problem
+from clamber_dynamics.sequence import sequence_problem
 
 KEY = "dynamics"
 
@@ -53,8 +55,8 @@ class DynamicsCheckerConfig(StrategyConfig):
 
     name: str = "dynamics"
     models: str | None = None
-    threshold: float = 0.5
-    threads: int = 1
+    threshold: float = option(0.5, ge=0, le=1)
+    threads: int = option(1, ge=0)
 
 
 def _predict_into(model: LearnedDynamics, transitions: Sequence[Transition]) -> np.ndarray:
@@ -88,9 +90,9 @@ class DynamicsCostConfig(StrategyConfig):
     """Weights of Eq. 6.6 (§6.7: w_xy = 1, w_s = 3, w_dyn = 0.1) and the model folder (``None``: shipped)."""
 
     name: str = "dynamics"
-    w_xy: float = 1.0
-    w_step: float = 3.0
-    w_dyn: float = 0.1
+    w_xy: float = option(1.0, ge=0)
+    w_step: float = option(3.0, ge=0)
+    w_dyn: float = option(0.1, ge=0)
     models: str | None = None
 
 

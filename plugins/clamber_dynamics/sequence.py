@@ -1,4 +1,4 @@
-"""Contact transitions and whole contact sequences as timed phases (§6.3, §6.7), and the SPEC §2 block.
+"""Contact transitions and whole contact sequences as timed phases of the core optimizer (§6.3, §6.7).
 
 Timing (§6.7): every transition is a 1 s *shift* phase holding all contacts
 of the parent stance, then a 1 s *swing* phase holding the support (the
@@ -8,43 +8,25 @@ last stance, with zero final velocity, so the robot comes to a stop with
 every contact of its final stance down.
 
 The CoM of a stance with no CoM state yet is the nominal one: the feet
-mid-point raised by the robot's ``com_height``, at rest.
+mid-point raised by the robot's ``com_height``, at rest
+(:func:`clamber.physics.centroidal.nominal_com`). The optimizer itself is the
+core's :mod:`clamber.physics.centroidal`.
 """
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Sequence
 
 import numpy as np
 
 from clamber.model.robot import RobotModel
-from clamber.model.types import FEET, ActionType, Environment, Stance
-
-from clamber_dynamics.optimizer import (
+from clamber.model.types import ActionType, Environment, Stance
+from clamber.physics.centroidal import (
     CentroidalProblem,
-    ContactSpec,
-    DynamicsResult,
     OptimizerSettings,
     Phase,
+    contact_specs,
+    nominal_com,
 )
-
-
-def contact_specs(stance: Stance, robot: RobotModel, environment: Environment | None = None,
-                  friction: float | None = None) -> tuple[ContactSpec, ...]:
-    """The contacts of a stance for the optimizer; μ = min(``friction``, the surface's μ)."""
-    out = []
-    for c in stance:
-        mu = friction
-        if environment is not None and 0 <= c.surface < len(environment.surfaces):
-            surface_mu = environment.surfaces[c.surface].friction
-            mu = surface_mu if mu is None else min(mu, surface_mu)
-        out.append(ContactSpec(c.end_effector, np.asarray(c.position, dtype=float), np.asarray(c.rotation),
-                               tuple(robot.end_effectors[c.end_effector].size), c.end_effector in FEET, mu))
-    return tuple(out)
-
-
-def nominal_com(stance: Stance, robot: RobotModel) -> np.ndarray:
-    """Feet mid-point + ``com_height`` along world Z (m)."""
-    return stance.feet_midpoint + np.array([0.0, 0.0, robot.com_height])
 
 
 def support(parent: Stance, child: Stance, end_effector: str, kind: ActionType) -> Stance:
@@ -90,26 +72,3 @@ def sequence_problem(stances: Sequence[Stance], actions: Sequence[tuple[str, Act
     phases.append(Phase(contact_specs(stances[-1], robot, environment, mu), _steps(final_time, settings.dt), last))
     return CentroidalProblem(phases, robot.mass, nominal_com(stances[0], robot), np.zeros(3),
                              nominal_com(stances[-1], robot), True, settings)
-
-
-def dynamics_document(result: DynamicsResult) -> dict[str, Any]:
-    """The SPEC §2 ``dynamics`` block of a feasible result (per-step forces, one sample more of CoM/momenta)."""
-    if not result.feasible or result.com is None or result.lmom is None or result.amom is None:
-        raise ValueError("only a feasible result has a dynamics block")
-
-    def rows(a: np.ndarray) -> list[list[float]]:
-        return [[float(v) for v in row] for row in a]
-
-    return {
-        "dt": float(result.dt),
-        "com": rows(result.com),
-        "linear_momentum": rows(result.lmom),
-        "angular_momentum": rows(result.amom),
-        "forces": {ee: rows(v) for ee, v in result.forces.items()},
-        "torques": {ee: rows(v) for ee, v in result.torques.items()},
-        "cop": {ee: rows(v) for ee, v in result.cops.items()},
-        "stance": [int(s) for s in result.labels],
-        "in_contact": [list(names) for names in result.in_contact],
-        "objective": float(result.objective),
-        "objective_terms": {k: float(v) for k, v in result.terms.items()},
-    }

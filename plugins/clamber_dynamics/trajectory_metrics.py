@@ -1,7 +1,7 @@
 """Motion-quality measures of an optimized centroidal trajectory (the quantities of Fig. 6.9, §6.7.3–6.7.4).
 
 Works on the SPEC §2 ``dynamics`` block (a dict, as written in a plan file or
-returned by :func:`clamber_dynamics.sequence.dynamics_document`) together with
+returned by :func:`clamber.physics.centroidal.dynamics_document`) together with
 the plan's stances, so the same code measures a plan read from disk and a
 trajectory just optimized (:func:`result_metrics`). Units are the block's, SI:
 
@@ -34,9 +34,7 @@ import numpy as np
 from clamber.formats.plan import stance_from_document
 from clamber.model.robot import RobotModel
 from clamber.model.types import Stance
-
-from clamber_dynamics.optimizer import DynamicsResult
-from clamber_dynamics.sequence import dynamics_document
+from clamber.physics.centroidal import DynamicsResult, dynamics_document
 
 
 def _pose(stance: Stance | Mapping[str, Any], end_effector: str) -> tuple[np.ndarray, np.ndarray]:

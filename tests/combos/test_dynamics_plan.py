@@ -72,7 +72,7 @@ def test_latest_feasible_sequence_is_kept(tmp_path, monkeypatch) -> None:  # typ
 
     class _Infeasible:
         def solve(self, deadline=None):  # type: ignore[no-untyped-def]
-            from clamber_dynamics.optimizer import DynamicsResult
+            from clamber.physics.centroidal import DynamicsResult
 
             return DynamicsResult("infeasible", False)
 
@@ -136,8 +136,8 @@ def test_the_gap_stride_is_dynamic_not_quasi_static() -> None:
     """
     from clamber.model.types import Action, ActionType, Contact, Stance, State, Transition
     from clamber_dynamics.model import LearnedDynamics
-    from clamber_dynamics.optimizer import OptimizerSettings
-    from clamber_dynamics.sequence import nominal_com, transition_problem
+    from clamber.physics.centroidal import OptimizerSettings, nominal_com
+    from clamber_dynamics.sequence import transition_problem
     from clamber_kinematics.checker import Kinematics
 
     context = small_context("wide_gap")

@@ -22,7 +22,7 @@ from clamber.model.types import (FEET, HANDS, LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, 
                            Stance, State, Transition)
 from clamber_dynamics.categories import CATEGORIES, DIMENSIONS, decode_outputs, encode, encode_batch
 from clamber_dynamics.model import LearnedDynamics, default_models
-from clamber_dynamics.sequence import nominal_com
+from clamber.physics.centroidal import nominal_com
 
 ROBOT = load_robot("talos")
 SHIPPED = default_models("talos")

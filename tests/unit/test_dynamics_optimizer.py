@@ -1,4 +1,4 @@
-"""The centroidal momentum optimizer of Ch. VI §6.3 (clamber_dynamics.optimizer / .sequence)."""
+"""The centroidal momentum optimizer of Ch. VI §6.3 (clamber.physics.centroidal, clamber_dynamics.sequence)."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,8 +7,16 @@ import pytest
 from clamber.model.geometry import frame_from_normal_and_heading
 from clamber.model.robot import load_robot
 from clamber.model.types import LEFT_FOOT, RIGHT_FOOT, ActionType, Contact, Stance
-from clamber_dynamics.optimizer import GRAVITY, ContactSpec, OptimizerSettings, Phase, optimize
-from clamber_dynamics.sequence import dynamics_document, nominal_com, sequence_problem, transition_problem
+from clamber.physics.centroidal import (
+    GRAVITY,
+    ContactSpec,
+    OptimizerSettings,
+    Phase,
+    dynamics_document,
+    nominal_com,
+    optimize,
+)
+from clamber_dynamics.sequence import sequence_problem, transition_problem
 
 ROBOT = load_robot("talos")
 M = ROBOT.mass

@@ -10,8 +10,8 @@ from clamber.model.geometry import frame_from_normal_and_heading
 from clamber.formats.plan import stance_document
 from clamber.model.robot import load_robot
 from clamber.model.types import LEFT_FOOT, RIGHT_FOOT, ActionType, Contact, Stance
-from clamber_dynamics.optimizer import OptimizerSettings
-from clamber_dynamics.sequence import dynamics_document, sequence_problem
+from clamber.physics.centroidal import OptimizerSettings, dynamics_document
+from clamber_dynamics.sequence import sequence_problem
 from clamber_dynamics.trajectory_metrics import cop_clearances, result_metrics, robot_sizes, trajectory_metrics
 
 ROBOT = load_robot("talos")

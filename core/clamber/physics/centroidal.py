@@ -48,17 +48,30 @@ constraints. Hence
 * the returned trajectory is the accepted iterate with ``k`` integrated
   exactly, so Eq. 6.3 holds to the solver's equality tolerance for ``r, l``
   and to rounding for ``k``, whatever the number of iterations.
+
+Stances enter through :func:`contact_specs` (a stance's contacts, μ the
+lesser of the settings' and the surface's) and :func:`nominal_com` (the CoM
+of a stance at rest); :func:`dynamics_document` writes a feasible result as
+the SPEC §2 ``dynamics`` block. Ch. VI labels transitions with this module
+(``clamber_dynamics``) and Ch. VII labels capture problems with it; it
+depends on numpy, scipy and clarabel only.
 """
 from __future__ import annotations
 
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import TYPE_CHECKING, Any, Sequence
 
 import clarabel
 import numpy as np
 import scipy.sparse as sp
+
+from clamber.model.types import FEET
+
+if TYPE_CHECKING:
+    from clamber.model.robot import RobotModel
+    from clamber.model.types import Environment, Stance
 
 GRAVITY = 9.81
 _G = np.array([0.0, 0.0, -GRAVITY])
@@ -590,3 +603,45 @@ def optimize(phases: Sequence[Phase], mass: float, initial_com: np.ndarray, init
     """Solve one fixed-timing centroidal problem (see the module docstring)."""
     return CentroidalProblem(phases, mass, initial_com, initial_velocity, final_center, stop_at_end,
                              settings).solve()
+
+
+def contact_specs(stance: "Stance", robot: "RobotModel", environment: "Environment | None" = None,
+                  friction: float | None = None) -> tuple[ContactSpec, ...]:
+    """The contacts of a stance for the optimizer; μ = min(``friction``, the surface's μ)."""
+    out = []
+    for c in stance:
+        mu = friction
+        if environment is not None and 0 <= c.surface < len(environment.surfaces):
+            surface_mu = environment.surfaces[c.surface].friction
+            mu = surface_mu if mu is None else min(mu, surface_mu)
+        out.append(ContactSpec(c.end_effector, np.asarray(c.position, dtype=float), np.asarray(c.rotation),
+                               tuple(robot.end_effectors[c.end_effector].size), c.end_effector in FEET, mu))
+    return tuple(out)
+
+
+def nominal_com(stance: "Stance", robot: "RobotModel") -> np.ndarray:
+    """The CoM of a stance at rest (m): the feet mid-point raised by the robot's ``com_height`` along world Z."""
+    return stance.feet_midpoint + np.array([0.0, 0.0, robot.com_height])
+
+
+def dynamics_document(result: DynamicsResult) -> dict[str, Any]:
+    """The SPEC §2 ``dynamics`` block of a feasible result (per-step forces, one sample more of CoM/momenta)."""
+    if not result.feasible or result.com is None or result.lmom is None or result.amom is None:
+        raise ValueError("only a feasible result has a dynamics block")
+
+    def rows(a: np.ndarray) -> list[list[float]]:
+        return [[float(v) for v in row] for row in a]
+
+    return {
+        "dt": float(result.dt),
+        "com": rows(result.com),
+        "linear_momentum": rows(result.lmom),
+        "angular_momentum": rows(result.amom),
+        "forces": {ee: rows(v) for ee, v in result.forces.items()},
+        "torques": {ee: rows(v) for ee, v in result.torques.items()},
+        "cop": {ee: rows(v) for ee, v in result.cops.items()},
+        "stance": [int(s) for s in result.labels],
+        "in_contact": [list(names) for names in result.in_contact],
+        "objective": float(result.objective),
+        "objective_terms": {k: float(v) for k, v in result.terms.items()},
+    }
