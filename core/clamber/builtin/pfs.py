@@ -39,7 +39,15 @@ class PfsConfig(StrategyConfig):
 
 
 class ContactGraph:
-    """The :class:`~clamber.interfaces.SearchProblem` of PFS, built from the strategies."""
+    """The :class:`~clamber.interfaces.SearchProblem` of PFS, built from the strategies.
+
+    It binds the heuristic to the transition model (:meth:`Heuristic.bind`),
+    passes on the heuristic's ``sound_infinity`` to the search, and refuses
+    an edge cost term that is negative, NaN or infinite, naming the
+    ``edge_cost`` strategy and term.
+    """
+
+    name = "pfs"
 
     def __init__(self, context: PlanningContext, transitions: TransitionModel,
                  checkers: Sequence[FeasibilityChecker], edge_costs: Sequence[EdgeCost],
@@ -50,6 +58,8 @@ class ContactGraph:
         self.checkers = sorted(checkers, key=lambda c: c.cost_rank)
         self.edge_costs = list(edge_costs)
         self.heuristic_model = heuristic
+        heuristic.bind(transitions)
+        self.sound_infinity = bool(heuristic.sound_infinity)
         self.rejections: Counter[str] = Counter()
         self.candidates = 0
 
@@ -86,7 +96,7 @@ class ContactGraph:
             for name, values in cost.terms(alive).items():
                 if name in terms:
                     raise InputError(f"edge cost term {name!r} is produced by two edge_cost strategies")
-                terms[name] = np.asarray(values, dtype=float)
+                terms[name] = self._checked_term(cost, name, values, alive)
         total = np.sum(np.vstack(list(terms.values())), axis=0) if terms else np.zeros(len(alive))
         edges = []
         for i, transition in enumerate(alive):
@@ -94,8 +104,27 @@ class ContactGraph:
             edges.append(Edge(transition.child, float(total[i]), PlanStep(transition, step_terms)))
         return edges
 
+    @staticmethod
+    def _checked_term(cost: EdgeCost, name: str, values: Any, alive: list[Transition]) -> np.ndarray:
+        """One term's values as floats, refused unless finite and ≥ 0 (a search needs Δg ≥ 0)."""
+        array = np.asarray(values, dtype=float).reshape(-1)
+        if array.shape != (len(alive),):
+            raise InputError(f"edge_cost {cost.config.name!r}: term {name!r} gave {array.size} values "
+                             f"for {len(alive)} transitions")
+        bad = ~(np.isfinite(array) & (array >= 0.0))
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise InputError(f"edge_cost {cost.config.name!r}: term {name!r} is {float(array[i])!r} for the "
+                             f"{alive[i].action.type.value} {alive[i].action.end_effector} transition; "
+                             "edge costs must be finite and >= 0")
+        return array
+
     def heuristic(self, states: Sequence[State]) -> np.ndarray:
-        return np.asarray(self.heuristic_model.estimate(states), dtype=float)
+        values = np.asarray(self.heuristic_model.estimate(states), dtype=float).reshape(-1)
+        if values.shape != (len(states),) or np.any(np.isnan(values)) or np.any(values < 0.0):
+            raise InputError(f"heuristic {self.heuristic_model.config.name!r} must give one value >= 0 "
+                             f"(or +inf) per state, got {values.tolist()[:5]}")
+        return values
 
 
 class Pfs(Planner):

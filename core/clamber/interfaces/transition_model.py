@@ -18,3 +18,12 @@ class TransitionModel(Strategy):
     @abstractmethod
     def candidates(self, state: State) -> list[Transition]:
         """All candidate transitions out of ``state`` (one expansion, evaluated as a batch)."""
+
+    def stride_max(self) -> float | None:
+        """An upper bound (m) on the XY distance from the standing foot to where a moved foot lands.
+
+        ``None`` (the default) means no bound is declared. Heuristics use it to
+        connect what one step can cross (``dijkstra_grid``) and to prove a
+        goal unreachable only when it is declared.
+        """
+        return None

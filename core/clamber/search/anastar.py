@@ -3,6 +3,11 @@
 With the ε-greedy expansion of Ch. VI §6.4 (Valenzano et al. 2014): with
 probability ε the next state is drawn uniformly from OPEN instead of the
 argmax of e(s); this never prunes OPEN, so ANA*'s guarantees are kept.
+
+A state of h = +inf is pruned only for a heuristic that declares its infinity
+sound (``Heuristic.sound_infinity``); for any other it stays in OPEN after
+every state of finite h (e = 0), pruned only once g ≥ G. So ``exhausted``
+with no solution means no path exists, whatever the heuristic.
 """
 from __future__ import annotations
 
@@ -14,6 +19,7 @@ from clamber.interfaces.base import StrategyConfig
 from clamber.interfaces.search import SearchResult
 from clamber.search.base import GraphSearch, SearchRun
 from clamber.search.frontier import Frontier
+from clamber.interfaces.options import option
 
 
 @dataclass
@@ -29,7 +35,7 @@ class AnaStarConfig(StrategyConfig):
     """
 
     name: str = "ana_star"
-    epsilon: float = 0.0
+    epsilon: float = option(0.0, ge=0, lt=1)
     stop_at_first: bool = False
 
 
@@ -56,6 +62,11 @@ class AnaStar(GraphSearch):
 
         def priority(key: Hashable) -> tuple[float, float] | None:
             node = nodes[key]
+            if node.h == math.inf:
+                # sound +inf: unreachable, prune; otherwise kept, after every finite-h state, by g
+                if run.hopeless(node) or node.g >= G:
+                    return None
+                return (math.inf if G == math.inf else 0.0), node.g
             if node.g + node.h >= G:
                 return None  # Alg. 1 l.32: prune
             if G == math.inf:
@@ -64,7 +75,7 @@ class AnaStar(GraphSearch):
             return -e, node.h
 
         first = priority(run.start_key)
-        if first is None:  # h(start) = ∞: the heuristic proves the goal unreachable
+        if first is None:  # h(start) = +inf from a sound-infinity heuristic: the goal is unreachable
             return run.result("exhausted")
         open_.push(run.start_key, *first)
         while len(open_):

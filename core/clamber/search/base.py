@@ -1,11 +1,22 @@
-"""Shared machinery of the graph searches: nodes, relaxation, limits, paths, progress."""
+"""Shared machinery of the graph searches: nodes, relaxation, limits, paths, progress.
+
+Relaxation (Alg. 1 l.15–18) is where a search trusts its problem, so
+:class:`SearchRun` checks what it is given: every edge cost must be finite
+and ≥ 0 (a negative cost would let parent pointers form a cycle, a NaN cost
+compares false with everything), and when one expansion yields several edges
+to the same child key only the cheapest is relaxed.
+"""
 from __future__ import annotations
 
 import math
 import time
-from typing import Any, Hashable
+from typing import Hashable, Sequence
 
+import numpy as np
+
+from clamber.errors import InputError
 from clamber.interfaces.search import (
+    Edge,
     SearchAlgorithm,
     SearchLimits,
     SearchProblem,
@@ -15,25 +26,42 @@ from clamber.interfaces.search import (
 from clamber.search.frontier import SearchNode
 
 
+def problem_name(problem: SearchProblem) -> str:
+    """How an error names the problem: its ``name`` attribute, else its class."""
+    return str(getattr(problem, "name", None) or type(problem).__name__)
+
+
 class SearchRun:
-    """One run of a search: the node table, counters and the clock."""
+    """One run of a search: the node table, counters and the clock.
+
+    ``sound_infinity`` is the problem's ``sound_infinity`` attribute (absent
+    means ``False``): whether its heuristic's +inf is a proof that the goal is
+    unreachable (see :class:`~clamber.interfaces.Heuristic`). Only then may a
+    search prune a state for h = +inf (:meth:`hopeless`); otherwise such a
+    state is expanded after every state of finite h.
+    """
 
     def __init__(self, problem: SearchProblem, limits: SearchLimits) -> None:
         self.problem = problem
         self.limits = limits
+        self.sound_infinity = bool(getattr(problem, "sound_infinity", False))
         self.nodes: dict[Hashable, SearchNode] = {}
         self.solutions: list[Solution] = []
         self.expansions = 0
         self.generated = 0
         self.started = limits.started if limits.started is not None else time.monotonic()
         self._last_progress = self.started
-        start_h = float(problem.heuristic([problem.start])[0])
+        start_h = self._heuristic([problem.start])[0]
         self.start_key = problem.key(problem.start)
         self.nodes[self.start_key] = SearchNode(problem.start, 0.0, start_h, None, None)
 
     @property
     def elapsed(self) -> float:
         return time.monotonic() - self.started
+
+    def hopeless(self, node: SearchNode) -> bool:
+        """Whether ``node`` may be pruned as unreachable: h = +inf from a sound-infinity heuristic."""
+        return self.sound_infinity and node.h == math.inf
 
     def stop_reason(self) -> str | None:
         """Why the search must stop now (time limit, interrupt, expansion cap), or None."""
@@ -45,33 +73,46 @@ class SearchRun:
             return "expansion_limit"
         return None
 
+    def _heuristic(self, states: Sequence[object]) -> np.ndarray:
+        values = np.asarray(self.problem.heuristic(states), dtype=float).reshape(-1)
+        if values.shape != (len(states),) or np.any(np.isnan(values)) or np.any(values < 0.0):
+            raise InputError(f"search problem {problem_name(self.problem)}: the heuristic must give one "
+                             f"value >= 0 (or +inf) per state, got {values.tolist()[:5]}")
+        return values
+
+    def _checked_cost(self, edge: Edge) -> float:
+        cost = float(edge.cost)
+        if not (math.isfinite(cost) and cost >= 0.0):
+            raise InputError(f"search problem {problem_name(self.problem)}: edge cost {cost!r}; "
+                             "edge costs must be finite and >= 0")
+        return cost
+
     def successors(self, key: Hashable) -> list[tuple[Hashable, SearchNode]]:
-        """Expand ``key``; relax each successor; return those whose g improved (Alg. 1 l.15–18)."""
+        """Expand ``key``; relax each successor; return those whose g improved (Alg. 1 l.15–18).
+
+        Of several edges to one child key the cheapest wins (the first of equal
+        ones); every new state gets its own heuristic value, from one batched call.
+        """
         node = self.nodes[key]
         self.expansions += 1
         edges = self.problem.expand(node.state)
         self.generated += len(edges)
-        if not edges:
-            self._progress()
-            return []
-        child_keys = [self.problem.key(e.child) for e in edges]
-        improved: list[tuple[Hashable, Any]] = []
-        fresh_states = []
-        for child_key, edge in zip(child_keys, edges):
-            g_new = node.g + edge.cost
-            known = self.nodes.get(child_key)
-            if known is not None and g_new >= known.g:
-                continue
-            improved.append((child_key, edge))
-            if known is None:
-                fresh_states.append(edge.child)
-        fresh_h = iter(self.problem.heuristic(fresh_states)) if fresh_states else iter(())
+        cheapest: dict[Hashable, tuple[float, Edge]] = {}
+        for edge in edges:
+            g_new = node.g + self._checked_cost(edge)
+            child_key = self.problem.key(edge.child)
+            kept = cheapest.get(child_key)
+            if kept is None or g_new < kept[0]:
+                cheapest[child_key] = (g_new, edge)
+        improved = [(child_key, g_new, edge) for child_key, (g_new, edge) in cheapest.items()
+                    if child_key not in self.nodes or g_new < self.nodes[child_key].g]
+        fresh = [(child_key, edge) for child_key, _, edge in improved if child_key not in self.nodes]
+        fresh_h = dict(zip((k for k, _ in fresh), self._heuristic([e.child for _, e in fresh]))) if fresh else {}
         result = []
-        for child_key, edge in improved:
+        for child_key, g_new, edge in improved:
             known = self.nodes.get(child_key)
-            g_new = node.g + edge.cost
             if known is None:
-                known = SearchNode(edge.child, g_new, float(next(fresh_h)), key, edge)
+                known = SearchNode(edge.child, g_new, float(fresh_h[child_key]), key, edge)
                 self.nodes[child_key] = known
             else:
                 known.g, known.parent, known.edge, known.state = g_new, key, edge, edge.child
@@ -80,10 +121,18 @@ class SearchRun:
         return result
 
     def record_solution(self, key: Hashable) -> Solution:
-        """Reconstruct the path to ``key`` and report it (anytime history)."""
+        """Reconstruct the path to ``key`` and report it (anytime history).
+
+        The walk up the parent pointers visits each node at most once: with
+        costs ≥ 0 they form a tree, and a cycle (a bug) raises instead of looping.
+        """
         states, edges = [], []
+        seen: set[Hashable] = set()
         cursor: Hashable | None = key
         while cursor is not None:
+            if cursor in seen:
+                raise RuntimeError(f"parent cycle through {cursor!r} in the search tree")
+            seen.add(cursor)
             node = self.nodes[cursor]
             states.append(node.state)
             if node.edge is not None:

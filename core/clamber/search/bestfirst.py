@@ -1,12 +1,19 @@
-"""A* and weighted A*: best-first on f = g + w·h, stopping at the first goal popped."""
+"""A* and weighted A*: best-first on f = g + w·h, stopping at the first goal popped.
+
+A state of h = +inf is pruned only when the problem's heuristic declares its
+infinity sound (:meth:`SearchRun.hopeless`); otherwise it is expanded after
+every state of finite f, so ``exhausted`` always means no path exists.
+"""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from clamber.interfaces.base import StrategyConfig
 from clamber.interfaces.search import SearchResult
 from clamber.search.base import GraphSearch, SearchRun
-from clamber.search.frontier import Frontier
+from clamber.search.frontier import Frontier, SearchNode
+from clamber.interfaces.options import option
 
 
 @dataclass
@@ -19,7 +26,7 @@ class WeightedAStarConfig(StrategyConfig):
     """Weighted A*: f = g + weight·h; a solution costs at most ``weight`` × optimal (admissible h)."""
 
     name: str = "weighted_astar"
-    weight: float = 2.0
+    weight: float = option(2.0, ge=1)
 
 
 class AStar(GraphSearch):
@@ -37,7 +44,9 @@ class AStar(GraphSearch):
         nodes = run.nodes
         open_ = Frontier()
         start = nodes[run.start_key]
-        open_.push(run.start_key, start.g + weight * start.h, start.h)
+        if run.hopeless(start):  # a sound h(start) = +inf proves the goal unreachable
+            return run.result("exhausted")
+        open_.push(run.start_key, *self.priority(start, weight))
         while len(open_):
             reason = run.stop_reason()
             if reason is not None:
@@ -48,8 +57,16 @@ class AStar(GraphSearch):
                 run.record_solution(key)
                 return run.result("first_solution")
             for child_key, child in run.successors(key):
-                open_.push(child_key, child.g + weight * child.h, child.h)
+                if not run.hopeless(child):
+                    open_.push(child_key, *self.priority(child, weight))
         return run.result("exhausted")
+
+    @staticmethod
+    def priority(node: SearchNode, weight: float) -> tuple[float, float]:
+        """(f, tie) = (g + w·h, h); a state of h = +inf that is not pruned comes last, by g."""
+        if node.h == math.inf:
+            return math.inf, node.g
+        return node.g + weight * node.h, node.h
 
 
 class WeightedAStar(AStar):
