@@ -84,6 +84,17 @@ class ContactProjection(TransitionModel):
         self._foot_corners = {f: rectangle_corners(robot.end_effectors[f].size) for f in FEET}
         self._ray_length = config.palm_ray_length or robot.reach.palm_distance[1]
 
+    def stride_max(self) -> float:
+        """The longest step offset ``hypot(step_x, step_y)`` plus ``snap_max`` (m).
+
+        A foot lands at the standing foot plus one offset (vertical projection
+        keeps XY), then snapping slides it in its surface plane by at most
+        ``snap_max``, which moves it at most that much in XY.
+        """
+        config: ContactProjectionConfig = self.config  # type: ignore[assignment]
+        offsets = np.hypot(self._steps[:, 0], self._steps[:, 1]) if len(self._steps) else np.zeros(1)
+        return float(offsets.max()) + max(config.snap_max, 0.0)
+
     def _ray_directions(self, hand: str) -> np.ndarray:
         side = 1.0 if hand == "left_hand" else -1.0
         rays = []
