@@ -15,12 +15,10 @@ from clamber.model.robot import load_robot
 from clamber.model.types import Contact, Stance
 from clamber.validate import link_collisions, load_plan_document, validate_plan
 
-EXAMPLES = Path(__file__).resolve().parents[2] / ".." / "shared" / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "docs" / "examples" / "formats"
 M = 90.0           # robot.mass of the example plans
 G = 9.81
 
-pytestmark = pytest.mark.skipif(not (EXAMPLES / "walk_flat.plan.json").is_file(),
-                                reason="shared/examples is absent")
 
 
 @pytest.fixture(scope="module")
@@ -244,12 +242,24 @@ def test_palm_add_and_break_are_checked():
 
 
 def test_quasi_static_stance_that_cannot_balance(plan):
+    """A 0.72 m side step (within reach): at touch-down the torso point (0, -0.26) is 0.295 m from the
+    left foot's footprint (y ≥ 0.035), more than com_offset_max = 0.28 m; lift-off balances."""
+    s0 = plan["stances"][0]
+    s1 = {"contacts": {"left_foot": foot(0, 0.1), "right_foot": foot(0, -0.62)}}
+    report = validate_plan(truncate(plan, [s0, s1], [move("right_foot")]))
+    assert failed(report) == {"balance"}
+    (v,) = report.violations
+    assert (v.stance, v.transition) == (1, 0)
+    assert "touch-down" in v.message and "{left_foot}" in v.message
+
+
+def test_long_step_breaks_reach_and_balance(plan):
     s0 = plan["stances"][0]
     s1 = {"contacts": {"left_foot": foot(1.2, 0.1), "right_foot": foot(0, -0.1)}}   # 1.2 m step
     report = validate_plan(truncate(plan, [s0, s1], [move("left_foot")]))
-    assert failed(report) == {"balance"}
-    v = first(report, "balance")
-    assert v.transition == 0 and "stance 1" in v.message and "right_foot" in v.message
+    assert failed(report) == {"balance", "reach"}
+    assert first(report, "reach").stance == 1 and "foot_distance_max" in first(report, "reach").message
+    assert first(report, "balance").stance == 1
 
 
 # --------------------------------------------------------------------------- dynamics
