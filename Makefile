@@ -6,11 +6,14 @@ STAMP := $(VENV)/.clamber-installed
 
 .PHONY: setup demo test bench clean
 
-$(STAMP): pyproject.toml docs/examples/clamber-example-plugin/pyproject.toml
+# The core and each plugin are separate distributions (docs/packaging.md); one pip call installs them all,
+# editable, with the test tools: the suite tests every plugin.
+DISTRIBUTIONS := . plugins/clamber_kinematics plugins/clamber_dynamics docs/examples/clamber-example-plugin
+
+$(STAMP): $(DISTRIBUTIONS:%=%/pyproject.toml)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install -q --upgrade pip
-	$(BIN)/python -m pip install -q -e ".[test]"
-	$(BIN)/python -m pip install -q -e docs/examples/clamber-example-plugin
+	$(BIN)/python -m pip install -q -e ".[test]" $(addprefix -e ,$(filter-out .,$(DISTRIBUTIONS)))
 	touch $(STAMP)
 
 setup: $(STAMP)

@@ -8,6 +8,7 @@ defaults:
   - transition: contact_projection
   - feasibility: [quasistatic]
   - planner: pfs
+  - plugin_options     # the top-level options that installed plugins declare (clamber_config_options)
   - _self_
   - experiment: null   # a preset of conf/experiment/ (scenes, seeds, time limit, strategies)
 
@@ -18,7 +19,6 @@ max_expansions: null
 out: plan.json
 plot: plan.png       # PNG picture of the plan; null for none
 progress: true       # progress line on stderr
-motion: false        # add a whole-body joint trajectory (clamber_kinematics)
 bench:               # what `clamber bench` runs when no scenes=/seeds= are given (set by experiments)
   scenes: null
   seeds: null

@@ -67,8 +67,22 @@ def clamber_config_searchpath() -> "list[str]":
 
 
 @hookspec
+def clamber_config_options() -> "type":
+    """A dataclass of the top-level ``clamber plan`` options this plugin adds (typed, with defaults).
+
+    Its fields become keys of the composed config (``motion: bool = False`` gives
+    ``clamber plan motion=true``), checked like every other option; the plugin
+    reads them back from ``config`` in :func:`clamber_plan_finished`. A key of
+    clamber's own config, or one that another plugin declares, is an error.
+    """
+
+
+@hookspec
 def clamber_commands() -> "dict[str, Callable[[Sequence[str]], int]]":
     """Extra ``clamber <command>`` sub-commands: ``{name: main(argv) -> exit status}``.
+
+    ``clamber --help`` lists each with its plugin and the first line of the
+    function's docstring (best a usage line: ``clamber view PLAN.json [out=..]``).
 
     A command raises :class:`clamber.errors.InputError` for bad input; the CLI
     prints it as one line and exits 2.

@@ -1,18 +1,24 @@
 """The plugin registry: builds the pluggy manager and resolves strategy names.
 
-Built-in plugins are registered through the same hooks as third-party ones
-(pytest's model); third-party plugins come from the ``clamber.plugins``
-entry-point group unless ``CLAMBER_DISABLE_PLUGIN_AUTOLOAD=1``. Every strategy's
-``Config`` dataclass is stored in Hydra's ConfigStore under its group, so
-``heuristic=dijkstra_grid heuristic.resolution=0.1`` works with no YAML.
+Every plugin comes from the ``clamber.plugins`` entry-point group, the core's
+own strategies too (``clamber.builtin``, declared by the ``clamber``
+distribution; pytest's model): the core names no plugin. With
+``CLAMBER_DISABLE_PLUGIN_AUTOLOAD=1`` only the core distribution's own entry
+points load. Every strategy's ``Config`` dataclass is stored in Hydra's
+ConfigStore under its group, so ``heuristic=dijkstra_grid
+heuristic.resolution=0.1`` works with no YAML; the top-level options that
+plugins declare (``clamber_config_options``) are stored as the
+``plugin_options`` node of the primary config's defaults list.
 """
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import os
 import sys
+import typing
 from dataclasses import dataclass, fields, is_dataclass
-from importlib.metadata import entry_points
+from importlib.metadata import EntryPoint, entry_points
 from typing import Any, Iterable, Mapping
 
 import pluggy
@@ -32,7 +38,13 @@ from clamber.interfaces import (
 
 ENTRY_POINT_GROUP = "clamber.plugins"
 AUTOLOAD_ENV = "CLAMBER_DISABLE_PLUGIN_AUTOLOAD"
-BUILTIN_PLUGINS = ("clamber.builtin", "clamber_kinematics", "clamber_dynamics")
+#: the distribution whose entry points load even when autoload is disabled (the core itself)
+CORE_DISTRIBUTION = "clamber"
+#: the core's own strategies, registered directly only when the core runs without its metadata
+#: (a bare source tree on ``PYTHONPATH``); installed, they come from the core's entry point
+CORE_PLUGIN = "clamber.builtin"
+#: the ConfigStore node (in the primary config's defaults list) holding the plugins' top-level options
+OPTIONS_NODE = "plugin_options"
 
 #: config group -> (hook name, interface)
 GROUPS: dict[str, tuple[str, type[Strategy]]] = {
@@ -67,13 +79,54 @@ class Registry:
         self.broken = dict(broken or {})
         self.versions = dict(versions or {})
         self.strategies: dict[str, dict[str, Provided]] = {g: {} for g in GROUPS}
+        offered: list[tuple[str, type, str, Any, str]] = []
         for group, (hook_name, interface) in GROUPS.items():
-            hook = getattr(manager.hook, hook_name)
-            for impl in hook.get_hookimpls():
+            for impl in getattr(manager.hook, hook_name).get_hookimpls():
                 plugin_name = manager.get_name(impl.plugin) or repr(impl.plugin)
-                provided = impl.function() or {}
-                for name, cls in provided.items():
-                    self._add(group, interface, name, cls, plugin_name)
+                provided = self._call(impl, plugin_name)
+                offered.extend((group, interface, name, cls, plugin_name) for name, cls in (provided or {}).items())
+        self.options: dict[str, tuple[str, dataclasses.Field[Any], Any]] = {}
+        for impl in manager.hook.clamber_config_options.get_hookimpls():
+            plugin_name = manager.get_name(impl.plugin) or repr(impl.plugin)
+            self._add_options(self._call(impl, plugin_name), plugin_name)
+        for group, interface, name, cls, plugin_name in offered:
+            if plugin_name not in self.broken:
+                self._add(group, interface, name, cls, plugin_name)
+        self.options = {k: v for k, v in self.options.items() if v[0] not in self.broken}
+
+    def _call(self, impl: Any, plugin: str) -> Any:
+        """Call one plugin's registration hook; a plugin whose hook cannot import (a missing
+        dependency) is reported and unregistered like one that fails to load."""
+        if plugin in self.broken:
+            return None
+        try:
+            return impl.function()
+        except Exception as exc:  # a plugin's own failure: report it, keep the other plugins
+            if plugin == CORE_PLUGIN:
+                raise  # the core's own strategies failing is an internal error
+            self._report_broken(plugin, exc)
+            self.manager.unregister(name=plugin)
+            return None
+
+    def _report_broken(self, plugin: str, exc: BaseException) -> None:
+        self.broken[plugin] = f"{type(exc).__name__}: {exc}"
+        print(f"clamber: warning: plugin {plugin!r} failed to load ({self.broken[plugin]})", file=sys.stderr)
+
+    def _add_options(self, options: Any, plugin: str) -> None:
+        """Record the top-level options of one plugin's ``clamber_config_options`` dataclass."""
+        if options is None:
+            return
+        if not is_dataclass(options) or not isinstance(options, type):
+            raise InputError(f"plugin {plugin!r}: clamber_config_options must return a dataclass, got {options!r}")
+        hints = typing.get_type_hints(options)
+        reserved = set(GROUPS) | set(_primary_keys())
+        for option in fields(options):
+            if option.name in reserved:
+                raise InputError(f"plugin {plugin!r}: option {option.name!r} is a key of clamber's own config")
+            if option.name in self.options:
+                raise InputError(f"duplicate option {option.name!r}: declared by plugin "
+                                 f"{self.options[option.name][0]!r} and by plugin {plugin!r}")
+            self.options[option.name] = (plugin, option, hints[option.name])
 
     def _add(self, group: str, interface: type, name: str, cls: type, plugin: str) -> None:
         if not (isinstance(cls, type) and issubclass(cls, interface)):
@@ -139,40 +192,81 @@ class Registry:
                 package = f"{group}.{name}" if group in LIST_GROUPS else group
                 store.store(group=group, name=name, node=entry.cls.Config, package=package,
                             provider=entry.plugin)
+        store.store(name=OPTIONS_NODE, node=self.options_node(), provider="clamber")
+
+    def options_node(self) -> Any:
+        """Every plugin's top-level options, each a typed node with its default.
+
+        The node itself is a plain mapping (not a structured config), so that
+        merging it at the root of the config does not make it the schema of
+        the whole config; its values keep their types (``motion=abc`` fails).
+        """
+        from omegaconf import OmegaConf
+
+        spec = []
+        for name, (_, option, hint) in sorted(self.options.items()):
+            default = (dataclasses.field(default_factory=option.default_factory)
+                       if option.default_factory is not dataclasses.MISSING else dataclasses.field(default=option.default))
+            spec.append((name, hint, default))
+        typed = OmegaConf.structured(dataclasses.make_dataclass("PluginOptions", spec))
+        node = OmegaConf.create({})
+        for name in typed:
+            node[name] = typed._get_node(name)
+        return node
 
     def searchpath(self) -> list[str]:
         return [p for paths in self.manager.hook.clamber_config_searchpath() for p in (paths or [])]
 
 
-def build_registry(block: Iterable[str] = (), autoload: bool | None = None) -> Registry:
-    """Register the built-in plugins, then third-party entry points (unless disabled or blocked).
+def _primary_keys() -> list[str]:
+    """The top-level keys of clamber's primary config (``conf/config.yaml``)."""
+    import yaml
 
-    A third-party plugin that fails to import is reported on stderr with its
-    name and cause and skipped; the others still load.
+    from clamber.model.robot import CONF_DIR
+
+    with open(CONF_DIR / "config.yaml") as handle:
+        return [key for key in yaml.safe_load(handle) if key != "defaults"]
+
+
+def _from_core(ep: EntryPoint) -> bool:
+    dist = ep.dist
+    return dist is not None and dist.metadata["Name"].lower().replace("_", "-") == CORE_DISTRIBUTION
+
+
+def build_registry(block: Iterable[str] = (), autoload: bool | None = None) -> Registry:
+    """Register the plugins of the ``clamber.plugins`` entry points (unless blocked).
+
+    With autoload disabled (argument, or ``CLAMBER_DISABLE_PLUGIN_AUTOLOAD=1``)
+    only the core distribution's own entry points load. A plugin that fails to
+    import, or whose registration hook fails (a missing dependency), is
+    reported on stderr with its name and cause and skipped; the others still
+    load.
     """
     blocked = set(block)
     manager = pluggy.PluginManager(hookspecs.PROJECT)
     manager.add_hookspecs(hookspecs)
-    for module_name in BUILTIN_PLUGINS:
-        if module_name not in blocked:
-            manager.register(importlib.import_module(module_name), name=module_name)
     if autoload is None:
         autoload = os.environ.get(AUTOLOAD_ENV, "") in ("", "0")
-    from clamber import __version__
-
-    versions = {name: __version__ for name in BUILTIN_PLUGINS}
+    versions: dict[str, str] = {}
     broken: dict[str, str] = {}
-    if autoload:
-        for ep in entry_points(group=ENTRY_POINT_GROUP):
-            if ep.name in blocked or ep.value in blocked or manager.has_plugin(ep.name):
-                continue
-            try:
-                plugin = ep.load()
-            except Exception as exc:  # report, keep going: one broken plugin must not break the rest
-                broken[ep.name] = f"{type(exc).__name__}: {exc}"
-                print(f"clamber: warning: plugin {ep.name!r} failed to load ({broken[ep.name]})",
-                      file=sys.stderr)
-                continue
-            manager.register(plugin, name=ep.name)
-            versions[ep.name] = ep.dist.version if ep.dist is not None else ""
+    for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
+        if ep.name in blocked or ep.value in blocked or manager.has_plugin(ep.name):
+            continue
+        if not (autoload or _from_core(ep)):
+            continue
+        try:
+            plugin = ep.load()
+        except Exception as exc:  # report, keep going: one broken plugin must not break the rest
+            if _from_core(ep):
+                raise  # the core's own strategies failing to import is an internal error
+            broken[ep.name] = f"{type(exc).__name__}: {exc}"
+            print(f"clamber: warning: plugin {ep.name!r} failed to load ({broken[ep.name]})", file=sys.stderr)
+            continue
+        manager.register(plugin, name=ep.name)
+        versions[ep.name] = ep.dist.version if ep.dist is not None else ""
+    if not manager.has_plugin(CORE_PLUGIN) and CORE_PLUGIN not in blocked:
+        from clamber import __version__
+
+        manager.register(importlib.import_module(CORE_PLUGIN), name=CORE_PLUGIN)
+        versions[CORE_PLUGIN] = __version__
     return Registry(manager, broken, versions)

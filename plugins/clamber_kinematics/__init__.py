@@ -12,9 +12,28 @@
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 from clamber.hookspecs import hookimpl
+
+
+@dataclass
+class KinematicsOptions:
+    """The plugin's top-level ``clamber plan`` option.
+
+    Attributes
+    ----------
+    motion
+        Add a whole-body joint trajectory to the plan (``clamber plan motion=true``).
+    """
+
+    motion: bool = False
+
+
+@hookimpl
+def clamber_config_options():  # type: ignore[no-untyped-def]
+    return KinematicsOptions
 
 
 @hookimpl

@@ -4,7 +4,6 @@ Usage::
 
     clamber bench [scenes=[flat,rubble_corridor,...]] [seeds=5] [time_limit=10] [out_dir=bench-results]
                   [keep_plans=false] [warmup=true] [<any plan override, e.g. heuristic=... search.epsilon=0.1>]
-    clamber bench statics [--stances N ...]   # benchmarks/bench_statics.py (source checkout only)
 
 For each (scene, seed) the plan config is composed exactly as ``clamber plan``
 would compose it from the plan overrides plus ``env=<scene> seed=<seed>
@@ -480,24 +479,6 @@ def write_results(results: dict[str, Any], out_dir: Path, picture: bool) -> None
 
 # --------------------------------------------------------------------------- the command
 
-def _statics(argv: Sequence[str]) -> int:
-    """``clamber bench statics ...``: benchmarks/bench_statics.py of a source checkout."""
-    import runpy
-
-    script = Path(__file__).resolve().parents[2] / "benchmarks" / "bench_statics.py"
-    if not script.is_file():
-        raise InputError(f"bench statics needs a source checkout: {script} not found")
-    saved = sys.argv
-    sys.argv = ["clamber bench statics", *argv]
-    try:
-        runpy.run_path(str(script), run_name="__main__")
-    except SystemExit as exc:  # argparse: --help (0) or bad arguments (2)
-        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-    finally:
-        sys.argv = saved
-    return 0
-
-
 def _prepare_out_dir(out_dir: str) -> Path:
     path = Path(out_dir)
     try:
@@ -535,8 +516,6 @@ def _bench_sweep(argv: Sequence[str]) -> int:
 
 def run_bench(argv: Sequence[str]) -> int:
     """Run the benchmark; 0 when it ran (whatever the plans' outcomes), 130 when interrupted."""
-    if argv and argv[0] == "statics":
-        return _statics(argv[1:])
     if "-m" in argv or "--multirun" in argv:
         return _bench_sweep(argv)
     from omegaconf import OmegaConf

@@ -28,9 +28,6 @@ commands:
   plugins                       list installed plugins and the strategies they provide
   envs                          list the builtin scenes
   bench [key=value ...]         benchmark over scenes and seeds (see docs/benchmarks.md)
-  motion PLAN [out=] [dt=]      whole-body joint trajectory for a plan (clamber_kinematics)
-  view PLAN [out=plan.html]     self-contained 3-D viewer page (clamber_kinematics)
-  (plugins may add more commands)
 """
 
 
@@ -323,7 +320,7 @@ COMMANDS: dict[str, Callable[[Sequence[str]], int]] = {
 def main(argv: Sequence[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help", "help"):
-        print(USAGE)
+        print(USAGE + plugin_usage())
         return 0 if args else 2
     try:
         command = COMMANDS.get(args[0])
@@ -337,17 +334,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _fail(str(exc))
 
 
-def plugin_commands() -> dict[str, Callable[[Sequence[str]], int]]:
-    """Sub-commands that plugins add through the ``clamber_commands`` hook."""
+def plugin_commands(with_plugin: bool = False) -> dict[str, Any]:
+    """Sub-commands that plugins add through the ``clamber_commands`` hook.
+
+    ``{name: main}``, or ``{name: (plugin, main)}`` with ``with_plugin``. A plugin
+    that fails to load is reported (stderr) and its commands are absent.
+    """
     from clamber.registry import build_registry
 
-    commands: dict[str, Callable[[Sequence[str]], int]] = {}
-    for provided in build_registry().manager.hook.clamber_commands():
-        for name, function in (provided or {}).items():
+    manager = build_registry().manager
+    commands: dict[str, Any] = {}
+    for impl in manager.hook.clamber_commands.get_hookimpls():
+        plugin = manager.get_name(impl.plugin)
+        for name, function in (impl.function() or {}).items():
             if name in COMMANDS or name in commands:
                 raise InputError(f"plugin command {name!r} is defined twice")
-            commands[name] = function
+            commands[name] = (plugin, function) if with_plugin else function
     return commands
+
+
+def plugin_usage() -> str:
+    """The help lines of the plugins' sub-commands (the first line of each one's docstring)."""
+    lines = []
+    for name, (plugin, function) in sorted(plugin_commands(with_plugin=True).items()):
+        doc = (function.__doc__ or "").strip().splitlines()
+        summary = doc[0].replace("``", "").split(":")[0] if doc else f"clamber {name}"
+        lines.append(f"  {summary.removeprefix('clamber '):28s}  ({plugin})")
+    return "\nplugin commands:\n" + "\n".join(lines) + "\n" if lines else ""
 
 
 if __name__ == "__main__":

@@ -27,9 +27,9 @@ def load_env(spec: str, seed: int = 0) -> Environment:
 
 
 def robot_of(cfg: DictConfig) -> RobotModel:
-    robot = robot_from_mapping(OmegaConf.to_container(cfg.robot, resolve=True), "robot")  # type: ignore[arg-type]
-    robot.urdf_path()
-    return robot
+    """The robot of ``cfg.robot``. Its URDF is looked up only by the strategies that load the
+    whole body (:meth:`RobotModel.urdf_path`): a quasi-static plan needs no robot-data package."""
+    return robot_from_mapping(OmegaConf.to_container(cfg.robot, resolve=True), "robot")  # type: ignore[arg-type]
 
 
 def build_planner(cfg: DictConfig, registry: Registry, environment: Environment,

@@ -111,7 +111,11 @@ class RobotModel:
         return {hand: torso_pose[:3] + rotation @ offset for hand, offset in self.shoulders.items()}
 
     def urdf_path(self) -> Path:
-        """Absolute URDF path; also points ``ROS_PACKAGE_PATH`` at example-robot-data's meshes."""
+        """Absolute URDF path; also points ``ROS_PACKAGE_PATH`` at example-robot-data's meshes.
+
+        Only whole-body strategies call it (a quasi-static plan needs no URDF), so the
+        robot-data package is a dependency of the plugins that load the body, not of the core.
+        """
         share = ros_share_directory()
         path = Path(self.urdf) if os.path.isabs(self.urdf) else share / self.urdf
         if not path.is_file():
