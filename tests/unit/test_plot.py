@@ -14,9 +14,7 @@ import pytest
 from clamber.formats.environment import environment_from_document
 from clamber.app.plot import EE_COLOURS, plot_environment, plot_plan
 
-EXAMPLES = Path("/work/shared/examples")
-if not EXAMPLES.is_dir():  # a checkout that carries its own copy of the shared examples
-    EXAMPLES = Path(__file__).resolve().parents[2] / "shared" / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "docs" / "examples" / "formats"
 PALM_ON_WALL = EXAMPLES / "palm_on_wall.plan.json"
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -48,8 +46,6 @@ def _assert_not_blank(image: np.ndarray) -> None:
 
 @pytest.fixture(scope="module")
 def palm_plan() -> dict:
-    if not PALM_ON_WALL.is_file():
-        pytest.skip(f"{PALM_ON_WALL} is not available")
     return json.loads(PALM_ON_WALL.read_text())
 
 
@@ -101,6 +97,17 @@ def test_no_plan_with_only_start_renders(tmp_path, palm_plan, palm_env, keep_sta
     image = _read_png(out)
     _assert_not_blank(image)
     assert _has_colour(image, EE_COLOURS["right_foot"])
+
+
+def test_malformed_stance_is_an_input_error_naming_the_field(tmp_path, palm_plan, palm_env):
+    """Stances are read by the one plan reader: a bad quaternion is bad input, not a silently skipped contact."""
+    from clamber.errors import InputError
+
+    document = copy.deepcopy(palm_plan)
+    document["stances"][2]["contacts"]["right_foot"]["quaternion"] = [0, 0, 0, 2]
+    with pytest.raises(InputError, match=r"stances\[2\]\.contacts\.right_foot\.quaternion is not unit length"):
+        plot_plan(document, palm_env, tmp_path / "bad.png")
+    assert not (tmp_path / "bad.png").exists()
 
 
 def test_minimal_document_renders(tmp_path, palm_env):

@@ -19,6 +19,8 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from clamber.formats.plan_reader import plan_footprint_sizes, plan_stances
+from clamber.model.geometry import rectangle_corners
 from clamber.model.types import END_EFFECTORS, LEFT_FOOT, RIGHT_FOOT, Environment, Surface
 
 __all__ = ["plot_plan", "plot_environment", "EE_COLOURS"]
@@ -55,12 +57,14 @@ def plot_plan(document: Mapping[str, Any], environment: Environment, path: str |
 
     Works for any status: a plan without stances (or with only the start stance)
     still shows the environment, the start stance and the goal, with the status in
-    the title. Returns the path written.
+    the title. Stances and footprint sizes are read by
+    :mod:`clamber.formats.plan_reader` (a malformed one raises its
+    :class:`~clamber.errors.InputError`). Returns the path written.
     """
-    stances = _parse_stances(document.get("stances"))
+    stances = _plan_poses(document)
     if not stances:
         stances = [_stance_from_environment(environment)]
-    sizes = _footprint_sizes(document.get("robot"))
+    sizes = plan_footprint_sizes(document, _DEFAULT_SIZES)
     placed = _new_contacts(stances)
     if title is None:
         title = _plan_title(document, environment, len(stances))
@@ -78,66 +82,19 @@ def plot_environment(environment: Environment, path: str | Path, title: str | No
     return _render(environment, path, title, stances, placed, sizes)
 
 
-# --------------------------------------------------------------------------- plan parsing
+# --------------------------------------------------------------------------- plan reading
 
 _Pose = tuple[np.ndarray, np.ndarray]  # position (3,), rotation matrix (3, 3)
 
 
-def _rotation(quaternion: Any) -> np.ndarray:
-    """Rotation matrix of a quaternion ``[x, y, z, w]`` (identity when missing or degenerate)."""
-    from scipy.spatial.transform import Rotation
-
-    try:
-        q = np.asarray(quaternion, dtype=float).reshape(4)
-        if not np.all(np.isfinite(q)) or np.linalg.norm(q) < 1e-9:
-            raise ValueError
-        return Rotation.from_quat(q).as_matrix()
-    except (TypeError, ValueError):
-        return np.eye(3)
-
-
-def _parse_stances(raw: Any) -> list[dict[str, _Pose]]:
-    """The plan's stances as ``{end_effector: (position, rotation)}``; unreadable entries skipped."""
-    stances: list[dict[str, _Pose]] = []
-    if not isinstance(raw, Sequence) or isinstance(raw, (str, bytes)):
-        return stances
-    for entry in raw:
-        contacts = entry.get("contacts") if isinstance(entry, Mapping) else None
-        if not isinstance(contacts, Mapping):
-            continue
-        stance: dict[str, _Pose] = {}
-        for ee, contact in contacts.items():
-            if not isinstance(contact, Mapping):
-                continue
-            try:
-                position = np.asarray(contact.get("position"), dtype=float).reshape(3)
-            except (TypeError, ValueError):
-                continue
-            if not np.all(np.isfinite(position)):
-                continue
-            stance[str(ee)] = (position, _rotation(contact.get("quaternion", [0, 0, 0, 1])))
-        stances.append(stance)
-    return stances
+def _plan_poses(document: Mapping[str, Any]) -> list[dict[str, _Pose]]:
+    """The plan's stances as ``{end_effector: (position, rotation)}``, read by :func:`plan_stances`."""
+    return [{ee: (c.position, c.rotation) for ee, c in stance.items()} for stance in plan_stances(document)]
 
 
 def _stance_from_environment(environment: Environment) -> dict[str, _Pose]:
     return {c.end_effector: (np.asarray(c.position, dtype=float), np.asarray(c.rotation, dtype=float))
             for c in environment.start}
-
-
-def _footprint_sizes(robot: Any) -> dict[str, tuple[float, float]]:
-    sizes = dict(_DEFAULT_SIZES)
-    effectors = robot.get("end_effectors") if isinstance(robot, Mapping) else None
-    if isinstance(effectors, Mapping):
-        for ee, spec in effectors.items():
-            size = spec.get("size") if isinstance(spec, Mapping) else None
-            try:
-                sx, sy = (float(v) for v in size)  # type: ignore[union-attr]
-            except (TypeError, ValueError):
-                continue
-            if math.isfinite(sx) and math.isfinite(sy) and sx > 0 and sy > 0:
-                sizes[str(ee)] = (sx, sy)
-    return sizes
 
 
 def _pose_key(pose: _Pose) -> tuple[int, ...]:
@@ -206,9 +163,7 @@ def _plan_title(document: Mapping[str, Any], environment: Environment, n_stances
 def _footprint(pose: _Pose, size: tuple[float, float]) -> np.ndarray:
     """World corners (4×3) of a footprint rectangle centred on the contact, in its x–y plane."""
     position, rotation = pose
-    hx, hy = 0.5 * size[0], 0.5 * size[1]
-    local = np.array([[hx, hy, 0.0], [-hx, hy, 0.0], [-hx, -hy, 0.0], [hx, -hy, 0.0]])
-    return position + local @ rotation.T
+    return position + rectangle_corners(size) @ rotation.T
 
 
 def _box_corners(center: np.ndarray, size: np.ndarray, rotation: np.ndarray) -> np.ndarray:
