@@ -42,6 +42,8 @@ def test_heuristic_contract(name: str, context) -> None:  # type: ignore[no-unty
 @pytest.mark.parametrize("name", _names("search"))
 @pytest.mark.parametrize("seed", range(3))
 def test_search_contract(name: str, seed: int) -> None:
+    """Each registered search on a grid and on 150 random multigraphs, against exhaustive Dijkstra."""
     graph = GridGraph(8, seed, blocked=0.1)
     optimum = graph.optimal_cost()
-    testing.check_search_algorithm(REGISTRY.get("search", name).cls, GridGraph(8, seed, blocked=0.1), optimum)
+    testing.check_search_algorithm(REGISTRY.get("search", name).cls, GridGraph(8, seed, blocked=0.1), optimum,
+                                   graphs=150, seed=seed)

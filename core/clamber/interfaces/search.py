@@ -21,7 +21,15 @@ class Edge:
 
 
 class SearchProblem(Protocol):
-    """What a :class:`SearchAlgorithm` needs; built by the planner from the strategies."""
+    """What a :class:`SearchAlgorithm` needs; built by the planner from the strategies.
+
+    Edge costs must be finite and ≥ 0 (the searches refuse others with an
+    :class:`~clamber.errors.InputError`). ``heuristic`` gives one value ≥ 0
+    or +inf per state. A problem may carry ``sound_infinity = True`` when its
+    heuristic's +inf proves a state cannot reach the goal
+    (:attr:`Heuristic.sound_infinity`); absent means ``False``. An optional
+    ``name`` names it in error messages.
+    """
 
     start: Any
 
@@ -95,6 +103,15 @@ class SearchAlgorithm(Strategy):
 
     anytime: ClassVar[bool] = False
     optimal_when_exhausted: ClassVar[bool] = True
+
+    def suboptimality_bound(self) -> float | None:
+        """w such that a ``first_solution`` result costs at most w × optimum (admissible heuristic).
+
+        ``None`` (the default) claims nothing for a first solution; A* claims
+        1, weighted A* its weight. ``clamber.testing.check_search_algorithm``
+        holds a search to what it claims here and by ``optimal_when_exhausted``.
+        """
+        return None
 
     @abstractmethod
     def search(self, problem: SearchProblem, limits: SearchLimits) -> SearchResult:

@@ -61,6 +61,10 @@ class AStar(GraphSearch):
                     open_.push(child_key, *self.priority(child, weight))
         return run.result("exhausted")
 
+    def suboptimality_bound(self) -> float:
+        """A*: 1 (optimal at the first goal popped); weighted A*: its weight (Pohl 1970)."""
+        return float(getattr(self.config, "weight", self.weight))
+
     @staticmethod
     def priority(node: SearchNode, weight: float) -> tuple[float, float]:
         """(f, tie) = (g + w·h, h); a state of h = +inf that is not pruned comes last, by g."""

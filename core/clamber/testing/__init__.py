@@ -9,11 +9,11 @@ strategies::
     def test_my_heuristic():
         check_heuristic(MyHeuristic, small_context())
 """
+from clamber.testing.search import check_search_algorithm
 from clamber.testing.strategies import (
     check_edge_cost,
     check_feasibility_checker,
     check_heuristic,
-    check_search_algorithm,
     check_transition_model,
     sample_transitions,
     small_context,

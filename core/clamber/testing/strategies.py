@@ -1,8 +1,8 @@
-"""Contract checks of the strategy interfaces (transition model, checker, edge cost, heuristic, search)."""
-from __future__ import annotations
+"""Contract checks of the strategy interfaces (transition model, checker, edge cost, heuristic).
 
-import math
-from typing import Any
+The search contract is in :mod:`clamber.testing.search`.
+"""
+from __future__ import annotations
 
 import numpy as np
 
@@ -11,8 +11,6 @@ from clamber.interfaces import (
     FeasibilityChecker,
     Heuristic,
     PlanningContext,
-    SearchAlgorithm,
-    SearchLimits,
     TransitionModel,
 )
 from clamber.model.types import FEET, ActionType, State, Transition
@@ -95,19 +93,3 @@ def check_heuristic(cls: type[Heuristic], context: PlanningContext) -> None:
     assert values.shape == (len(states),)
     assert np.all(values >= 0.0) and not np.any(np.isnan(values))
     assert np.allclose(values, heuristic.estimate(states)), "estimates must be deterministic"
-
-
-def check_search_algorithm(cls: type[SearchAlgorithm], problem: Any, optimum: float) -> None:
-    """The search finds a path of consistent cost; if it claims optimality, the optimal one."""
-
-    class _Context:
-        rng = np.random.default_rng(0)
-
-    algorithm = cls(cls.Config(), _Context())  # type: ignore[arg-type]
-    result = algorithm.search(problem, SearchLimits(time_limit=60.0))
-    assert result.best is not None
-    assert sum(e.cost for e in result.best.edges) == np.float64(result.best.cost) or \
-        math.isclose(sum(e.cost for e in result.best.edges), result.best.cost, rel_tol=1e-9)
-    assert result.best.cost >= optimum - 1e-9
-    if result.reason == "exhausted" and cls.optimal_when_exhausted:
-        assert math.isclose(result.best.cost, optimum, rel_tol=1e-9)
