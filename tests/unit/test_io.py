@@ -26,7 +26,7 @@ import yaml
 from clamber.errors import InputError
 from clamber.formats.environment import environment_from_document, load_environment, read_document
 
-EXAMPLES = Path(__file__).resolve().parents[2] / ".." / "shared" / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "docs" / "examples" / "formats"
 
 FLOOR = [[-1.0, -1.0, 0.0], [2.0, -1.0, 0.0], [2.0, 1.0, 0.0], [-1.0, 1.0, 0.0]]
 WALL = [[0.0, 0.6, 0.0], [2.0, 0.6, 0.0], [2.0, 0.6, 2.0], [0.0, 0.6, 2.0]]   # normal -y, faces the floor
@@ -101,8 +101,6 @@ def test_json_file_loads(tmp_path):
 
 def test_shared_example_loads():
     path = EXAMPLES / "walk_flat_with_wall.yaml"
-    if not path.is_file():
-        pytest.skip("shared/examples is absent")
     env = load_environment(path)
     assert env.name == "walk_flat_with_wall"
     assert [s.kind for s in env.surfaces] == ["ground", "wall"]

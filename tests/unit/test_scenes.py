@@ -154,11 +154,10 @@ def test_walk_flat_with_wall_matches_spec_example():
     doc = scene_document("walk_flat_with_wall")
     assert [s["kind"] for s in doc["surfaces"]] == ["ground", "wall"]
     assert doc["goal"] == {"position": [1.2, 0.0, 0.0], "radius": 0.2}
-    example = Path("/work/shared/examples/walk_flat_with_wall.yaml")
-    if example.exists():
-        import yaml
+    import yaml
 
-        assert json.loads(json.dumps(yaml.safe_load(example.read_text()))) == doc  # 0 == 0.0 in Python
+    example = Path(__file__).resolve().parents[2] / "docs" / "examples" / "formats" / "walk_flat_with_wall.yaml"
+    assert json.loads(json.dumps(yaml.safe_load(example.read_text()))) == doc  # 0 == 0.0 in Python
 
 
 def test_wide_gap_is_half_a_metre():
