@@ -11,7 +11,7 @@ solutions, latest first), with the preset ``experiment=ch6_dynamic``.
 """
 from __future__ import annotations
 
-from typing import Any, Sequence
+from typing import Sequence
 
 from clamber.errors import InputError
 from clamber.hookspecs import hookimpl
@@ -57,20 +57,3 @@ def _dispatch(command: str):  # type: ignore[no-untyped-def]
 @hookimpl
 def clamber_commands():  # type: ignore[no-untyped-def]
     return {"datagen": _dispatch("datagen"), "train": _dispatch("train")}
-
-
-@hookimpl
-def clamber_plan_finished(document: dict[str, Any], environment: Any, robot: Any, config: dict[str, Any]) -> None:
-    """Add each stance's CoM and CoM velocity (its first dynamics sample) to a dynamic plan (SPEC §2)."""
-    dynamics = document.get("dynamics")
-    if document.get("balance") != "dynamic" or not isinstance(dynamics, dict) or "objective" not in dynamics:
-        return
-    mass = float(document["robot"]["mass"])
-    first: dict[int, int] = {}
-    for t, label in enumerate(dynamics["stance"]):
-        first.setdefault(int(label), t)
-    for index, stance in enumerate(document["stances"]):
-        t = first.get(index)
-        if t is not None:
-            stance["com"] = list(dynamics["com"][t])
-            stance["com_velocity"] = [v / mass for v in dynamics["linear_momentum"][t]]

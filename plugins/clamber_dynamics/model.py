@@ -4,10 +4,11 @@
 is dynamically feasible, its dynamics cost d_dyn (the predicted objective)
 and the CoM position and velocity it ends in — one network call per
 category present in the batch (a planner expansion is one batch). The
-parent's CoM state is ``state.com``/``state.com_velocity``, or the nominal
-CoM at rest when unset (the start state).
+parent's CoM state is its :data:`~clamber.model.extensions.COM_STATE`, or the
+nominal CoM at rest when unset (the start state).
 
-The planner calls it once per expansion, with some 60–80 transitions, so the
+It implements the core's :class:`~clamber.interfaces.DynamicsModel`. The
+planner calls it once per expansion, with some 60–80 transitions, so the
 whole call is kept vectorised: one Python pass over the transitions (their
 moves and new contacts), the encoding of the batch in a few array operations
 (:func:`~clamber_dynamics.categories.encode_batch`), one fused float32
@@ -23,6 +24,8 @@ from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
 
+from clamber.interfaces import DynamicsModel, TransitionDynamics
+from clamber.model.extensions import COM_STATE
 from clamber.model.robot import RobotModel
 from clamber.model.types import ActionType, State, Transition
 from clamber.physics.centroidal import nominal_com
@@ -56,18 +59,22 @@ def _cached_networks(directory: str, robot: str) -> FusedNetworks:
 
 
 @dataclass
-class Predictions:
-    """Per transition: feasible, probability, predicted cost (≥ 0), final CoM and velocity (world)."""
+class Predictions(TransitionDynamics):
+    """:class:`~clamber.interfaces.TransitionDynamics` and, per transition, the verdict and the category.
+
+    Attributes
+    ----------
+    feasible
+        ``(n,)`` ``probability >= threshold`` of the model.
+    categories
+        ``(n,)`` Fig. 6.4 category (1–10) of each transition.
+    """
 
     feasible: np.ndarray
-    probability: np.ndarray
-    cost: np.ndarray
-    com: np.ndarray
-    com_velocity: np.ndarray
     categories: np.ndarray
 
 
-class LearnedDynamics:
+class LearnedDynamics(DynamicsModel):
     """The 10 per-category networks of one robot, loaded once (cached per folder).
 
     Parameters
@@ -114,7 +121,7 @@ class LearnedDynamics:
         self.calls = 0
 
     def predict(self, transitions: Sequence[Transition]) -> Predictions:
-        """Feasibility, cost, final CoM and velocity of each transition (world frame).
+        """Feasibility, objective, final CoM and velocity of each transition (world frame).
 
         Transitions are encoded per parent state (normally the batch is one
         expansion: one parent), then each category present in the whole batch
@@ -141,8 +148,8 @@ class LearnedDynamics:
             com[target] = batch.point_out(outputs[target, 1:4])
             velocity[target] = batch.vector_out(outputs[target, 4:7])
         probability = probability.astype(float)
-        return Predictions(probability >= self.threshold, probability, np.maximum(outputs[:, 0], 0.0).astype(float),
-                           com, velocity, categories.astype(np.int64))
+        return Predictions(probability, np.maximum(outputs[:, 0], 0.0).astype(float), com, velocity,
+                           probability >= self.threshold, categories.astype(np.int64))
 
     def _encode(self, parent: State, transitions: Sequence[Transition]) -> EncodedBatch:
         """The network inputs of one parent's transitions (one Python pass, then :func:`encode_batch`)."""
@@ -158,8 +165,9 @@ class LearnedDynamics:
                 positions.append(contact.position)
                 rotations.append(contact.rotation)
         stance = parent.stance
-        r0 = nominal_com(stance, self.robot) if parent.com is None else parent.com
-        v0 = np.zeros(3) if parent.com_velocity is None else parent.com_velocity
+        state = parent.get(COM_STATE)
+        r0 = nominal_com(stance, self.robot) if state is None else state.com
+        v0 = np.zeros(3) if state is None else state.com_velocity
         return encode_batch(stance, moves, positions, rotations, r0, v0)
 
 

@@ -2,19 +2,22 @@
 
 * checker ``dynamics`` — rejects the transitions the feasibility classifier
   predicts infeasible (reason ``dynamics``); one batched prediction per
-  expansion, run last (``cost_rank`` 10). It leaves each surviving child's
-  prediction (cost, final CoM and velocity) in ``child.data["dynamics"]``.
+  expansion, run last (``cost_rank`` 10). It attaches to each child its
+  edge's prediction (:data:`EDGE_DYNAMICS`: probability and objective) and
+  the CoM state the edge ends in (the core's
+  :data:`~clamber.model.extensions.COM_STATE`), so the next expansion's
+  inputs start from there.
 * edge cost ``dynamics`` — Eq. 6.6, ``Δg = w_xy d + w_s + w_dyn d_dyn``
   (terms ``distance``, ``step``, ``dynamics``; 1, 3, 0.1 in §6.7): ``d`` is
   the XY distance the mean position of the contacting end effectors
   travels, ``d_dyn`` the predicted objective (read from the checker's
-  prediction, or predicted here in one batch).
-* planner ``pfs_dynamic`` — PFS whose states carry the CoM position and
-  velocity predicted by the regressor (the child of an edge is rebuilt with
-  them, so the next expansion's inputs start from there); after the search,
-  the whole contact sequence of each anytime solution is optimized, latest
-  first, until one is dynamically feasible (§6.7); that plan gets
-  ``balance: dynamic`` and its ``dynamics`` block. Use it with
+  :data:`EDGE_DYNAMICS`, or predicted here in one batch and attached).
+* planner ``pfs_dynamic`` — PFS on these states; after the search, the whole
+  contact sequence of each anytime solution is optimized, latest first,
+  until one is dynamically feasible (§6.7); that plan gets ``balance:
+  dynamic``, its ``dynamics`` block, and each stance's ``com`` and
+  ``com_velocity`` from the optimized trajectory (the :data:`COM_STATE` of its
+  states, written by the plan document). Use it with
   ``experiment=ch6_dynamic`` (see ``docs/plugins/dynamics.md``).
 """
 from __future__ import annotations
@@ -25,18 +28,36 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from clamber.builtin.pfs import ContactGraph, Pfs, PfsConfig
+from clamber.builtin.pfs import Pfs, PfsConfig
 from clamber.errors import InputError
-from clamber.interfaces import Edge, EdgeCost, FeasibilityChecker, PlanOutcome, SearchLimits, StrategyConfig
-from clamber.model.types import State, Transition
+from clamber.interfaces import EdgeCost, FeasibilityChecker, PlanOutcome, PlanStep, SearchLimits, StrategyConfig
+from clamber.model.extensions import COM_STATE, CentroidalState, StateExtension
 from clamber.interfaces.options import option
-
-from clamber.physics.centroidal import OptimizerSettings, dynamics_document
+from clamber.model.types import State, Transition
+from clamber.physics.centroidal import DynamicsResult, OptimizerSettings, dynamics_document
 
 from clamber_dynamics.model import LearnedDynamics
 from clamber_dynamics.sequence import sequence_problem
 
-KEY = "dynamics"
+
+@dataclass(frozen=True)
+class EdgePrediction:
+    """What the learned model predicted for the edge into a state: P(feasible) and the objective ``d_dyn`` (≥ 0)."""
+
+    probability: float
+    objective: float
+
+
+def _prediction_block(values: Sequence[EdgePrediction | None]) -> dict[str, list[float | None]]:
+    edges = values[1:]
+    return {"probability": [None if v is None else v.probability for v in edges],
+            "objective": [None if v is None else v.objective for v in edges]}
+
+
+EDGE_DYNAMICS: StateExtension[EdgePrediction] = StateExtension(
+    "dynamics_prediction", EdgePrediction,
+    "the learned model's P(feasible) and predicted objective d_dyn (Eqs. 6.4-6.5) of the edge into this state",
+    plan_block=_prediction_block)
 
 
 @dataclass
@@ -60,10 +81,12 @@ class DynamicsCheckerConfig(StrategyConfig):
 
 
 def _predict_into(model: LearnedDynamics, transitions: Sequence[Transition]) -> np.ndarray:
+    """Predict a batch; attach each edge's prediction and final CoM state to its child (see the module)."""
     predictions = model.predict(transitions)
+    probability, objective = predictions.probability.tolist(), predictions.objective.tolist()
     for i, t in enumerate(transitions):
-        t.child.data[KEY] = (float(predictions.cost[i]), predictions.com[i], predictions.com_velocity[i],
-                             float(predictions.probability[i]), bool(predictions.feasible[i]))
+        t.child.attach(EDGE_DYNAMICS, EdgePrediction(probability[i], objective[i]))
+        t.child.attach(COM_STATE, CentroidalState(predictions.com[i], predictions.com_velocity[i]))
     return predictions.feasible
 
 
@@ -73,6 +96,7 @@ class DynamicsChecker(FeasibilityChecker):
     Config = DynamicsCheckerConfig
     cost_rank = 10.0
     reasons = ("dynamics",)
+    extensions = (EDGE_DYNAMICS, COM_STATE)
 
     def __init__(self, config: DynamicsCheckerConfig, context: Any) -> None:
         super().__init__(config, context)
@@ -100,6 +124,7 @@ class DynamicsCost(EdgeCost):
     """Eq. 6.6: terms ``distance`` (w_xy d), ``step`` (w_s) and ``dynamics`` (w_dyn d_dyn)."""
 
     Config = DynamicsCostConfig
+    extensions = (EDGE_DYNAMICS, COM_STATE)
 
     def __init__(self, config: DynamicsCostConfig, context: Any) -> None:
         super().__init__(config, context)
@@ -107,13 +132,13 @@ class DynamicsCost(EdgeCost):
 
     def terms(self, transitions: Sequence[Transition]) -> dict[str, np.ndarray]:
         config: DynamicsCostConfig = self.config  # type: ignore[assignment]
-        missing = [t for t in transitions if KEY not in t.child.data]
+        missing = [t for t in transitions if t.child.get(EDGE_DYNAMICS) is None]
         if missing:
             if self._model is None:
                 self._model = LearnedDynamics(self.context.robot, config.models)
             _predict_into(self._model, missing)
         d = np.array([np.linalg.norm(_mean_xy(t.child) - _mean_xy(t.parent)) for t in transitions])
-        d_dyn = np.array([t.child.data[KEY][0] for t in transitions])
+        d_dyn = np.array([t.child.get(EDGE_DYNAMICS).objective for t in transitions])  # type: ignore[union-attr]
         return {"distance": config.w_xy * d, "step": np.full(len(transitions), config.w_step),
                 "dynamics": config.w_dyn * np.maximum(d_dyn, 0.0)}
 
@@ -148,22 +173,6 @@ class PfsDynamicConfig(PfsConfig):
     optimize_share: float = 0.1
 
 
-class DynamicGraph(ContactGraph):
-    """The PFS graph whose children carry the CoM state predicted for their edge."""
-
-    def expand(self, state: State) -> list[Edge]:
-        edges = super().expand(state)
-        out = []
-        for edge in edges:
-            child = edge.child
-            prediction = child.data.get(KEY)
-            if prediction is not None:
-                child = replace(child, com=np.asarray(prediction[1]), com_velocity=np.asarray(prediction[2]),
-                                data=dict(child.data))
-            out.append(Edge(child, edge.cost, edge.info))
-        return out
-
-
 class PfsDynamic(Pfs):
     """PFS with CoM states, learned dynamics and a final whole-sequence optimization (Ch. VI)."""
 
@@ -173,8 +182,6 @@ class PfsDynamic(Pfs):
         if not 0.0 <= config.optimize_share < 1.0:
             raise InputError(f"planner.optimize_share must be in [0, 1), got {config.optimize_share}")
         super().__init__(config, context, **components)
-        self.graph = DynamicGraph(context, components["transition"], components["feasibility"],
-                                  components["edge_cost"], components["heuristic"])
         self.settings = OptimizerSettings()
 
     def plan(self, limits: SearchLimits) -> PlanOutcome:
@@ -205,13 +212,14 @@ class PfsDynamic(Pfs):
                        for e in solution.edges]
             started = time.perf_counter()
             result = sequence_problem(stances, actions, robot, self.settings, environment).solve(deadline)
-            predicted = float(sum(e.info.cost_terms.get("dynamics", 0.0) for e in solution.edges))
+            predictions = [s.get(EDGE_DYNAMICS) for s in solution.states[1:]]
+            predicted = sum(p.objective for p in predictions) if all(predictions) else None  # type: ignore[union-attr]
             attempts.append({"solution": index, "status": result.status, "time_s": time.perf_counter() - started,
                              "objective": result.objective if result.feasible else None,
-                             "dynamics_cost_terms": predicted, "transitions": len(actions)})
+                             "predicted_objective": predicted, "transitions": len(actions)})
             if result.feasible:
-                steps = [edge.info for edge in solution.edges]
-                outcome.stances, outcome.steps = stances, steps
+                outcome.stances = stances
+                outcome.steps = with_optimized_com([edge.info for edge in solution.edges], result)
                 outcome.balance = "dynamic"
                 outcome.extra = {**outcome.extra, "dynamics": dynamics_document(result)}
                 outcome.stats["dynamics_optimization"] = attempts
@@ -234,4 +242,21 @@ class PfsDynamic(Pfs):
         return PlanOutcome("no_plan", message, [self.graph.start.stance], [], outcome.solutions, outcome.stats)
 
 
-__all__ = ["DynamicsChecker", "DynamicsCost", "PfsDynamic", "DynamicGraph"]
+def with_optimized_com(steps: list[PlanStep], result: DynamicsResult) -> list[PlanStep]:
+    """The plan's steps on copies of its states whose :data:`COM_STATE` is the optimized one.
+
+    Stance ``i`` gets the CoM and velocity ``l / M`` of the first time step
+    of the whole-sequence trajectory labelled ``i`` (where its phases start).
+    """
+    assert result.com is not None and result.lmom is not None
+    first: dict[int, int] = {}
+    for t, label in enumerate(result.labels):
+        first.setdefault(int(label), t)
+    searched = [steps[0].transition.parent] + [step.transition.child for step in steps] if steps else []
+    states = [state.with_value(COM_STATE, CentroidalState(result.com[first[i]], result.lmom[first[i]] / result.mass))
+              for i, state in enumerate(searched)]
+    return [PlanStep(replace(step.transition, parent=states[k], child=states[k + 1]), step.cost_terms)
+            for k, step in enumerate(steps)]
+
+
+__all__ = ["DynamicsChecker", "DynamicsCost", "EDGE_DYNAMICS", "EdgePrediction", "PfsDynamic"]

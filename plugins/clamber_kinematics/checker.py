@@ -13,8 +13,9 @@ with joint limits and the CoM inside the support's static-equilibrium polygon
 as constraints, then checked for environment and self collisions. The
 lift-off configuration depends only on the parent state and ``e``, so it is
 solved once per expansion and end effector. The solves warm-start from the
-parent state's configuration ``State.data["q"]`` and each accepted child gets
-its touch-down configuration there (the start state's is solved on first use).
+parent state's configuration (its :data:`JOINT_CONFIGURATION`) and each
+accepted child gets its touch-down configuration there (the start state's is
+solved on first use).
 """
 from __future__ import annotations
 
@@ -26,13 +27,19 @@ from typing import Any, Sequence
 import numpy as np
 
 from clamber.interfaces import FeasibilityChecker, StrategyConfig
+from clamber.model.extensions import StateExtension
 from clamber.model.types import ActionType, State, Transition
+from clamber.interfaces.options import option
 from clamber_kinematics.collision import CollisionScene
 from clamber_kinematics.ik import IKSettings
 from clamber_kinematics.model import load_body
 from clamber_kinematics.stances import StanceSolver, heading_of
 
-Q_KEY = "q"
+JOINT_CONFIGURATION: StateExtension[np.ndarray] = StateExtension(
+    "kinematics_q", np.ndarray,
+    "pinocchio configuration (floating base m + quaternion, joints rad) the kinematics checker solved for the "
+    "state (touch-down, or lift-off for a break); a warm start, not written to the plan (clamber motion solves "
+    "the trajectory)")
 
 
 @dataclass
@@ -59,14 +66,14 @@ class KinematicsConfig(StrategyConfig):
     """
 
     name: str = "kinematics"
-    lift: float = 0.05
-    max_iterations: int = 8
-    position_tolerance: float = 5e-4
-    orientation_tolerance: float = 5e-3
-    com_margin: float = 0.01
+    lift: float = option(0.05, ge=0)
+    max_iterations: int = option(8, ge=1)
+    position_tolerance: float = option(5e-4, gt=0)
+    orientation_tolerance: float = option(5e-3, gt=0)
+    com_margin: float = option(0.01, ge=0)
     self_collision: bool = True
     env_collision: bool = True
-    env_clearance: float = 0.005
+    env_clearance: float = option(0.005, ge=0)
     diagnose: bool = True
 
 
@@ -85,6 +92,7 @@ class Kinematics(FeasibilityChecker):
     Config = KinematicsConfig
     cost_rank = 10.0
     reasons = ("ik", "joint_limits", "balance", "self_collision", "env_collision")
+    extensions = (JOINT_CONFIGURATION,)
 
     def __init__(self, config: KinematicsConfig, context: Any) -> None:
         super().__init__(config, context)
@@ -118,7 +126,7 @@ class Kinematics(FeasibilityChecker):
         return out
 
     def check(self, transition: Transition) -> str | None:
-        """The rejection reason of one transition, or None (its child then holds ``data["q"]``)."""
+        """The rejection reason of one transition, or None (its child then holds its :data:`JOINT_CONFIGURATION`)."""
         config: KinematicsConfig = self.config  # type: ignore[assignment]
         ee, kind = transition.action.end_effector, transition.action.type
         support = transition.support
@@ -154,14 +162,12 @@ class Kinematics(FeasibilityChecker):
         return self.scene.check(result.q, config.self_collision, config.env_collision)
 
     def _store(self, state: State, q: np.ndarray | None) -> None:
-        try:
-            state.data[Q_KEY] = q  # type: ignore[index]
-        except TypeError:                      # an immutable mapping: keep it to ourselves
-            pass
+        assert q is not None
+        state.attach(JOINT_CONFIGURATION, q)
 
     def parent_configuration(self, state: State) -> Critical:
-        """The configuration of a state: its ``data["q"]``, or (start state) a solved stance configuration."""
-        q = state.data.get(Q_KEY) if isinstance(state.data, dict) or hasattr(state.data, "get") else None
+        """The configuration of a state: its :data:`JOINT_CONFIGURATION`, or (start state) a solved one."""
+        q = state.get(JOINT_CONFIGURATION)
         if q is not None:
             return Critical(None, np.asarray(q, dtype=float))
         cached = self._start.get(state)
@@ -199,4 +205,4 @@ class Kinematics(FeasibilityChecker):
         return cached
 
 
-__all__ = ["Kinematics", "KinematicsConfig", "Q_KEY"]
+__all__ = ["JOINT_CONFIGURATION", "Kinematics", "KinematicsConfig"]

@@ -10,7 +10,8 @@ from clamber.app.cli import compose, run_plan
 from clamber.app.compose import load_env
 from clamber.testing import check_edge_cost, check_feasibility_checker, small_context
 from clamber.validate import validate_plan
-from clamber_dynamics.planner import DynamicsChecker, DynamicsCost
+from clamber.model.extensions import COM_STATE
+from clamber_dynamics.planner import EDGE_DYNAMICS, DynamicsChecker, DynamicsCost
 
 
 def _plan(tmp_path, *overrides: str):  # type: ignore[no-untyped-def]
@@ -37,7 +38,7 @@ def test_edge_cost_is_eq_6_6() -> None:
         parent = np.mean([c.position[:2] for c in t.parent.stance], axis=0)
         child = np.mean([c.position[:2] for c in t.child.stance], axis=0)
         assert np.isclose(d, np.linalg.norm(child - parent))
-        assert np.isclose(dyn, 0.1 * t.child.data["dynamics"][0])
+        assert np.isclose(dyn, 0.1 * t.child.get(EDGE_DYNAMICS).objective)
 
 
 def test_dynamic_plan_on_flat_ground_validates(tmp_path) -> None:  # type: ignore[no-untyped-def]
@@ -58,9 +59,9 @@ def test_states_carry_the_predicted_com() -> None:
     environment = load_env("flat")
     planner = build_planner(cfg, registry, environment, robot_of(cfg))
     edges = planner.graph.expand(planner.graph.start)
-    assert edges and all(e.child.com is not None and e.child.com_velocity is not None for e in edges)
+    assert edges and all(e.child.get(COM_STATE) is not None for e in edges)
     grandchildren = planner.graph.expand(edges[0].child)
-    assert grandchildren and all(g.child.com is not None for g in grandchildren)
+    assert grandchildren and all(g.child.get(COM_STATE) is not None for g in grandchildren)
 
 
 def test_latest_feasible_sequence_is_kept(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]

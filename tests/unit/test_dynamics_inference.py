@@ -22,6 +22,7 @@ from clamber.model.types import (FEET, HANDS, LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, 
                            Stance, State, Transition)
 from clamber_dynamics.categories import CATEGORIES, DIMENSIONS, decode_outputs, encode, encode_batch
 from clamber_dynamics.model import LearnedDynamics, default_models
+from clamber.model.extensions import COM_STATE, CentroidalState
 from clamber.physics.centroidal import nominal_com
 
 ROBOT = load_robot("talos")
@@ -67,8 +68,8 @@ def _synthetic() -> list[list[Transition]]:
     left = feet.replace(_palm(LEFT_HAND, 1.0))
     right = feet.replace(_palm(RIGHT_HAND, -1.0))
     both = left.replace(_palm(RIGHT_HAND, -1.0))
-    states = [State(feet), State(left, com=np.array([0.1, 0.05, 0.85]), com_velocity=np.array([0.2, -0.1, 0.05])),
-              State(right, com=np.array([0.0, -0.05, 0.9]), com_velocity=np.array([0.1, 0.3, 0.0])), State(both)]
+    states = [State(feet), State(left, values={COM_STATE: CentroidalState([0.1, 0.05, 0.85], [0.2, -0.1, 0.05])}),
+              State(right, values={COM_STATE: CentroidalState([0.0, -0.05, 0.9], [0.1, 0.3, 0.0])}), State(both)]
     return [_every_move(state) for state in states]
 
 
@@ -82,7 +83,7 @@ def _expansions(count: int = 40, seed: int = 0) -> list[list[Transition]]:
     while len(batches) < count:
         if len(batches) % 2:
             com = nominal_com(state.stance, ROBOT) + rng.normal(0.0, 0.05, 3)
-            state = State(state.stance, state.last_moved, com, rng.normal(0.0, 0.2, 3))
+            state = state.with_value(COM_STATE, CentroidalState(com, rng.normal(0.0, 0.2, 3)))
         candidates = model.candidates(state)
         if not candidates:
             state = State(context.environment.start)
@@ -103,13 +104,15 @@ def dynamics() -> LearnedDynamics:
 
 
 def _parent_com(state: State) -> tuple[np.ndarray, np.ndarray]:
-    r0 = nominal_com(state.stance, ROBOT) if state.com is None else state.com
-    return r0, np.zeros(3) if state.com_velocity is None else state.com_velocity
+    com_state = state.get(COM_STATE)
+    if com_state is None:
+        return nominal_com(state.stance, ROBOT), np.zeros(3)
+    return com_state.com, com_state.com_velocity
 
 
 def _reference(dynamics: LearnedDynamics, transitions: list[Transition]) -> dict[str, np.ndarray]:
     """Per transition: ``encode``, the torch modules of its category, ``decode_outputs``."""
-    rows: dict[str, list] = {k: [] for k in ("categories", "probability", "cost", "com", "com_velocity")}
+    rows: dict[str, list] = {k: [] for k in ("categories", "probability", "objective", "com", "com_velocity")}
     for t in transitions:
         r0, v0 = _parent_com(t.parent)
         category, x, frame = encode(t.parent.stance, t.child.stance, t.action.end_effector, t.action.type, r0, v0)
@@ -198,7 +201,7 @@ def test_predict_matches_the_torch_modules_on_real_transitions(batches, dynamics
         assert np.array_equal(got.categories, expected["categories"])
         categories |= set(got.categories.tolist())
         np.testing.assert_allclose(got.probability, expected["probability"], rtol=0.0, atol=1e-5)
-        assert _close(got.cost, expected["cost"]) and np.all(got.cost >= 0.0)
+        assert _close(got.objective, expected["objective"]) and np.all(got.objective >= 0.0)
         assert _close(got.com, expected["com"]) and _close(got.com_velocity, expected["com_velocity"])
         borderline = np.abs(expected["probability"] - dynamics.threshold) < 1e-5
         assert np.array_equal(got.feasible[~borderline], expected["probability"][~borderline] >= dynamics.threshold)
@@ -216,7 +219,7 @@ def test_a_batch_of_several_parents_is_encoded_per_parent(dynamics) -> None:  # 
     expected = _reference(dynamics, mixed)
     assert np.array_equal(together.categories, expected["categories"])
     np.testing.assert_allclose(together.probability, expected["probability"], rtol=0.0, atol=1e-5)
-    for key in ("cost", "com", "com_velocity"):
+    for key in ("objective", "com", "com_velocity"):
         assert _close(getattr(together, key), expected[key]), key
     for parent in parents:
         rows = [i for i, t in enumerate(mixed) if id(t.parent) == parent]

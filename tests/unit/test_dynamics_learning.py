@@ -254,7 +254,7 @@ def test_learned_dynamics_predicts_a_batch() -> None:
     model = LearnedDynamics(context.robot)
     predictions = model.predict(transitions)
     assert predictions.feasible.shape == (len(transitions),)
-    assert np.all(predictions.cost >= 0.0) and np.all(np.isfinite(predictions.com))
+    assert np.all(predictions.objective >= 0.0) and np.all(np.isfinite(predictions.com))
     assert model.calls <= len(set(predictions.categories.tolist()))
     assert set(predictions.categories.tolist()) <= set(CATEGORIES)
     # the predicted CoM after a transition stays near the child's feet

@@ -21,7 +21,7 @@ from clamber.formats.environment import environment_from_document
 from clamber.model.robot import load_robot, robot_from_mapping
 from clamber.physics.statics import contact_patch, polygon_distance, static_equilibrium_polygon
 from clamber.model.types import Action, ActionType, Contact, Stance, State, Transition
-from clamber_kinematics.checker import Kinematics
+from clamber_kinematics.checker import JOINT_CONFIGURATION, Kinematics
 from clamber_kinematics.commands import add_motion
 from clamber_kinematics.motion import MotionSettings
 from tests.unit.test_kinematics_plans import flat_plan, wall_plan, write_plan
@@ -79,7 +79,7 @@ def test_start_stance_converges_and_matches_forward_kinematics(checker, context,
     start = State(context.environment.start)
     solved = checker.parent_configuration(start)
     assert solved.reason is None
-    q = np.asarray(start.data["q"])
+    q = np.asarray(start.get(JOINT_CONFIGURATION))
     assert q.shape == (fk[1].nq,)
     for contact in context.environment.start:
         position, angle = frame_errors(fk, q, contact)
@@ -96,7 +96,7 @@ def test_accepted_candidates_agree_with_forward_kinematics(checker, context, fk)
     assert len(accepted) >= 5
     lift = checker.config.lift
     for t in accepted[:12]:
-        q = np.asarray(t.child.data["q"])
+        q = np.asarray(t.child.get(JOINT_CONFIGURATION))
         assert within_limits(model, q)
         for contact in t.support:
             position, angle = frame_errors(fk, q, contact)
@@ -124,7 +124,8 @@ def test_unreachable_palm_is_rejected_reachable_steps_are_not(checker, context) 
     verdicts = checker.reject([unreachable, reachable])
     assert verdicts[0] in ("ik", "joint_limits", "balance")
     assert verdicts[1] is None
-    assert "q" not in unreachable.child.data and "q" in reachable.child.data
+    assert unreachable.child.get(JOINT_CONFIGURATION) is None
+    assert isinstance(reachable.child.get(JOINT_CONFIGURATION), np.ndarray)
 
 
 def test_checker_is_selectable_and_counts_its_rejections(tmp_path: Path) -> None:

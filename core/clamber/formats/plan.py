@@ -10,7 +10,8 @@ from typing import IO, Any, Callable, Mapping
 
 from clamber.interfaces import PlanOutcome
 from clamber.model.robot import RobotModel
-from clamber.model.types import Contact, Environment, Stance
+from clamber.model.extensions import STANCE_FIELDS_RESERVED
+from clamber.model.types import Contact, Environment, Stance, State
 
 PLAN_FORMAT = "clamber.plan/1"
 
@@ -31,9 +32,53 @@ def _finite(value: float) -> float | None:
     return float(value) if math.isfinite(value) else None
 
 
+def outcome_states(outcome: PlanOutcome) -> list[State]:
+    """The search states of a plan, first to last (from its steps; ``[]`` for a plan without steps)."""
+    if not outcome.steps:
+        return []
+    return [outcome.steps[0].transition.parent] + [step.transition.child for step in outcome.steps]
+
+
+def write_extensions(document: dict[str, Any], states: list[State]) -> None:
+    """Write the documented state extensions of a plan's states into its SPEC §2 document.
+
+    Each value's ``stance_fields`` become fields of its stance's entry; each
+    extension with a ``plan_block`` present on any state becomes the top-level
+    block named after it, from the values of all states (``None`` where absent).
+
+    Raises
+    ------
+    ValueError
+        Two extensions write the same field, an extension writes ``contacts``
+        or a key the document already has, or the states do not match the stances.
+    """
+    stances = document["stances"]
+    if len(states) != len(stances):
+        raise ValueError(f"{len(states)} states for {len(stances)} stances")
+    owners: dict[tuple[int, str], str] = {}
+    blocks: dict[str, Any] = {}
+    for index, (state, entry) in enumerate(zip(states, stances)):
+        for extension, value in state.values.items():
+            if extension.plan_block is not None:
+                blocks.setdefault(extension.name, extension)
+            if extension.stance_fields is None:
+                continue
+            for name, field_value in extension.stance_fields(value).items():
+                other = owners.setdefault((index, name), extension.name)
+                if name in STANCE_FIELDS_RESERVED or other != extension.name:
+                    owner = "the stance itself" if name in STANCE_FIELDS_RESERVED else f"extension {other!r}"
+                    raise ValueError(f"state extension {extension.name!r} writes stances[{index}].{name}, "
+                                     f"which {owner} writes")
+                entry[name] = field_value
+    for name, extension in blocks.items():
+        if name in document:
+            raise ValueError(f"state extension {name!r} would overwrite the plan's {name!r} block")
+        document[name] = extension.plan_block([state.get(extension) for state in states])
+
+
 def plan_document(outcome: PlanOutcome, environment: Environment, robot: RobotModel,
                   config: dict[str, Any]) -> dict[str, Any]:
-    """The SPEC §2 document of a planner outcome."""
+    """The SPEC §2 document of a planner outcome, with the documented extensions of its states."""
     transitions = []
     for step in outcome.steps:
         terms = {k: float(v) for k, v in step.cost_terms.items()}
@@ -55,6 +100,9 @@ def plan_document(outcome: PlanOutcome, environment: Environment, robot: RobotMo
         "stats": outcome.stats,
     }
     document.update(outcome.extra)
+    states = outcome_states(outcome)
+    if states:
+        write_extensions(document, states)
     return document
 
 

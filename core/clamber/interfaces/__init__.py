@@ -1,5 +1,6 @@
 """The interfaces of clamber: one abstract class per file, one narrow abstract method each."""
 from clamber.interfaces.base import PlanningContext, Strategy, StrategyConfig
+from clamber.interfaces.dynamics_model import DynamicsModel, TransitionDynamics
 from clamber.interfaces.edge_cost import EdgeCost
 from clamber.interfaces.feasibility import FeasibilityChecker
 from clamber.interfaces.heuristic import Heuristic
@@ -19,3 +20,4 @@ __all__ = [
     "PlanningContext", "SearchAlgorithm", "SearchLimits", "SearchProblem", "SearchResult",
     "Solution", "Strategy", "StrategyConfig", "TransitionModel",
 ]
+__all__ += ["DynamicsModel", "TransitionDynamics"]

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -15,6 +15,7 @@ from clamber.model.robot import RobotModel
 from clamber.model.types import Environment
 
 if TYPE_CHECKING:
+    from clamber.model.extensions import StateExtension
     from clamber.physics.statics import SupportPolygons
 
 
@@ -49,10 +50,14 @@ class Strategy:
     """Base class of every pluggable strategy.
 
     Subclasses define a nested ``Config`` dataclass (subclass of
-    :class:`StrategyConfig`) whose ``name`` default is the registry name.
+    :class:`StrategyConfig`) whose ``name`` default is the registry name, and
+    declare in ``extensions`` every typed value they attach to states
+    (:class:`~clamber.model.extensions.StateExtension`; shown by ``clamber
+    plugins``, held to by :func:`clamber.testing.check_state_extensions`).
     """
 
     Config: ClassVar[type[StrategyConfig]] = StrategyConfig
+    extensions: ClassVar[tuple["StateExtension[Any]", ...]] = ()
 
     def __init__(self, config: StrategyConfig, context: PlanningContext) -> None:
         self.config = config

@@ -1,6 +1,7 @@
 """Core value types: surfaces, environments, contacts, stances, states, actions.
 
-All are immutable. Poses are world-frame; a contact frame has its z axis on the
+All are immutable, except the typed values strategies attach to a state
+(:mod:`clamber.model.extensions`). Poses are world-frame; a contact frame has its z axis on the
 surface normal (out of the surface) and, for feet, its x axis towards the toes
 (SPEC §2).
 """
@@ -10,7 +11,7 @@ import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from enum import Enum
-from typing import TYPE_CHECKING, Any, Iterator, Mapping
+from typing import TYPE_CHECKING, Any, Iterator, Mapping, TypeVar
 
 import numpy as np
 
@@ -23,7 +24,10 @@ from clamber.model.geometry import (
 )
 
 if TYPE_CHECKING:
+    from clamber.model.extensions import StateExtension
     from clamber.model.spatial import SurfaceIndex
+
+T = TypeVar("T")
 
 LEFT_FOOT, RIGHT_FOOT, LEFT_HAND, RIGHT_HAND = "left_foot", "right_foot", "left_hand", "right_hand"
 FEET: tuple[str, str] = (LEFT_FOOT, RIGHT_FOOT)
@@ -258,21 +262,65 @@ class Action:
 
 @dataclass(frozen=True, eq=False)
 class State:
-    """A search state: a stance plus the last moved end effector and optional CoM state.
+    """A search state: a stance, the last moved end effector, and the typed values strategies attached.
 
     ``last_moved`` enforces Ch. III §3.2: the same end effector never moves twice
-    in a row. ``com``/``com_velocity`` are set by dynamics-aware planners (Ch. VI).
+    in a row. Strategies attach what they computed for a state (a joint
+    configuration, the CoM state a dynamics model predicts, …) under the
+    :class:`~clamber.model.extensions.StateExtension` keys they declare, with
+    :meth:`attach` (on a state they produce or check) or :meth:`with_value` (a
+    copy); :meth:`get` reads a value back. Values of ``in_key`` extensions are
+    part of :meth:`key`; the others are not.
     """
 
     stance: Stance
     last_moved: str | None = None
-    com: FloatArray | None = None
-    com_velocity: FloatArray | None = None
-    data: Mapping[str, Any] = field(default_factory=dict)
+    values: Mapping["StateExtension[Any]", Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        values = dict(self.values)
+        for extension, value in values.items():
+            _check_value(extension, value)
+        object.__setattr__(self, "values", values)
+        object.__setattr__(self, "_keyed", False)
+
+    def get(self, extension: "StateExtension[T]") -> "T | None":
+        """The value attached under ``extension``, or ``None``."""
+        return self.values.get(extension)  # type: ignore[return-value]
+
+    def attach(self, extension: "StateExtension[T]", value: "T") -> None:
+        """Attach (or replace) the value of ``extension`` on this state.
+
+        Raises
+        ------
+        TypeError
+            ``value`` is not of the extension's declared type.
+        RuntimeError
+            ``extension`` is part of the search key and the key was already taken.
+        """
+        _check_value(extension, value)
+        if extension.in_key and self._keyed:  # type: ignore[attr-defined]
+            raise RuntimeError(f"state extension {extension.name!r} is part of the search key, "
+                               "and this state's key was already taken: attach it before the search sees the state")
+        self.values[extension] = value  # type: ignore[index]
+
+    def with_value(self, extension: "StateExtension[T]", value: "T") -> "State":
+        """A copy of this state with ``extension`` set to ``value``."""
+        return State(self.stance, self.last_moved, {**self.values, extension: value})
 
     def key(self) -> tuple[Any, ...]:
-        """Identity for duplicate detection: the stance and the last mover."""
-        return (self.stance.key(), self.last_moved)
+        """Identity for duplicate detection: the stance, the last mover and the ``in_key`` values."""
+        object.__setattr__(self, "_keyed", True)
+        keyed = [(e.name, e.key(v)) for e, v in self.values.items() if e.in_key]  # type: ignore[misc]
+        if not keyed:
+            return (self.stance.key(), self.last_moved)
+        return (self.stance.key(), self.last_moved, *sorted(keyed))
+
+
+def _check_value(extension: "StateExtension[Any]", value: Any) -> None:
+    if not isinstance(value, extension.type):
+        raise TypeError(f"state extension {extension.name!r} holds {extension.type.__name__}, "
+                        f"got {type(value).__name__}")
 
 
 @dataclass(frozen=True, eq=False)
