@@ -385,3 +385,37 @@ def test_link_collisions_obstacles_and_links(plan):
         "right_foot": Contact("right_foot", np.array([0.45, -0.0, 0.0]), identity, 0)}), env, robot)
     assert {(h.end_effector, h.kind, h.other) for h in hits} == {
         ("left_foot", "obstacle", 0), ("right_foot", "obstacle", 0), ("left_foot", "link", "right_foot")}
+
+
+# --------------------------------------------------------------------------- the command on the examples
+
+
+@pytest.mark.parametrize("name", ["walk_flat.plan.json", "palm_on_wall.plan.json"])
+def test_clamber_validate_accepts_the_valid_examples(name, capsys):
+    from clamber.app.cli import main
+
+    assert main(["validate", str(EXAMPLES / name)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"{EXAMPLES / name}: valid (")
+
+
+def test_clamber_validate_rejects_floating_foot_naming_stance_and_end_effector(capsys):
+    from clamber.app.cli import main
+
+    path = EXAMPLES / "floating_foot.invalid.plan.json"
+    assert main(["validate", str(path)]) == 1
+    assert capsys.readouterr().out.splitlines() == [
+        f"{path}: INVALID", "stance 3, left_foot: contact 0.100 m above surface 0 (tolerance 0.005 m)",
+        "stance 4, left_foot: contact 0.100 m above surface 0 (tolerance 0.005 m)"]
+
+
+def test_examples_are_the_shared_ones():
+    """docs/examples/formats is a verbatim copy of the project's shared examples (compared where present)."""
+    shared = Path(__file__).resolve().parents[3] / "shared" / "examples"
+    ours = sorted(p.name for p in EXAMPLES.iterdir())
+    assert ours == ["floating_foot.invalid.plan.json", "palm_on_wall.plan.json", "walk_flat.plan.json",
+                    "walk_flat_with_wall.yaml"]
+    if shared.is_dir():
+        assert sorted(p.name for p in shared.iterdir()) == ours
+        for name in ours:
+            assert (EXAMPLES / name).read_bytes() == (shared / name).read_bytes(), name
