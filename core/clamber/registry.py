@@ -163,22 +163,30 @@ class Registry:
     def make_config(self, group: str, node: Any) -> Any:
         """The strategy's ``Config`` dataclass from a mapping/DictConfig, checking every key."""
         from omegaconf import DictConfig, OmegaConf
+        from omegaconf.errors import MissingMandatoryValue, ValidationError
+
+        from clamber.interfaces.options import check_fields
 
         mapping = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node)
         name = mapping.get("name")
         if not isinstance(name, str):
             raise InputError(f"{group}: missing 'name'")
         config_cls = self.get(group, name).cls.Config
+        key = f"{group}.{name}" if group in LIST_GROUPS else group
         allowed = {f.name for f in fields(config_cls)}
         unknown = sorted(set(mapping) - allowed)
         if unknown:
-            raise InputError(f"{group}.{unknown[0]}: unknown option of {group} {name!r}; "
+            raise InputError(f"{key}.{unknown[0]}: unknown option of {group} {name!r}; "
                              f"options: {sorted(allowed - {'name'})}")
-        try:
-            merged = OmegaConf.merge(OmegaConf.structured(config_cls), mapping)
-            return OmegaConf.to_object(merged)
-        except Exception as exc:  # omegaconf validation errors
-            raise InputError(f"{group} {name!r}: {str(exc).splitlines()[0]}") from None
+        schema = OmegaConf.structured(config_cls)  # a Config OmegaConf cannot read is the plugin's bug: not caught
+        try:  # only a value of the wrong type (or a missing one) is bad input
+            config = OmegaConf.to_object(OmegaConf.merge(schema, mapping))
+        except (ValidationError, MissingMandatoryValue) as exc:
+            field = getattr(exc, "full_key", None) or getattr(exc, "key", None)
+            raise InputError(f"{key}.{field}: {str(exc).splitlines()[0]}" if field else
+                             f"{key}: {str(exc).splitlines()[0]}") from None
+        check_fields(config, key)  # the ranges the Config declares with clamber.interfaces.options.option
+        return config
 
     def store_configs(self) -> None:
         """Store every strategy's Config in Hydra's ConfigStore under its group."""

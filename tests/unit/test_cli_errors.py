@@ -7,14 +7,16 @@ couple of seconds of imports, so the cases are few.
 from __future__ import annotations
 
 import json
+import os
 import subprocess
+import textwrap
 import sys
 from pathlib import Path
 
 import pytest
 import yaml
 
-EXAMPLES = Path(__file__).resolve().parents[2] / ".." / "shared" / "examples"
+EXAMPLES = Path(__file__).resolve().parents[2] / "docs" / "examples" / "formats"
 
 
 def clamber(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
@@ -101,6 +103,97 @@ def test_plan_with_an_unknown_robot(tmp_path):
     assert_nothing_written(tmp_path)
 
 
+# Bad values of the top-level keys and of strategy options, checked before planning (in-process: each
+# case composes the config only, so no subprocess start-up is paid).
+@pytest.mark.parametrize("overrides, expected", [
+    (["seed=abc"], "seed must be an integer, got 'abc'"),
+    (["seed=1.7"], "seed must be an integer, got 1.7"),
+    (["max_expansions=abc"], "max_expansions must be an integer or null, got 'abc'"),
+    (["max_expansions=0"], "max_expansions must be > 0, got 0"),
+    (["out=null"], "out must be a string, got null"),
+    (["progress=3"], "progress must be true or false, got 3"),
+    (["time_limit=nan"], "time_limit must be a finite number, got nan"),
+    (["edge_cost.distance.w_step=-20"], "edge_cost.distance.w_step must be ≥ 0, got -20"),
+    (["edge_cost.distance.w_step=nan"], "edge_cost.distance.w_step must be a finite number, got nan"),
+    (["edge_cost.distance.w_step=inf"], "edge_cost.distance.w_step must be a finite number, got inf"),
+    (["edge_cost.distance.w_step=abc"], "edge_cost.distance.w_step"),
+    (["heuristic=dijkstra_grid", "heuristic.resolution=0"], "heuristic.resolution must be > 0, got 0"),
+    (["heuristic=dijkstra_grid", "heuristic.heading_bins=1.5"], "heuristic.heading_bins"),
+    (["search.epsilon=1"], "search.epsilon must be < 1, got 1"),
+    (["-m", "edge_cost.distance.w_step=1,-20"],
+     "sweep job edge_cost.distance.w_step=-20: edge_cost.distance.w_step must be ≥ 0, got -20"),
+    (["-m", "seed=0,1,abc"], "sweep job seed=abc: seed must be an integer, got 'abc'"),
+    (["-m", "heuristic=euclidean,dijkstra_grid", "heuristic.resolution=0"], "heuristic.resolution"),
+])
+def test_plan_with_a_bad_value(tmp_path, monkeypatch, capsys, overrides, expected):
+    from clamber.app.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    code = main([*plan_args(tmp_path, f"hydra.sweep.dir={tmp_path / 'multirun'}"), *overrides])
+    captured = capsys.readouterr()
+    assert_input_error(subprocess.CompletedProcess([], code, captured.out, captured.err), expected)
+    assert_nothing_written(tmp_path)
+
+
+def test_internal_errors_are_exit_3_never_bad_input(tmp_path):
+    """A third-party plugin with bugs (installed as a real distribution on PYTHONPATH): a strategy whose
+    constructor raises KeyError and one whose Config raises TypeError are exit 3, not exit 2."""
+    package = tmp_path / "site"
+    package.mkdir()
+    (package / "broken_plugin.py").write_text(textwrap.dedent("""
+        from dataclasses import dataclass
+        import numpy as np
+        from clamber.hookspecs import hookimpl
+        from clamber.interfaces import EdgeCost, Heuristic, StrategyConfig
+
+        @dataclass
+        class BuggyInitConfig(StrategyConfig):
+            name: str = "buggy_init"
+
+        class BuggyInit(Heuristic):
+            Config = BuggyInitConfig
+            def __init__(self, config, context):
+                super().__init__(config, context)
+                {}["bug"]
+            def estimate(self, states):
+                return np.zeros(len(states))
+
+        @dataclass
+        class BuggyConfigConfig(StrategyConfig):
+            name: str = "buggy_config"
+            def __post_init__(self):
+                raise TypeError("bug in __post_init__")
+
+        class BuggyConfig(EdgeCost):
+            Config = BuggyConfigConfig
+            def terms(self, transitions):
+                return {"one": np.ones(len(transitions))}
+
+        @hookimpl
+        def clamber_heuristics():
+            return {"buggy_init": BuggyInit}
+
+        @hookimpl
+        def clamber_edge_costs():
+            return {"buggy_config": BuggyConfig}
+    """))
+    info = package / "broken_plugin-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: broken-plugin\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[clamber.plugins]\nbroken = broken_plugin\n")
+    env = {**os.environ, "PYTHONPATH": f"{package}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    for override in ("heuristic=buggy_init", "edge_cost=[buggy_config]"):
+        result = subprocess.run([sys.executable, "-m", "clamber.app.cli", *plan_args(tmp_path, override)],
+                                cwd=tmp_path, capture_output=True, text=True, timeout=120, env=env)
+        detail = f"{override}: exit {result.returncode}\n{result.stderr}"
+        assert result.returncode == 3, detail
+        assert "clamber: error:" not in result.stderr, detail
+        last = result.stderr.strip().splitlines()[-1]
+        assert last.startswith("clamber: internal error"), detail
+        assert ("KeyError" if "init" in override else "TypeError") in last, detail
+        assert_nothing_written(tmp_path, "site")
+
+
 def test_validate_an_invalid_json_file(tmp_path):
     bad = tmp_path / "broken.plan.json"
     bad.write_text('{"format": "clamber.plan/1", "stances": [')
@@ -146,16 +239,12 @@ def test_validate_accepts_the_plan_it_wrote(flat_plan):
 
 def test_validate_accepts_the_valid_example(tmp_path):
     path = EXAMPLES / "walk_flat.plan.json"
-    if not path.is_file():
-        pytest.skip("shared/examples is absent")
     result = clamber("validate", str(path), cwd=tmp_path)
     assert result.returncode == 0, result.stdout + result.stderr
 
 
 def test_validate_rejects_the_floating_foot_example(tmp_path):
     path = EXAMPLES / "floating_foot.invalid.plan.json"
-    if not path.is_file():
-        pytest.skip("shared/examples is absent")
     result = clamber("validate", str(path), cwd=tmp_path)
     assert result.returncode == 1, result.stdout + result.stderr
     assert "Traceback" not in result.stderr

@@ -2,7 +2,9 @@
 
 Exit status: 0 a plan was found (or the command succeeded), 1 none was found
 (the plan file is still written), 2 bad input or configuration — a one-line
-``clamber: error: …`` naming the file, key or value, never a traceback.
+``clamber: error: …`` naming the file, key or value, never a traceback — and 3
+an internal error (a bug in clamber or a plugin: its traceback, then one
+``clamber: internal error: …`` line), never reported as bad input.
 """
 from __future__ import annotations
 
@@ -13,6 +15,7 @@ import signal
 import sys
 import threading
 import time
+import traceback
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -76,22 +79,66 @@ def _hydra_error(exc: Exception, registry) -> InputError:  # type: ignore[no-unt
     return InputError("; ".join(lines[:3]) or type(exc).__name__)
 
 
-def compose(overrides: Sequence[str], config_name: str = "config"):  # type: ignore[no-untyped-def]
-    """Compose the config with Hydra's compose API; errors become one-line :class:`InputError`."""
+#: what Hydra and OmegaConf raise for a bad override, config group option or value (bad input, exit 2)
+def _composition_errors() -> tuple[type[Exception], ...]:
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    return (HydraException, OmegaConfBaseException)
+
+
+def compose(overrides: Sequence[str], config_name: str = "config", registry=None):  # type: ignore[no-untyped-def]
+    """Compose and check the config (:func:`clamber.app.compose.check_config`), without planning.
+
+    Errors of the overrides and values become one-line :class:`InputError`;
+    ``registry`` (built from ``overrides`` when not given) is returned with the config.
+    """
     from hydra import compose as hydra_compose
     from hydra import initialize_config_dir
     from hydra.core.global_hydra import GlobalHydra
 
+    from clamber.app.compose import check_config
     from clamber.model.robot import CONF_DIR
 
-    registry = prepare_registry(overrides)
+    registry = prepare_registry(overrides) if registry is None else registry
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
             cfg = hydra_compose(config_name=config_name, overrides=[*overrides, *searchpath_override(registry)])
-    except Exception as exc:  # Hydra raises several unrelated types for bad overrides
+    except _composition_errors() as exc:
         raise _hydra_error(exc, registry) from None
+    check_config(cfg, registry)
     return cfg, registry
+
+
+def sweep_jobs(argv: Sequence[str], registry) -> list[list[str]]:  # type: ignore[no-untyped-def]
+    """The overrides of every job of a ``-m`` sweep (Hydra's basic sweeper's expansion), each composed and
+    checked (:func:`compose`) — so a bad value in any job is one line before any job is launched."""
+    from hydra import initialize_config_dir
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from clamber.model.robot import CONF_DIR
+
+    _, overrides = _split_flags(argv)
+    GlobalHydra.instance().clear()
+    try:
+        with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
+            parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
+            parsed = parser.parse_overrides([*overrides, *searchpath_override(registry)])
+            jobs = BasicSweeper.split_arguments(parsed, None)[0]
+    except _composition_errors() as exc:
+        raise _hydra_error(exc, registry) from None
+    swept = {o.get_key_element() for o in parsed if o.is_sweep_override()}
+    jobs = [[o for o in job if not o.startswith("hydra.searchpath=")] for job in jobs]
+    for job in jobs:
+        try:
+            compose(job, registry=registry)
+        except InputError as exc:
+            label = " ".join(o for o in job if o.partition("=")[0] in swept) or " ".join(job)
+            raise InputError(f"sweep job {label}: {exc}") from None
+    return jobs
 
 
 def _install_interrupt(stop: threading.Event) -> Callable[[], None]:
@@ -121,24 +168,19 @@ def run_plan(cfg, registry, quiet: bool = False) -> tuple[int, dict[str, Any]]: 
     """
     from omegaconf import OmegaConf
 
-    from clamber.app.compose import build_planner, load_env, robot_of
+    from clamber.app.compose import build_planner, check_config, load_env, robot_of
     from clamber.interfaces import SearchLimits
     from clamber.formats.plan import check_writable, plan_document, write_json_atomic
     from clamber.validate import validate_plan
 
     started = time.monotonic()
-    time_limit = cfg.time_limit
-    if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0:
-        raise InputError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
-    if cfg.max_expansions is not None and int(cfg.max_expansions) <= 0:
-        raise InputError(f"max_expansions must be positive, got {cfg.max_expansions!r}")
-    out = check_writable(cfg.out, "out")
-    picture = check_writable(cfg.plot, "plot") if cfg.plot else None
-    environment = load_env(str(cfg.env), int(cfg.seed))
+    options = check_config(cfg, registry)
+    out = check_writable(options.out, "out")
+    picture = check_writable(options.plot, "plot") if options.plot else None
+    environment = load_env(options.env, options.seed)
     robot = robot_of(cfg)
-    limits = SearchLimits(time_limit=float(time_limit), started=started,
-                          max_expansions=None if cfg.max_expansions is None else int(cfg.max_expansions),
-                          on_progress=_progress if cfg.progress else None)
+    limits = SearchLimits(time_limit=options.time_limit, started=started, max_expansions=options.max_expansions,
+                          on_progress=_progress if options.progress else None)
     restore = _install_interrupt(limits.stop)  # a Ctrl-C during setup stops the search before it starts
     try:
         planner = build_planner(cfg, registry, environment, robot)
@@ -183,6 +225,7 @@ def _multirun(argv: Sequence[str], task: Callable[[Any, Any], int]) -> int:
     from clamber.model.robot import CONF_DIR
 
     registry = prepare_registry(argv)
+    sweep_jobs(argv, registry)  # every job's config is checked before any job runs
 
     @hydra.main(config_path=str(CONF_DIR), config_name="config", version_base="1.3")
     def app(cfg) -> None:  # type: ignore[no-untyped-def]
@@ -262,13 +305,13 @@ def cmd_validate(argv: Sequence[str]) -> int:
     from clamber.app.compose import load_env
     from clamber.validate import load_plan_document, validate_plan
 
-    paths = [a for a in argv if "=" not in a]
-    options = dict(a.split("=", 1) for a in argv if "=" in a)
-    unknown = set(options) - {"env"}
-    if len(paths) != 1 or unknown:
-        raise InputError("usage: clamber validate PLAN.json [env=PATH]")
+    from clamber.app.arguments import Option, parse_arguments
+
+    args = parse_arguments(argv, {"env": Option(None, str)}, "validate", positional=1,
+                           usage="usage: clamber validate PLAN.json [env=PATH]")
+    paths, env = args.positional, args.options["env"]
     document = load_plan_document(paths[0])
-    environment = load_env(options["env"]) if "env" in options else None
+    environment = load_env(env) if env is not None else None
     report = validate_plan(document, environment, source=paths[0])
     if report.ok:
         print(f"{paths[0]}: valid ({len(document['stances'])} stances, {sum(report.checked.values())} checks)")
@@ -332,6 +375,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         return command(args[1:])
     except InputError as exc:
         return _fail(str(exc))
+    except Exception as exc:  # not bad input: a bug in clamber or a plugin, reported as one (exit 3)
+        traceback.print_exc()
+        print(f"clamber: internal error (a bug, not bad input; please report it): {type(exc).__name__}: "
+              f"{' '.join(str(exc).split())}", file=sys.stderr)
+        return 3
 
 
 def plugin_commands(with_plugin: bool = False) -> dict[str, Any]:

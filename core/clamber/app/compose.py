@@ -1,15 +1,75 @@
-"""Composing a planner from a resolved config: strategies are built once, here."""
+"""Composing a planner from a resolved config: strategies are built once, here.
+
+:func:`check_config` checks a composed config without planning — the
+top-level keys against :class:`RunOptions` and every strategy's ``Config``
+(types and declared ranges, :mod:`clamber.interfaces.options`) — so a bad value
+is a one-line error before any file is written or any sweep job launched.
+"""
 from __future__ import annotations
 
+from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import ValidationError
 
 from clamber.errors import InputError
 from clamber.interfaces import Planner, PlanningContext
+from clamber.interfaces.options import check_fields, option
 from clamber.formats.environment import load_environment
-from clamber.registry import LIST_GROUPS, Registry
+from clamber.registry import GROUPS, LIST_GROUPS, Registry
+
+
+@dataclass
+class RunOptions:
+    """The top-level keys of ``conf/config.yaml`` that ``clamber plan`` reads, with their types and ranges."""
+
+    env: str = "flat"
+    seed: int = option(0, ge=0)                       # numpy's generators take no negative seed
+    time_limit: float = option(30.0, gt=0)             # seconds
+    max_expansions: Optional[int] = option(None, gt=0)
+    out: str = "plan.json"
+    plot: Optional[str] = "plan.png"
+    progress: bool = True
+
+
+_KINDS = (("int", "an integer"), ("float", "a number"), ("str", "a string"), ("bool", "true or false"))
+
+
+def run_options(cfg: DictConfig) -> RunOptions:
+    """The top-level keys of ``cfg`` as :class:`RunOptions`; a wrong type or range is an :class:`InputError`."""
+    given = {f.name: cfg[f.name] for f in fields(RunOptions) if f.name in cfg}
+    if not isinstance(given.get("progress", True), bool):  # OmegaConf would read progress=3 as true
+        raise InputError(f"progress must be true or false, got {given['progress']!r}")
+    try:
+        options = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RunOptions), given))
+    except ValidationError as exc:
+        key = str(exc.key)
+        kind = {f.name: str(f.type) for f in fields(RunOptions)}.get(key, "")
+        wanted = next((text for word, text in _KINDS if word in kind), "another type")
+        value = given.get(key)
+        raise InputError(f"{key} must be {wanted}{' or null' if 'Optional' in kind else ''}, got "
+                         f"{'null' if value is None else repr(value)}") from None
+    check_fields(options, "")
+    if not options.out:  # type: ignore[union-attr]
+        raise InputError("out= must be a file path")
+    return options  # type: ignore[return-value]
+
+
+def check_config(cfg: DictConfig, registry: Registry) -> RunOptions:
+    """Check a composed config without planning: the top-level keys and every selected strategy's options."""
+    options = run_options(cfg)
+    for group in GROUPS:
+        node = cfg.get(group)
+        if node is None:
+            continue
+        if group in LIST_GROUPS:
+            for sub in node.values():
+                registry.make_config(group, sub)
+        else:
+            registry.make_config(group, node)
+    return options
 from clamber.model.robot import RobotModel, robot_from_mapping
 from clamber.model.types import Environment
 

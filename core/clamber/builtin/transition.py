@@ -17,6 +17,7 @@ import numpy as np
 from clamber.model.geometry import frame_from_normal_and_heading, frame_from_normal_up, rectangle_corners
 from clamber.interfaces.base import StrategyConfig
 from clamber.interfaces.transition_model import TransitionModel
+from clamber.interfaces.options import option
 from clamber.model.types import (
     FEET,
     HANDS,
@@ -61,12 +62,12 @@ class ContactProjectionConfig(StrategyConfig):
     step_x: list[float] = field(default_factory=lambda: [-0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4])
     step_y: list[float] = field(default_factory=lambda: [0.18, 0.24, 0.30])
     step_yaw_deg: list[float] = field(default_factory=lambda: [-20.0, 0.0, 20.0])
-    step_height_max: float = 0.3
+    step_height_max: float = option(0.3, ge=0)
     palms: bool = True
     palm_azimuth_deg: list[float] = field(default_factory=lambda: [0.0, 30.0, 60.0])
     palm_elevation_deg: list[float] = field(default_factory=lambda: [-20.0, 0.0, 20.0])
-    palm_ray_length: float | None = None
-    snap_max: float = 0.06
+    palm_ray_length: float | None = option(None, gt=0)
+    snap_max: float = option(0.06, ge=0)
 
 
 class ContactProjection(TransitionModel):

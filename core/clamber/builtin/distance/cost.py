@@ -9,6 +9,7 @@ import numpy as np
 from clamber.model.geometry import wrap_angle
 from clamber.interfaces import EdgeCost, StrategyConfig
 from clamber.model.types import ActionType, Transition
+from clamber.interfaces.options import option
 
 
 @dataclass
@@ -24,8 +25,8 @@ class DistanceCostConfig(StrategyConfig):
     """
 
     name: str = "distance"
-    w_theta: float = 0.3
-    w_step: float = 10.0
+    w_theta: float = option(0.3, ge=0)
+    w_step: float = option(10.0, ge=0)
 
 
 class DistanceCost(EdgeCost):

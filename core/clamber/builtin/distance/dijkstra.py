@@ -13,7 +13,7 @@ queried at the feet mid-point and mean feet heading.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Sequence
 
 import numpy as np
@@ -23,6 +23,7 @@ from scipy.sparse.csgraph import dijkstra
 from clamber.model.collision import CollisionWorld
 from clamber.interfaces import Heuristic, StrategyConfig
 from clamber.model.types import State
+from clamber.interfaces.options import option
 
 
 @dataclass
@@ -52,14 +53,14 @@ class DijkstraGridConfig(StrategyConfig):
     """
 
     name: str = "dijkstra_grid"
-    resolution: float = 0.15
-    heading_bins: int = 12
-    box: list[float] = field(default_factory=lambda: [0.3, 0.5, 1.0])
-    box_clearance: float = 0.5
-    w_xy: float = 1.0
-    w_step: float = 10.0
-    step_max: float | None = None
-    turn_cost: float = 0.0
+    resolution: float = option(0.15, gt=0)
+    heading_bins: int = option(12, ge=1)
+    box: list[float] = option([0.3, 0.5, 1.0], gt=0)
+    box_clearance: float = option(0.5, ge=0)
+    w_xy: float = option(1.0, ge=0)
+    w_step: float = option(10.0, ge=0)
+    step_max: float | None = option(None, gt=0)
+    turn_cost: float = option(0.0, ge=0)
 
 
 class DijkstraGrid(Heuristic):

@@ -9,6 +9,7 @@ import numpy as np
 from clamber.model.geometry import wrap_angle
 from clamber.interfaces import Heuristic, StrategyConfig
 from clamber.model.types import FEET, State
+from clamber.interfaces.options import option
 
 
 @dataclass
@@ -33,9 +34,9 @@ class EuclideanConfig(StrategyConfig):
     """
 
     name: str = "euclidean"
-    w_theta: float = 0.3
-    w_step: float = 10.0
-    step_max: float | None = None
+    w_theta: float = option(0.3, ge=0)
+    w_step: float = option(10.0, ge=0)
+    step_max: float | None = option(None, gt=0)
     goal_heading: float | None = None
     admissible: bool = True
 

@@ -10,6 +10,7 @@ from clamber.model.collision import CollisionWorld, boxes_overlap, link_box_pose
 from clamber.model.geometry import distances_to_convex_polygon, rectangle_corners
 from clamber.interfaces import FeasibilityChecker, StrategyConfig
 from clamber.model.types import FEET, LEFT_FOOT, RIGHT_FOOT, ActionType, Stance, Transition
+from clamber.interfaces.options import option
 
 
 @dataclass
@@ -31,8 +32,8 @@ class QuasiStaticConfig(StrategyConfig):
     reach: bool = True
     collision: bool = True
     balance: bool = True
-    footprint_margin: float = 0.0
-    collision_clearance: float = 0.005
+    footprint_margin: float = option(0.0, ge=0)
+    collision_clearance: float = option(0.005, ge=0)
 
 
 class QuasiStatic(FeasibilityChecker):

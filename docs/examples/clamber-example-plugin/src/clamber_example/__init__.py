@@ -9,6 +9,7 @@ import numpy as np
 from clamber.hookspecs import hookimpl
 from clamber.interfaces import EdgeCost, Heuristic, StrategyConfig
 from clamber.model.types import State, Transition
+from clamber.interfaces.options import option
 
 
 @dataclass
@@ -24,8 +25,8 @@ class StraightLineConfig(StrategyConfig):
     """
 
     name: str = "straight_line"
-    w_step: float = 10.0
-    weight: float = 1.0
+    w_step: float = option(10.0, ge=0)
+    weight: float = option(1.0, ge=1)
 
 
 class StraightLine(Heuristic):
@@ -51,7 +52,7 @@ class TiltCostConfig(StrategyConfig):
     """Options of ``tilt``: ``w_tilt`` is the cost (m) per radian of surface tilt."""
 
     name: str = "tilt"
-    w_tilt: float = 1.0
+    w_tilt: float = option(1.0, ge=0)
 
 
 class TiltCost(EdgeCost):
