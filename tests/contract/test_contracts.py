@@ -1,9 +1,19 @@
 """One contract test per interface, run against every registered implementation."""
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import pytest
 
 from clamber import testing
+from clamber.builtin.distance.dijkstra import DijkstraGrid
+from clamber.builtin.transition import ContactProjection
+from clamber.formats.environment import environment_from_document
+from clamber.interfaces import PlanningContext
+from clamber.model.robot import load_robot
+from clamber.scenes._build import box_top, document, foot_stance, goal, ground
+from clamber.testing.search import check_sound_infinity
 from clamber.registry import build_registry
 from tests.graphs import GridGraph
 
@@ -47,3 +57,51 @@ def test_search_contract(name: str, seed: int) -> None:
     optimum = graph.optimal_cost()
     testing.check_search_algorithm(REGISTRY.get("search", name).cls, GridGraph(8, seed, blocked=0.1), optimum,
                                    graphs=150, seed=seed)
+
+
+def gap_context(gap: float) -> PlanningContext:
+    """Two 0.8 m × 0.8 m platforms ``gap`` m apart along X; start on the first, goal on the second."""
+    surfaces = [ground(box_top(-0.3, 0.4, -0.4, 0.4)), ground(box_top(0.4 + gap, 1.2 + gap, -0.4, 0.4))]
+    scene = document(f"gap_{gap}", surfaces, foot_stance(), goal(0.8 + gap, 0.0, 0.0))
+    return PlanningContext(environment_from_document(scene), load_robot("talos"), 0)
+
+
+def gap_steps(context: PlanningContext, longest: float) -> ContactProjection:
+    """A small foot-only step set (no turns, no palms) whose longest forward offset is ``longest``."""
+    steps = [x for x in (-0.2, 0.0, 0.2, 0.4, 0.55, 0.72) if x <= longest]
+    config = ContactProjection.Config(step_x=steps, step_y=[0.18, 0.24], step_yaw_deg=[0.0], palms=False)
+    return ContactProjection(config, context)
+
+
+# (gap m, longest forward step m, whether the exhaustive search crosses it)
+GAPS = [(0.35, 0.72, True), (0.7, 0.4, False), (1.2, 0.72, False)]
+
+
+@pytest.mark.parametrize("name", _names("heuristic"))
+@pytest.mark.parametrize("gap, longest, crossable", GAPS)
+def test_heuristic_infinity_claims_agree_with_exhaustive_search(name: str, gap: float, longest: float,
+                                                                 crossable: bool) -> None:
+    """A sound +inf is never on a path the transition model can take, and h(start) = +inf means no path."""
+    context = gap_context(gap)
+    cls = REGISTRY.get("heuristic", name).cls
+    h_start, reached = check_sound_infinity(cls(cls.Config(), context), gap_steps(context, longest), context)
+    assert reached == crossable
+    if name == "dijkstra_grid":  # bound to a model with stride_max, its +inf is a proof
+        heuristic = cls(cls.Config(), context)
+        assert heuristic.sound_infinity is False  # unbound: no proof
+        heuristic.bind(gap_steps(context, longest))
+        assert heuristic.sound_infinity is True
+        assert math.isfinite(h_start) == crossable
+        start = context.environment.start
+        # the grid itself joins the platforms where a stride crosses the gap (not only the fallback)
+        assert math.isfinite(heuristic.grid_distance(start.feet_midpoint[:2], start.heading)) == crossable
+
+
+def test_sound_infinity_check_catches_a_false_claim() -> None:
+    class Hopeless(DijkstraGrid):
+        def estimate(self, states):  # type: ignore[no-untyped-def]
+            return np.full(len(states), math.inf)
+
+    context = gap_context(0.35)
+    with pytest.raises(AssertionError, match="declared sound"):
+        check_sound_infinity(Hopeless(Hopeless.Config(), context), gap_steps(context, 0.72), context)

@@ -19,7 +19,17 @@ from typing import Any, Hashable, Sequence
 
 import numpy as np
 
-from clamber.interfaces import Edge, SearchAlgorithm, SearchLimits, SearchResult
+from clamber.interfaces import (
+    Edge,
+    Heuristic,
+    PlanningContext,
+    SearchAlgorithm,
+    SearchLimits,
+    SearchResult,
+    StrategyConfig,
+    TransitionModel,
+)
+from clamber.model.types import State
 
 Arc = tuple[int, int, float]
 
@@ -182,3 +192,42 @@ def check_search_algorithm(cls: type[SearchAlgorithm], problem: Any = None, opti
         result = algorithm.search(case, SearchLimits(time_limit=60.0))
         assert result.reason != "time_limit", "a graph of a few nodes must not take a minute"
         check_against_optimum(algorithm, case, best, result, admissible)
+
+
+class BlindHeuristic(Heuristic):
+    """h = 0: the heuristic of an exhaustive search."""
+
+    admissible = True
+    sound_infinity = True
+
+    def estimate(self, states: Sequence[State]) -> np.ndarray:
+        return np.zeros(len(states))
+
+
+def check_sound_infinity(heuristic: Heuristic, transitions: TransitionModel, context: PlanningContext,
+                         time_limit: float = 30.0) -> tuple[float, bool]:
+    """Compare the +inf claims of ``heuristic`` (bound to ``transitions``) with an exhaustive search.
+
+    The exhaustive search expands every state ``transitions`` can reach from
+    the start (no feasibility checker: a superset of what any planner
+    explores), with zero edge costs and h = 0. If it finds a goal, no state of
+    that path may have h = +inf; if h(start) = +inf and the heuristic
+    declares ``sound_infinity``, it must find none. Returns h(start) and
+    whether the exhaustive search reached the goal.
+    """
+    from clamber.builtin.pfs import ContactGraph
+    from clamber.search import AStar
+
+    heuristic.bind(transitions)
+    h_start = float(np.asarray(heuristic.estimate([State(context.environment.start)]), dtype=float)[0])
+    blind = BlindHeuristic(StrategyConfig(name="blind"), context)
+    graph = ContactGraph(context, transitions, [], [], blind)
+    result = AStar(AStar.Config(), context).search(graph, SearchLimits(time_limit=time_limit))
+    assert result.reason in ("first_solution", "exhausted"), f"exhaustive search ended with {result.reason}"
+    if heuristic.sound_infinity and result.best is not None:
+        values = np.asarray(heuristic.estimate(list(result.best.states)), dtype=float)
+        assert np.all(np.isfinite(values)), "h = +inf (declared sound) on a state of a path to the goal"
+    if heuristic.sound_infinity and h_start == math.inf:
+        assert result.best is None and result.reason == "exhausted", \
+            "h(start) = +inf is declared sound, but the goal is reachable"
+    return h_start, result.best is not None

@@ -18,11 +18,12 @@ from typing import Sequence
 
 import numpy as np
 from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
+from scipy.sparse.csgraph import connected_components, dijkstra
+import shapely
 
 from clamber.model.collision import CollisionWorld
-from clamber.interfaces import Heuristic, StrategyConfig
-from clamber.model.types import State
+from clamber.interfaces import Heuristic, StrategyConfig, TransitionModel
+from clamber.model.types import FEET, State
 from clamber.interfaces.options import option
 
 
@@ -64,7 +65,28 @@ class DijkstraGridConfig(StrategyConfig):
 
 
 class DijkstraGrid(Heuristic):
-    """Eq. 6.7: cost-to-go of a floating box on a collision-pruned SE(2) grid."""
+    """Eq. 6.7: cost-to-go of a floating box on a collision-pruned SE(2) grid.
+
+    Bound to a transition model that declares
+    :meth:`~clamber.interfaces.TransitionModel.stride_max` (``R``), it also
+
+    * joins free cells up to ``R`` apart across cells with no walking surface
+      beneath (a gap or the space between stepping stones that one step
+      crosses), so the grid plans across what the robot can step over; and
+    * declares ``sound_infinity``: it returns +inf only with a proof. Surfaces
+      whose XY convex hulls lie within ``R`` of each other form components; a
+      moved foot lands within ``R`` of the standing foot, so the feet never
+      leave the components of the surfaces they stand on. The goal needs the
+      feet mid-point within the goal radius r, so some foot within
+      r + max(R, current feet distance)/2 of the goal (XY). No such surface in
+      the feet's components: +inf. Elsewhere, where the box's grid has no
+      path (a narrow passage the box of Fig. 6.3 does not fit), the value is
+      finite: the largest finite grid distance plus the straight-line
+      distance, so those states come after every state the grid reaches.
+
+    Unbound (or for a model without ``stride_max``), it has no jump edges and
+    its +inf is the grid's unproven word (``sound_infinity`` is False).
+    """
 
     Config = DijkstraGridConfig
     admissible = False
@@ -82,7 +104,28 @@ class DijkstraGrid(Heuristic):
         extent = points[:, :2].max(axis=0) - self.origin
         self.shape = (int(math.ceil(extent[0] / config.resolution)) + 1,
                       int(math.ceil(extent[1] / config.resolution)) + 1, config.heading_bins)
-        self.distance = self._solve(CollisionWorld(env))
+        self.free, self.hole = self._cells(CollisionWorld(env))
+        self.stride: float | None = None
+        self._distance: np.ndarray | None = None
+        self._reach: SurfaceReach | None = None
+
+    @property
+    def sound_infinity(self) -> bool:  # type: ignore[override]
+        return self._reach is not None
+
+    def bind(self, transitions: TransitionModel) -> None:
+        """Read the stride bound R of ``transitions``; the grid is solved on first use."""
+        stride = transitions.stride_max()
+        self.stride = None if stride is None else float(stride)
+        self._reach = None if self.stride is None else SurfaceReach(self.context.environment, self.stride)
+        self._distance = None
+
+    @property
+    def distance(self) -> np.ndarray:
+        """d_Dijkstra (m) per SE(2) cell, +inf where the box's grid has no path to the goal."""
+        if self._distance is None:
+            self._distance = self._solve()
+        return self._distance
 
     def _cell_height(self, x: float, y: float) -> float | None:
         index = self.context.environment.index
@@ -91,16 +134,19 @@ class DijkstraGrid(Heuristic):
                    for h in index.project_down(x + dx, y + dy)[:1]]
         return max(heights) if heights else None
 
-    def _solve(self, world: CollisionWorld) -> np.ndarray:
+    def _cells(self, world: CollisionWorld) -> tuple[np.ndarray, np.ndarray]:
+        """Free SE(2) cells (surface beneath, box clear) and XY hole cells (no surface beneath)."""
         config: DijkstraGridConfig = self.config  # type: ignore[assignment]
         nx, ny, nt = self.shape
         free = np.zeros(self.shape, dtype=bool)
+        hole = np.zeros((nx, ny), dtype=bool)
         box = np.array(config.box, dtype=float)
         for i in range(nx):
             for j in range(ny):
                 x, y = self.origin + (np.array([i, j]) + 0.5) * config.resolution
                 z = self._cell_height(float(x), float(y))
                 if z is None:
+                    hole[i, j] = True
                     continue
                 center_z = z + config.box_clearance + box[2] / 2.0
                 for k in range(nt):
@@ -108,20 +154,48 @@ class DijkstraGrid(Heuristic):
                     c, s = math.cos(theta), math.sin(theta)
                     rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
                     free[i, j, k] = not world.box_collides(box, rotation, np.array([x, y, center_z]))
+        return free, hole
+
+    def _moves(self) -> list[tuple[int, int, int, float, list[tuple[int, int]]]]:
+        """Grid moves (di, dj, dk, length, cells crossed): 8 neighbours, turns, and jumps up to the stride."""
+        config: DijkstraGridConfig = self.config  # type: ignore[assignment]
+        nt = self.shape[2]
+        moves = [(di, dj, 0, config.resolution * math.hypot(di, dj), [])
+                 for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
+        if nt > 1:
+            turn = config.turn_cost * 2.0 * math.pi / nt
+            moves += [(0, 0, 1, turn, []), (0, 0, -1, turn, [])]
+        reach = 0 if self.stride is None else int(self.stride / config.resolution)
+        for di in range(-reach, reach + 1):
+            for dj in range(-reach, reach + 1):
+                if max(abs(di), abs(dj)) <= 1 or config.resolution * math.hypot(di, dj) > self.stride:  # type: ignore[operator]
+                    continue
+                samples = 4 * max(abs(di), abs(dj))
+                crossed = {(round(di * t / samples), round(dj * t / samples)) for t in range(1, samples)}
+                crossed -= {(0, 0), (di, dj)}
+                moves.append((di, dj, 0, config.resolution * math.hypot(di, dj), sorted(crossed)))
+        return moves
+
+    def _solve(self) -> np.ndarray:
+        nx, ny, nt = self.shape
+        free, hole = self.free, self.hole
         index = np.arange(free.size).reshape(self.shape)
         rows, cols, weights = [], [], []
-        moves = [(di, dj, 0, config.resolution * math.hypot(di, dj))
-                 for di in (-1, 0, 1) for dj in (-1, 0, 1) if (di, dj) != (0, 0)]
-        turn = config.turn_cost * 2.0 * math.pi / nt
-        if nt > 1:
-            moves += [(0, 0, 1, turn), (0, 0, -1, turn)]
-        for di, dj, dk, w in moves:
-            src = free[max(0, -di):nx - max(0, di), max(0, -dj):ny - max(0, dj), :]
-            dst_slice = (slice(max(0, di), nx + min(0, di)), slice(max(0, dj), ny + min(0, dj)))
-            dst = np.roll(free, -dk, axis=2)[dst_slice]
+
+        for di, dj, dk, w, crossed in self._moves():
+            window = shifted_slices(0, 0, nx, ny, di, dj)
+            src = free[window]
+            dst = np.roll(free, -dk, axis=2)[shifted_slices(di, dj, nx, ny)]
             ok = src & dst
-            a = index[max(0, -di):nx - max(0, di), max(0, -dj):ny - max(0, dj), :][ok]
-            b = np.roll(index, -dk, axis=2)[dst_slice][ok]
+            if crossed:  # a jump: only over holes (or free cells), and over at least one hole
+                over_hole = np.zeros(ok.shape[:2], dtype=bool)
+                for ci, cj in crossed:
+                    cell = shifted_slices(ci, cj, nx, ny, di, dj)
+                    ok &= hole[cell][..., None] | free[cell]
+                    over_hole |= hole[cell]
+                ok &= over_hole[..., None]
+            a = index[window][ok]
+            b = np.roll(index, -dk, axis=2)[shifted_slices(di, dj, nx, ny)][ok]
             rows.append(a)
             cols.append(b)
             weights.append(np.full(len(a), max(w, 1e-9)))
@@ -131,7 +205,7 @@ class DijkstraGrid(Heuristic):
         goal_cells = [index[gi, gj, k] for k in range(nt) if free[gi, gj, k]]
         if not goal_cells:
             return np.full(self.shape, np.inf)
-        # Dijkstra from the goal over reversed edges (the grid is symmetric)
+        # Dijkstra from the goal over reversed edges
         dist = dijkstra(graph.T, directed=True, indices=goal_cells, min_only=True)
         return dist.reshape(self.shape)
 
@@ -139,7 +213,8 @@ class DijkstraGrid(Heuristic):
         ij = np.floor((np.asarray(xy) - self.origin) / self.config.resolution).astype(int)  # type: ignore[attr-defined]
         return (int(np.clip(ij[0], 0, self.shape[0] - 1)), int(np.clip(ij[1], 0, self.shape[1] - 1)))
 
-    def _lookup(self, xy: np.ndarray, heading: float) -> float:
+    def grid_distance(self, xy: np.ndarray, heading: float) -> float:
+        """d_Dijkstra (m) at a feet mid-point and heading, +inf where the grid has no path."""
         i, j = self._cell(xy)
         nt = self.shape[2]
         k = int(round(heading / (2.0 * math.pi / nt))) % nt
@@ -153,13 +228,66 @@ class DijkstraGrid(Heuristic):
 
     def estimate(self, states: Sequence[State]) -> np.ndarray:
         config: DijkstraGridConfig = self.config  # type: ignore[assignment]
-        goal = self.context.environment
+        environment = self.context.environment
         out = np.empty(len(states))
+        finite = self.distance[np.isfinite(self.distance)]
+        beyond = float(finite.max()) if finite.size else 0.0
         for n, state in enumerate(states):
             stance = state.stance
-            if goal.reached_goal(stance):
+            if environment.reached_goal(stance):
                 out[n] = 0.0
                 continue
-            d = self._lookup(stance.feet_midpoint[:2], stance.heading)
+            d = self.grid_distance(stance.feet_midpoint[:2], stance.heading)
+            if math.isinf(d) and self._reach is not None:
+                if not self._reach.may_reach_goal(stance):
+                    out[n] = math.inf  # proven: no foot can get near the goal
+                    continue
+                d = beyond + float(np.linalg.norm(stance.feet_midpoint[:2] - environment.goal.position[:2]))
             out[n] = config.w_xy * d + config.w_step * d / self.step_max
         return out
+
+
+def shifted_slices(di: int, dj: int, nx: int, ny: int, wi: int | None = None,
+                   wj: int | None = None) -> tuple[slice, slice]:
+    """Slices of the cells (i + di, j + dj) for the sources (i, j) of a move of (wi, wj) (default (di, dj))."""
+    wi = di if wi is None else wi
+    wj = dj if wj is None else wj
+    i0, j0 = max(0, -wi), max(0, -wj)
+    return (slice(i0 + di, nx - max(0, wi) + di), slice(j0 + dj, ny - max(0, wj) + dj))
+
+
+class SurfaceReach:
+    """Which surfaces the feet can ever stand on, given a stride bound R (the proof of +inf).
+
+    Surfaces are joined when their XY convex hulls are within R; a foot only
+    lands within R of the standing foot, so it stays in the components of the
+    surfaces the feet stand on now.
+    """
+
+    def __init__(self, environment, stride: float) -> None:  # type: ignore[no-untyped-def]
+        hulls = [shapely.MultiPoint(np.asarray(s.vertices)[:, :2]).convex_hull for s in environment.surfaces]
+        n = len(hulls)
+        near = np.zeros((n, n), dtype=bool)
+        for a in range(n):
+            for b in range(a, n):
+                near[a, b] = near[b, a] = hulls[a].distance(hulls[b]) <= stride + 1e-9
+        self.count, self.label = connected_components(near, directed=False)
+        goal = shapely.Point(environment.goal.position[:2])
+        gap = np.array([hull.distance(goal) for hull in hulls])
+        self.goal_gap = np.array([gap[self.label == c].min() for c in range(self.count)])
+        self.hulls, self.stride, self.radius = hulls, stride, float(environment.goal.radius)
+
+    def components(self, contact) -> set[int]:  # type: ignore[no-untyped-def]
+        """Components of the surface of ``contact`` (or of every surface under its XY, if unknown)."""
+        if 0 <= contact.surface < len(self.label):
+            return {int(self.label[contact.surface])}
+        point = shapely.Point(contact.position[:2])
+        return {int(self.label[i]) for i, hull in enumerate(self.hulls) if hull.distance(point) <= 1e-6}
+
+    def may_reach_goal(self, stance) -> bool:  # type: ignore[no-untyped-def]
+        """False only if no foot can ever get within r + max(R, feet distance)/2 of the goal (XY)."""
+        feet = [stance[f] for f in FEET]
+        separation = float(np.linalg.norm(feet[0].position[:2] - feet[1].position[:2]))
+        slack = self.radius + 0.5 * max(self.stride, separation) + 1e-9
+        components = set().union(*(self.components(c) for c in feet))
+        return any(self.goal_gap[c] <= slack for c in components)
