@@ -1,13 +1,14 @@
 # @package _global_
 # Ch. IV §4.6.1: PFS (the baseline of Fig. 4.5) on random tilted-quadrilateral environments.
 # The issue's target: >= 90 % success on 20 seeds within 60 s (the dissertation: 35 % within 300 s).
+# The distance cost's defaults are the §4.6 parameters (w_theta = 0.3, w_step = 10).
+# Strategy options live in each group's own preset (conf/<group>/*.yaml), so that swapping one strategy
+# (heuristic=euclidean, edge_cost=[distance], ...) drops that strategy's options with it.
 defaults:
   - override /search: ana_star
   - override /heuristic: euclidean
   - override /edge_cost: [distance]
   - override /feasibility: [quasistatic]
-edge_cost:
-  distance: {w_theta: 0.3, w_step: 10.0}     # §4.6 parameters
 time_limit: 60.0
 bench:
   scenes: [random_surfaces]

@@ -5,15 +5,13 @@
 # of the two critical configurations with the CoM in the support's static polygon (kinematics).
 # It fails the 30-degree slope (no static balance at mu = 0.5) and the 0.5 m gap (see
 # ch6_quasistatic_wide_gap).
+# Strategy options live in each group's own preset (conf/<group>/*.yaml), so that swapping one strategy
+# (heuristic=euclidean, edge_cost=[distance], ...) drops that strategy's options with it.
 defaults:
-  - override /search: ana_star
-  - override /heuristic: dijkstra_grid
-  - override /edge_cost: [distance]
+  - override /search: ana_star_ch6
+  - override /heuristic: dijkstra_grid_ch6
+  - override /edge_cost: [distance_ch6]
   - override /feasibility: [quasistatic, kinematics]
-search: {epsilon: 0.1}
-edge_cost:
-  distance: {w_theta: 0.0, w_step: 3.0}
-heuristic: {w_xy: 1.0, w_step: 3.0}
 time_limit: 30.0
 bench:
   scenes: [wide_gap, steep_slope, slope_25, rubble_field, rubble_corridor]

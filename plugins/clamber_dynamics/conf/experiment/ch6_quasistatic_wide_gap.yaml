@@ -5,15 +5,13 @@
 # Talos: with the CoM held over the standing foot, the swing foot cannot reach 0.72 m ahead (the IK
 # solve fails on balance). The CWC test alone would accept it (the standing foot's polygon lies 0.26 m
 # from the touch-down torso point, within reach.com_offset_max = 0.28 m).
+# Strategy options live in each group's own preset (conf/<group>/*.yaml), so that swapping one strategy
+# (heuristic=euclidean, edge_cost=[distance], ...) drops that strategy's options with it.
 defaults:
-  - override /search: ana_star
-  - override /heuristic: euclidean
-  - override /edge_cost: [distance]
+  - override /search: ana_star_ch6
+  - override /heuristic: euclidean_ch6
+  - override /edge_cost: [distance_ch6]
   - override /transition: large_steps
   - override /feasibility: [quasistatic, kinematics]
 env: wide_gap
-search: {epsilon: 0.1}
-edge_cost:
-  distance: {w_theta: 0.0, w_step: 3.0}
-heuristic: {w_theta: 0.0, w_step: 3.0}
 time_limit: 30.0
