@@ -35,6 +35,7 @@ def test_autoload_can_be_disabled_and_plugins_blocked() -> None:
     assert "straight_line" not in build_registry(block=["example"]).names("heuristic")
     result = _run("plugins", env={"CLAMBER_DISABLE_PLUGIN_AUTOLOAD": "1"})
     assert "example" not in result.stdout and "clamber.builtin" in result.stdout
+    assert "clamber_kinematics" not in result.stdout  # disabled autoload keeps the core's own entry point only
     with pytest.raises(InputError, match="straight_line"):
         compose(["plugins.block=[example]", "heuristic=straight_line"])
 
@@ -76,3 +77,70 @@ def test_broken_plugin_is_reported_and_the_others_still_load(tmp_path: Path) -> 
     assert "broken (failed to load: ModuleNotFoundError" in result.stdout
     assert "plugin 'broken' failed to load" in result.stderr
     assert "example 0.1.0" in result.stdout and "clamber.builtin" in result.stdout
+
+
+def test_broken_builtin_plugin_is_reported_and_the_others_still_work(tmp_path: Path) -> None:
+    """clamber_kinematics loads from its entry point like a third party's: when its module cannot import
+    (here a copy that fails as a missing dependency would) it is reported, and the rest still plans."""
+    shadow = tmp_path / "clamber_kinematics"
+    shadow.mkdir()
+    (shadow / "__init__.py").write_text("raise ImportError(\"No module named 'placo'\")\n")
+    env = {"PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    listed = _run("plugins", env=env)
+    assert listed.returncode == 0, listed.stderr
+    assert "clamber_kinematics (failed to load: ImportError: No module named 'placo')" in listed.stdout
+    assert "plugin 'clamber_kinematics' failed to load" in listed.stderr
+    assert "clamber_dynamics 0.1.0" in listed.stdout and "example 0.1.0" in listed.stdout
+    assert "feasibility: quasistatic" in listed.stdout
+    helptext = _run("--help", env=env)
+    assert helptext.returncode == 0 and "datagen" in helptext.stdout and " motion " not in helptext.stdout
+    motion = _run("motion", "plan.json", env=env)
+    assert motion.returncode == 2 and "unknown command 'motion'" in motion.stderr
+    plan = _run("plan", "env=flat", "search.stop_at_first=true", "time_limit=20", "progress=false",
+                f"out={tmp_path / 'plan.json'}", "plot=null", env=env)
+    assert plan.returncode == 0, plan.stderr
+
+
+def test_plugin_whose_registration_fails_is_reported_and_skipped(capsys) -> None:  # type: ignore[no-untyped-def]
+    """A registration hook that raises (a dependency imported there is missing) marks that plugin broken,
+    drops all it offered (its options too) and unregisters it; the core's strategies stay."""
+    from clamber.builtin.distance.euclidean import Euclidean
+
+    half = types.ModuleType("half_plugin")
+
+    @hookimpl
+    def clamber_edge_costs():  # type: ignore[no-untyped-def]
+        raise ModuleNotFoundError("No module named 'torch'")
+
+    @hookimpl
+    def clamber_heuristics():  # type: ignore[no-untyped-def]
+        class Other(Euclidean):
+            pass
+        return {"other": Other}
+
+    half.clamber_edge_costs = clamber_edge_costs  # type: ignore[attr-defined]
+    half.clamber_heuristics = clamber_heuristics  # type: ignore[attr-defined]
+    manager = pluggy.PluginManager(hookspecs.PROJECT)
+    manager.add_hookspecs(hookspecs)
+    import clamber.builtin
+
+    manager.register(clamber.builtin, name="clamber.builtin")
+    manager.register(half, name="half_plugin")
+    registry = Registry(manager)
+    assert registry.broken == {"half_plugin": "ModuleNotFoundError: No module named 'torch'"}
+    assert not manager.has_plugin("half_plugin")
+    assert registry.names("heuristic") == ["dijkstra_grid", "euclidean"]
+    assert "plugin 'half_plugin' failed to load" in capsys.readouterr().err
+
+
+def test_plugin_options_are_typed_top_level_keys(tmp_path: Path) -> None:
+    """The kinematics plugin's motion= arrives through clamber_config_options, typed; without the plugin it
+    is no key of the config."""
+    cfg, _ = compose(["motion=true"])
+    assert cfg.motion is True
+    with pytest.raises(InputError, match="motion"):
+        compose(["motion=sometimes"])
+    with pytest.raises(InputError, match="motion"):
+        compose(["plugins.block=[clamber_kinematics]", "motion=true"])
+    cfg, _ = compose(["plugins.block=[clamber_kinematics]"])
+    assert "motion" not in cfg
