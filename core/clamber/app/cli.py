@@ -64,7 +64,7 @@ def searchpath_override(registry) -> list[str]:  # type: ignore[no-untyped-def]
 
 def _hydra_error(exc: Exception, registry) -> InputError:  # type: ignore[no-untyped-def]
     text = str(exc)
-    missing = re.search(r"Could not find '([\w]+)/([^']+)'", text)
+    missing = re.search(r"Could not (?:find|load) '([\w]+)/([^']+)'", text)  # load: a list group's option
     if missing and missing.group(1) in registry.strategies:
         try:
             registry.get(missing.group(1), missing.group(2))
