@@ -177,6 +177,7 @@ class PfsDynamic(Pfs):
     """PFS with CoM states, learned dynamics and a final whole-sequence optimization (Ch. VI)."""
 
     Config = PfsDynamicConfig
+    extensions = (COM_STATE,)
 
     def __init__(self, config: PfsDynamicConfig, context: Any, **components: Any) -> None:
         if not 0.0 <= config.optimize_share < 1.0:

@@ -37,9 +37,8 @@ from clamber_kinematics.stances import StanceSolver, heading_of
 
 JOINT_CONFIGURATION: StateExtension[np.ndarray] = StateExtension(
     "kinematics_q", np.ndarray,
-    "pinocchio configuration (floating base m + quaternion, joints rad) the kinematics checker solved for the "
-    "state (touch-down, or lift-off for a break); a warm start, not written to the plan (clamber motion solves "
-    "the trajectory)")
+    "pinocchio configuration (base m + quaternion, joints rad) solved at touch-down (lift-off for a break): "
+    "the warm start of the state's expansion")
 
 
 @dataclass

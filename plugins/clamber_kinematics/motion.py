@@ -41,6 +41,7 @@ from typing import Any, Sequence
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
+from clamber import interfaces
 from clamber.model.robot import RobotModel
 from clamber.physics.statics import polygon_distance
 from clamber.model.types import FEET, Action, ActionType, Environment, Stance
@@ -96,23 +97,15 @@ class MotionSettings:
 
 
 @dataclass
-class MotionResult:
-    """A generated trajectory, or where it failed.
+class MotionResult(interfaces.JointTrajectory):
+    """A generated trajectory, or where it failed (:class:`clamber.interfaces.JointTrajectory`), with timings.
 
     ``q`` holds one configuration per frame (layout: :mod:`clamber_kinematics.model`);
-    ``transition[t]`` is the transition frame ``t`` belongs to (-1: the initial frame),
-    ``in_contact[t]`` the end effectors held on their contacts of stance
-    ``max(transition[t], 0)`` (the moving one excluded during its swing).
+    ``com[t]`` is frame ``t``'s CoM (m); ``time_s`` the generation time and
+    ``transition_time_s`` the time per transition (s).
     """
 
-    status: str
-    failed_transition: int | None = None
-    reason: str | None = None
-    message: str = ""
-    q: list[np.ndarray] = field(default_factory=list)
-    transition: list[int] = field(default_factory=list)
     com: list[np.ndarray] = field(default_factory=list)
-    in_contact: list[list[str]] = field(default_factory=list)
     time_s: float = 0.0
     transition_time_s: list[float] = field(default_factory=list)
 
@@ -176,8 +169,8 @@ def approach_pose(p0: np.ndarray, r0: np.ndarray, p1: np.ndarray, r1: np.ndarray
     return (1.0 - u) * pre + u * p1, r1
 
 
-class MotionGenerator:
-    """Generates and checks whole-body trajectories for contact sequences in one environment."""
+class MotionGenerator(interfaces.MotionGenerator):
+    """Generates and checks whole-body trajectories for contact sequences in one environment (IK per frame)."""
 
     def __init__(self, robot: RobotModel, environment: Environment, settings: MotionSettings | None = None,
                  body: Body | None = None) -> None:

@@ -229,3 +229,23 @@ def test_a_batch_of_several_parents_is_encoded_per_parent(dynamics) -> None:  # 
         assert _close(together.com[rows], alone.com) and _close(together.com_velocity[rows], alone.com_velocity)
     empty = dynamics.predict([])
     assert empty.feasible.shape == (0,) and empty.com.shape == (0, 3) and dynamics.calls - calls > 0
+
+
+class _AtRest(LearnedDynamics):
+    """A model that forgets every parent's CoM state (always starts at rest): breaks the DynamicsModel contract."""
+
+    def predict(self, transitions):  # type: ignore[no-untyped-def]
+        bare = {id(t.parent): State(t.parent.stance, t.parent.last_moved) for t in transitions}
+        return super().predict([Transition(bare[id(t.parent)], t.action, t.child) for t in transitions])
+
+
+def test_learned_dynamics_keeps_the_dynamics_model_contract() -> None:
+    """clamber.testing.check_dynamics_model on the shipped models; a model ignoring COM_STATE fails it."""
+    from clamber.interfaces import DynamicsModel
+    from clamber.testing import check_dynamics_model
+
+    context = small_context("walk_flat_with_wall")
+    assert isinstance(LearnedDynamics(ROBOT), DynamicsModel)
+    check_dynamics_model(LearnedDynamics(ROBOT), context)
+    with pytest.raises(AssertionError, match="the parent's COM_STATE must enter the prediction"):
+        check_dynamics_model(_AtRest(ROBOT), context)

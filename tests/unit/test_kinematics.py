@@ -205,6 +205,20 @@ def test_motion_holds_limits_contacts_and_balance_in_every_frame(flat_motion, fk
         assert frame_errors(fk, q[-1], contact)[0] <= TOLERANCE_M
 
 
+def test_motion_generator_keeps_its_interface_contract() -> None:
+    """clamber.testing.check_motion_generator on the flat plan (ok) and on the plan through a wall (failed)."""
+    from clamber.interfaces import MotionGenerator as MotionGeneratorInterface
+    from clamber.testing import check_motion_generator
+    from clamber_kinematics.motion import MotionGenerator
+    from clamber_kinematics.planfile import plan_sequence
+
+    for document in (flat_plan(), wall_plan()):
+        env = environment_from_document(document["environment"]["document"])
+        generator = MotionGenerator(load_robot(), env, MotionSettings())
+        assert isinstance(generator, MotionGeneratorInterface)
+        check_motion_generator(generator, *plan_sequence(document, env))
+
+
 def test_plan_through_a_wall_fails_with_its_transition_index() -> None:
     document = wall_plan()
     env = environment_from_document(document["environment"]["document"])

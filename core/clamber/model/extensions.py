@@ -82,14 +82,15 @@ class StateExtension(Generic[T]):
 
     @property
     def documented(self) -> tuple[str, ...]:
-        """Where the value appears in the plan document: ``stance`` and/or ``plan``."""
-        return tuple(where for where, f in (("stance", self.stance_fields), ("plan", self.plan_block)) if f)
+        """Where the value appears in the plan document: ``stances`` and/or the top-level block."""
+        return tuple(where for where, f in (("stances", self.stance_fields), (f"block {self.name!r}", self.plan_block))
+                     if f is not None)
 
     def describe(self) -> str:
-        """One line for ``clamber plugins``: name, type, key membership, where it is documented."""
-        places = ", ".join(self.documented) or "not written"
-        key = "in the search key" if self.in_key else "not in the key"
-        return f"{self.name} ({self.type.__name__}; {key}; plan: {places}) — {self.description}"
+        """One line for ``clamber plugins``: name, type, key membership, where it is written, what it is."""
+        places = " and ".join(self.documented) or "not written"
+        key = "search key" if self.in_key else "not in the key"
+        return f"{self.name}: {self.type.__name__}, {key}, plan: {places} — {self.description}"
 
 
 def _vector(values: FloatArray) -> list[float]:

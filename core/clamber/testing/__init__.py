@@ -9,6 +9,7 @@ strategies::
     def test_my_heuristic():
         check_heuristic(MyHeuristic, small_context())
 """
+from clamber.testing.models import check_dynamics_model, check_motion_generator, check_state_extensions
 from clamber.testing.search import check_search_algorithm
 from clamber.testing.strategies import (
     check_edge_cost,

@@ -1,0 +1,61 @@
+"""Whole-body motion: a joint trajectory through a contact sequence (Ch. III §3.3, Ch. IV CES)."""
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import numpy as np
+
+from clamber.model.types import Action, Stance
+
+
+@dataclass
+class JointTrajectory:
+    """A generated trajectory, or where it failed.
+
+    Attributes
+    ----------
+    status
+        ``ok`` or ``failed``.
+    failed_transition, reason, message
+        For ``failed``: the index of the transition (``0`` also for the start
+        stance), a reason code (``ik``, ``joint_limits``, ``balance``,
+        ``env_collision``, ``self_collision`` …) and one human-readable line.
+    q
+        One configuration per frame (the generator's layout; root pose m and
+        quaternion, joints rad), frames ``dt`` apart.
+    transition
+        Per frame, the transition it belongs to (``-1``: the initial frame).
+    in_contact
+        Per frame, the end effectors held on their contacts of stance
+        ``max(transition, 0)`` (the moving one excluded during its swing).
+    """
+
+    status: str
+    failed_transition: int | None = None
+    reason: str | None = None
+    message: str = ""
+    q: list[np.ndarray] = field(default_factory=list)
+    transition: list[int] = field(default_factory=list)
+    in_contact: list[list[str]] = field(default_factory=list)
+
+
+class MotionGenerator(ABC):
+    """Turns a contact sequence into a checked joint trajectory (the plan's SPEC §2 ``trajectory``).
+
+    Every frame holds the contacts it claims on their poses, within joint
+    limits, balanced and free of collisions; the generator decides how (IK
+    per frame for the kinematics plugin's interpolation, a whole-trajectory
+    optimisation for Ch. IV's CES).
+
+    Contract: for ``ok``, ``q``, ``transition`` and ``in_contact`` have one
+    entry per frame, ``transition`` starts at ``-1`` and runs through every
+    transition in order, each frame's contacts are a subset of its stance's;
+    for ``failed``, ``failed_transition`` indexes ``actions`` (or is 0) and
+    ``reason`` is set.
+    """
+
+    @abstractmethod
+    def generate(self, stances: Sequence[Stance], actions: Sequence[Action]) -> JointTrajectory:
+        """The trajectory through ``stances`` (``actions[k]`` leads from stance ``k`` to ``k + 1``)."""
