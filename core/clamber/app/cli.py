@@ -332,6 +332,9 @@ def cmd_plugins(argv: Sequence[str]) -> int:
         print(f"{plugin} {version}".rstrip())
         for group, names in sorted(by_plugin[plugin].items()):
             print(f"  {group}: {', '.join(sorted(names))}")
+            for name in sorted(names):                 # the typed state extensions each strategy declares
+                for extension in registry.strategies[group][name].cls.extensions:
+                    print(f"    {name} attaches {extension.describe()}")
     for plugin, cause in sorted(registry.broken.items()):
         print(f"{plugin} (failed to load: {cause})")
     return 0
