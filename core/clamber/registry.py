@@ -86,6 +86,7 @@ class Registry:
                 provided = self._call(impl, plugin_name)
                 offered.extend((group, interface, name, cls, plugin_name) for name, cls in (provided or {}).items())
         self.options: dict[str, tuple[str, dataclasses.Field[Any], Any]] = {}
+        self._option_classes: dict[str, type] = {}
         for impl in manager.hook.clamber_config_options.get_hookimpls():
             plugin_name = manager.get_name(impl.plugin) or repr(impl.plugin)
             self._add_options(self._call(impl, plugin_name), plugin_name)
@@ -127,6 +128,7 @@ class Registry:
                 raise InputError(f"duplicate option {option.name!r}: declared by plugin "
                                  f"{self.options[option.name][0]!r} and by plugin {plugin!r}")
             self.options[option.name] = (plugin, option, hints[option.name])
+            self._option_classes[option.name] = options
 
     def _add(self, group: str, interface: type, name: str, cls: type, plugin: str) -> None:
         if not (isinstance(cls, type) and issubclass(cls, interface)):
@@ -201,6 +203,20 @@ class Registry:
                 store.store(group=group, name=name, node=entry.cls.Config, package=package,
                             provider=entry.plugin)
         store.store(name=OPTIONS_NODE, node=self.options_node(), provider="clamber")
+
+    def check_options(self, cfg: Any) -> None:
+        """Build each plugin's options dataclass from the composed config, so that its
+        ``__post_init__`` refuses a bad value (an :class:`InputError`) before planning."""
+        from omegaconf import DictConfig, OmegaConf
+
+        by_class: dict[type, dict[str, Any]] = {}
+        for name, (_, option, _) in self.options.items():
+            if name in cfg:
+                value = cfg[name]
+                value = OmegaConf.to_container(value, resolve=True) if isinstance(value, DictConfig) else value
+                by_class.setdefault(self._option_classes[name], {})[name] = value
+        for cls, values in by_class.items():
+            cls(**values)
 
     def options_node(self) -> Any:
         """Every plugin's top-level options, each a typed node with its default.

@@ -13,22 +13,32 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Mapping
 
+from clamber.errors import InputError
 from clamber.hookspecs import hookimpl
 
 
 @dataclass
 class KinematicsOptions:
-    """The plugin's top-level ``clamber plan`` option.
+    """The plugin's top-level ``clamber plan`` option (checked before planning).
 
     Attributes
     ----------
     motion
-        Add a whole-body joint trajectory to the plan (``clamber plan motion=true``).
+        Add a whole-body joint trajectory to the plan: ``motion=true``, or
+        ``motion={dt: 0.05, ...}`` with :class:`~clamber_kinematics.motion.MotionSettings` fields.
     """
 
-    motion: bool = False
+    motion: Any = False
+
+    def __post_init__(self) -> None:
+        if isinstance(self.motion, Mapping):
+            from clamber_kinematics.commands import motion_settings
+
+            motion_settings(self.motion, "motion")  # raises InputError naming the key
+        elif not isinstance(self.motion, bool):
+            raise InputError(f"motion={self.motion!r}: expected true, false or a mapping of motion settings")
 
 
 @hookimpl

@@ -133,13 +133,17 @@ def test_plugin_whose_registration_fails_is_reported_and_skipped(capsys) -> None
     assert "plugin 'half_plugin' failed to load" in capsys.readouterr().err
 
 
-def test_plugin_options_are_typed_top_level_keys(tmp_path: Path) -> None:
-    """The kinematics plugin's motion= arrives through clamber_config_options, typed; without the plugin it
-    is no key of the config."""
+def test_plugin_options_are_checked_top_level_keys() -> None:
+    """The kinematics plugin's motion= arrives through clamber_config_options and is checked (its
+    dataclass's __post_init__) when the config is composed; without the plugin it is no key of the config."""
     cfg, _ = compose(["motion=true"])
     assert cfg.motion is True
-    with pytest.raises(InputError, match="motion"):
+    cfg, _ = compose(["motion={dt:0.1}"])
+    assert cfg.motion == {"dt": 0.1}
+    with pytest.raises(InputError, match="motion='sometimes': expected true, false or a mapping"):
         compose(["motion=sometimes"])
+    with pytest.raises(InputError, match="motion.dt=-1: must be a positive number"):
+        compose(["motion={dt:-1}"])
     with pytest.raises(InputError, match="motion"):
         compose(["plugins.block=[clamber_kinematics]", "motion=true"])
     cfg, _ = compose(["plugins.block=[clamber_kinematics]"])
