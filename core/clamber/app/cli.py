@@ -100,7 +100,10 @@ def compose(overrides: Sequence[str], config_name: str = "config", registry=None
     from clamber.app.compose import check_config
     from clamber.model.robot import CONF_DIR
 
-    registry = prepare_registry(overrides) if registry is None else registry
+    if registry is None:
+        registry = prepare_registry(overrides)
+    else:
+        registry.store_configs()  # the ConfigStore is process-wide: another registry may have filled it
     GlobalHydra.instance().clear()
     try:
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
