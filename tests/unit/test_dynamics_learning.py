@@ -245,6 +245,60 @@ def test_shipped_models_reproduce_their_recorded_metrics() -> None:
     assert total < 8_000_000
 
 
+#: Fig. 6.10 per category: accuracy (%), MAE CoM per coordinate (mm), MAE CoM velocity per coordinate (mm/s).
+FIG_6_10 = {1: (90.3, 7.5, 6.6), 2: (97.0, 6.0, 5.4), 3: (95.3, 9.0, 5.4), 4: (93.5, 6.7, 4.7), 5: (94.3, 7.1, 4.1),
+            6: (95.2, 9.1, 4.1), 7: (98.1, 7.3, 4.1), 8: (96.6, 8.1, 2.4), 9: (96.1, 9.0, 3.0), 10: (98.3, 8.1, 3.7)}
+#: Where the shipped models meet Fig. 6.10 on their stored test sets (docs/plugins/dynamics.md): accuracy, CoM, velocity.
+MEETS_ACCURACY, MEETS_COM, MEETS_VELOCITY = {1, 2, 3, 4, 5, 9}, {2, 5, 6, 9, 10}, {2, 6, 7, 9, 10}
+#: Category 4 does not beat the majority baseline: 196 of 200 right where "always feasible" gets 197, none of its
+#: 3 infeasible rows caught (issue #15 raises it); its floor is "at most one row worse than the baseline".
+BELOW_BASELINE = {4}
+
+
+def _stored_test_figures(c: int, models: dict, stored) -> dict:  # type: ignore[type-arg, no-untyped-def]
+    """Computed here from the model and the stored rows (never from metrics.json)."""
+    x, feasible, y = stored[f"x_{c}"], stored[f"feasible_{c}"] == 1, stored[f"y_{c}"]
+    probability, predicted = models[c].predict(x)
+    error = np.abs(predicted[feasible] - y[feasible])
+    return {"rows": len(x), "wrong": int(np.sum((probability >= 0.5) != feasible)),
+            "infeasible": int(np.sum(~feasible)), "caught": int(np.sum(probability[~feasible] < 0.5)),
+            "accuracy_pct": 100.0 * float(np.mean((probability >= 0.5) == feasible)),
+            "com_mm": 1000.0 * float(error[:, 1:4].mean()), "velocity_mm_s": 1000.0 * float(error[:, 4:7].mean())}
+
+
+@pytest.fixture(scope="module")
+def shipped_figures() -> dict[int, dict]:  # type: ignore[type-arg]
+    from clamber_dynamics.networks import load_models
+
+    models = load_models(SHIPPED, "talos")
+    with np.load(SHIPPED / "testset.npz") as stored:
+        return {c: _stored_test_figures(c, models, stored) for c in CATEGORIES}
+
+
+@pytest.mark.parametrize("c", CATEGORIES)
+def test_shipped_models_beat_the_majority_baseline_and_meet_fig_6_10_where_claimed(c: int, shipped_figures) -> None:  # type: ignore[no-untyped-def]
+    """Floors on the stored held-out test set (200 rows per category, ~5 % infeasible).
+
+    Every category but 4 makes fewer mistakes than the majority class
+    ("always feasible") and catches at least one infeasible transition;
+    the Fig. 6.10 figures hold where the docs claim them.
+    """
+    got = shipped_figures[c]
+    assert got["rows"] == 200 and 0 < got["infeasible"] < got["rows"] / 2
+    if c in BELOW_BASELINE:
+        assert got["wrong"] <= got["infeasible"] + 1, got
+    else:
+        assert got["wrong"] < got["infeasible"], got           # strictly above the majority-class baseline
+        assert got["caught"] > 0, got
+    accuracy, com, velocity = FIG_6_10[c]
+    if c in MEETS_ACCURACY:
+        assert got["accuracy_pct"] >= accuracy, got
+    if c in MEETS_COM:
+        assert got["com_mm"] <= com, got
+    if c in MEETS_VELOCITY:
+        assert got["velocity_mm_s"] <= velocity, got
+
+
 def test_learned_dynamics_predicts_a_batch() -> None:
     from clamber.testing import sample_transitions, small_context
     from clamber_dynamics.model import LearnedDynamics
