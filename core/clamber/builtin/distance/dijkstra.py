@@ -107,6 +107,7 @@ class DijkstraGrid(Heuristic):
         self.free, self.hole = self._cells(CollisionWorld(env))
         self.stride: float | None = None
         self._distance: np.ndarray | None = None
+        self._beyond = 0.0  # the largest finite grid distance (set with the grid)
         self._reach: SurfaceReach | None = None
 
     @property
@@ -125,6 +126,8 @@ class DijkstraGrid(Heuristic):
         """d_Dijkstra (m) per SE(2) cell, +inf where the box's grid has no path to the goal."""
         if self._distance is None:
             self._distance = self._solve()
+            finite = self._distance[np.isfinite(self._distance)]
+            self._beyond = float(finite.max()) if finite.size else 0.0
         return self._distance
 
     def _cell_height(self, x: float, y: float) -> float | None:
@@ -230,8 +233,8 @@ class DijkstraGrid(Heuristic):
         config: DijkstraGridConfig = self.config  # type: ignore[assignment]
         environment = self.context.environment
         out = np.empty(len(states))
-        finite = self.distance[np.isfinite(self.distance)]
-        beyond = float(finite.max()) if finite.size else 0.0
+        self.distance  # solve the grid (and its largest finite distance) on first use
+        beyond = self._beyond
         for n, state in enumerate(states):
             stance = state.stance
             if environment.reached_goal(stance):
