@@ -319,20 +319,30 @@ def test_agreement_with_independent_exact_lp():
     assert len(disagreements) == 0
 
 
-def test_polygon_distance_matches_geometry():
-    from clamber.model.geometry import distance_point_to_convex_polygon
+def test_polygon_distance_matches_the_support_function():
+    """clamber's one point-to-polygon distance against the dual formula max_d (d·p - h(d)), h the
+    polygon's support function, over the edge normals and 20 000 other directions (exact to ~1e-9 m
+    at these sizes); batched and single-point forms agree."""
+    from clamber.model.geometry import distances_to_convex_polygon
 
     rng = np.random.default_rng(13)
+    angles = np.linspace(0.0, 2.0 * math.pi, 20_000, endpoint=False)
     for _ in range(20):
         points = rng.normal(0.0, 0.3, (12, 2))
         polygon = points[ConvexHull(points).vertices]
-        for _ in range(20):
-            p = rng.normal(0.0, 0.5, 2)
-            assert polygon_distance(polygon, p) == pytest.approx(distance_point_to_convex_polygon(p, polygon),
-                                                                 abs=1e-12)
+        edges = np.roll(polygon, -1, axis=0) - polygon
+        normals = np.column_stack([edges[:, 1], -edges[:, 0]]) / np.linalg.norm(edges, axis=1)[:, None]
+        directions = np.vstack([np.column_stack([np.cos(angles), np.sin(angles)]), normals])
+        support = np.max(directions @ polygon.T, axis=1)
+        queries = rng.normal(0.0, 0.5, (20, 2))
+        reference = np.maximum(np.max(queries @ directions.T - support, axis=1), 0.0)
+        batch = distances_to_convex_polygon(queries, polygon)
+        np.testing.assert_allclose(batch, reference, atol=1e-6)
+        assert [polygon_distance(polygon, q) for q in queries] == batch.tolist()
         assert polygon_distance(polygon, np.append(polygon.mean(axis=0), 7.0)) == 0.0
     assert polygon_distance(np.array([[1.0, 1.0]]), [4.0, 5.0]) == pytest.approx(5.0)
     assert polygon_distance(np.array([[0.0, 0.0], [2.0, 0.0]]), [1.0, -3.0]) == pytest.approx(3.0)
+    assert polygon_distance(np.zeros((0, 2)), [1.0, 1.0]) == math.inf
 
 
 def test_custom_pyramid_tangent():

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 from scipy.spatial.transform import Rotation
 
@@ -109,6 +110,14 @@ def polygon_halfplanes(vertices_2d: FloatArray) -> tuple[FloatArray, FloatArray]
 
     Each row of ``A`` is a unit outward edge normal, so ``A p - b`` is the signed
     distance (m) of ``p`` past each edge.
+
+    Footprint-in-polygon (:meth:`clamber.model.types.Surface.inside_margin`)
+    and footprint snapping (:func:`clamber.builtin.transition.snap_inside`)
+    stay on these half-planes rather than shapely: both need the signed margin
+    of each corner (``footprint_margin``, the most violated edge to slide
+    across), which ``shapely.contains_xy`` does not give, and for the 10
+    footprints of a typical expansion the NumPy margins took 8.4 µs against
+    12.4 µs for ``contains_xy`` (docs/benchmarks.md).
     """
     edges = np.roll(vertices_2d, -1, axis=0) - vertices_2d
     outward = np.column_stack([edges[:, 1], -edges[:, 0]])
@@ -133,29 +142,57 @@ def rectangle_corners(size: tuple[float, float]) -> FloatArray:
     return np.array([[hx, hy, 0.0], [-hx, hy, 0.0], [-hx, -hy, 0.0], [hx, -hy, 0.0]])
 
 
+def _shape(vertices: FloatArray) -> "shapely.Geometry":
+    """The shapely geometry of a polygon given by its vertices: a polygon, or for 1 or 2 vertices a point or segment."""
+    if len(vertices) >= 3:
+        return shapely.Polygon(vertices)
+    if len(vertices) == 2:
+        return shapely.LineString(vertices)
+    return shapely.Point(vertices[0])
+
+
 def distances_to_convex_polygon(points: FloatArray, vertices: FloatArray) -> FloatArray:
-    """Euclidean distances (m) from 2-D points (n×2) to a CCW convex polygon (0 inside), vectorised."""
-    points = np.atleast_2d(np.asarray(points, dtype=float))
-    p = vertices[None, :, :]
-    edge = (np.roll(vertices, -1, axis=0) - vertices)[None, :, :]
-    rel = points[:, None, :] - p
-    t = np.clip(np.sum(rel * edge, axis=2) / np.maximum(np.sum(edge * edge, axis=2), 1e-18), 0.0, 1.0)
-    nearest = np.linalg.norm(rel - t[..., None] * edge, axis=2).min(axis=1)
-    cross = edge[..., 0] * rel[..., 1] - edge[..., 1] * rel[..., 0]
-    inside = np.all(cross >= 0.0, axis=1)
-    return np.where(inside, 0.0, nearest)
+    """Euclidean distances (m) from XY points to a polygon: clamber's one point-to-polygon distance.
+
+    Parameters
+    ----------
+    points
+        ``(n, 2)`` points, or ``(n, 3)`` whose XY is used (a single point may be given as ``(2,)``).
+    vertices
+        Vertices ``(k, 2)`` (m) in order, e.g. a static-equilibrium polygon
+        (:func:`clamber.physics.statics.static_equilibrium_polygon`); a
+        degenerate region of 1 or 2 vertices is that point or segment.
+
+    Returns
+    -------
+    ndarray (n,)
+        0 inside or on the boundary, the distance to the boundary outside,
+        ``inf`` for an empty polygon.
+
+    Notes
+    -----
+    shapely 2 (GEOS), vectorised over the points. Replayed on the 735 queries
+    the balance test makes in 150 expansions on each of four scenes (4-vertex
+    polygons, median 90 points) it took 45 µs per query against 59 µs for the
+    NumPy broadcast over points × edges it replaced; it is slower only beyond
+    ~150 points on a 4-vertex polygon (docs/benchmarks.md,
+    ``benchmarks/bench_geometry.py``).
+    """
+    points = np.atleast_2d(np.asarray(points, dtype=float))[:, :2]
+    vertices = np.asarray(vertices, dtype=float).reshape(-1, 2)
+    if len(vertices) == 0:
+        return np.full(len(points), math.inf)
+    return shapely.distance(_shape(vertices), shapely.points(points))
 
 
-def distance_point_to_convex_polygon(point: FloatArray, vertices: FloatArray) -> float:
-    """Euclidean distance (m) from a 2-D point to a CCW convex polygon (0 inside)."""
-    a, b = polygon_halfplanes(vertices)
-    if np.all(a @ point - b <= 0.0):
-        return 0.0
-    best = math.inf
-    n = len(vertices)
-    for i in range(n):
-        p, q = vertices[i], vertices[(i + 1) % n]
-        edge = q - p
-        t = float(np.clip((point - p) @ edge / max(edge @ edge, 1e-18), 0.0, 1.0))
-        best = min(best, float(np.linalg.norm(point - (p + t * edge))))
-    return best
+def polygon_distance(polygon: FloatArray, point_xy: FloatArray) -> float:
+    """Distance (m) from one XY point (or the XY of a 3-D one) to a polygon, see :func:`distances_to_convex_polygon`.
+
+    12.6 µs for 8 vertices, against 6.5 µs for a plain-Python loop: kept on
+    shapely so that clamber has one distance; its callers (the kinematics
+    plugin's CoM test) run it once per IK solution, not per candidate.
+    """
+    vertices = np.asarray(polygon, dtype=float).reshape(-1, 2)
+    if len(vertices) == 0:
+        return math.inf
+    return float(shapely.distance(_shape(vertices), shapely.Point(float(point_xy[0]), float(point_xy[1]))))

@@ -42,7 +42,7 @@ import scipy.sparse as sp
 from scipy.optimize import linprog, nnls
 from scipy.spatial import ConvexHull, QhullError
 
-from clamber.model.geometry import FloatArray, rectangle_corners
+from clamber.model.geometry import FloatArray, polygon_distance, rectangle_corners
 
 if TYPE_CHECKING:
     from clamber.model.robot import RobotModel
@@ -231,33 +231,16 @@ def wrench_generators(patches: Sequence[ContactPatch], edges: int = 4) -> FloatA
     return np.hstack([_patch_wrenches(p.corners, p.edge_directions(edges)) for p in patches])
 
 
-def _make_nnls():
-    """``(A, b) -> residual`` of NNLS: scipy's compiled kernel if its private entry point works
-    as expected (saves ~10 µs of argument checking per call), else :func:`scipy.optimize.nnls`."""
+def _nnls_residual(a: FloatArray, b: FloatArray) -> float:
+    """Residual ``min ‖A λ - b‖, λ ≥ 0`` (:func:`scipy.optimize.nnls`; RuntimeError at its iteration limit).
 
-    def public(a: FloatArray, b: FloatArray) -> float:
-        return float(nnls(a, b)[1])
-
-    try:
-        from scipy.optimize._slsqplib import nnls as kernel  # type: ignore[attr-defined]
-
-        a = np.array([[1.0, 0.0], [0.0, 1.0], [0.0, 0.0]])
-        x, rnorm, info = kernel(a, np.array([1.0, -1.0, 1.0]), 6)
-        if not (np.allclose(x, [1.0, 0.0]) and abs(rnorm - math.sqrt(2.0)) < 1e-12 and info == 1):
-            return public
-    except Exception:  # noqa: BLE001 - any incompatibility: use the public function
-        return public
-
-    def fast(a: FloatArray, b: FloatArray) -> float:
-        x, rnorm, info = kernel(a, b, 3 * a.shape[1])
-        if info == 3:
-            raise RuntimeError("NNLS: maximum number of iterations reached")
-        return float(rnorm)
-
-    return fast
-
-
-_nnls_residual = _make_nnls()
+    The public function, not scipy's private compiled kernel behind it: the
+    kernel saves 3.5 µs per call (measured 2.3 against 5.8 µs for the 3×8
+    vertical-in-cone test, 14 against 18 µs for a 6×32 wrench; docs/benchmarks.md),
+    i.e. about 10 µs per newly computed support polygon, whose own cost is
+    tens of µs (coplanar feet) to milliseconds (the support LPs).
+    """
+    return float(nnls(a, b)[1])
 
 
 def _shift(generators: FloatArray, ref: FloatArray) -> FloatArray:
@@ -607,55 +590,6 @@ def static_equilibrium_polygon(patches: Sequence[ContactPatch], mass: float = 1.
     if points is None:
         return _EMPTY.copy()
     return _hull_ccw(points, _COLLINEAR) + ref[:2]
-
-
-def polygon_distance(polygon: FloatArray, point_xy: FloatArray) -> float:
-    """Euclidean distance (m) from an XY point to a static-equilibrium polygon.
-
-    Parameters
-    ----------
-    polygon
-        Counter-clockwise convex vertices (k×2, m) as returned by
-        :func:`static_equilibrium_polygon` (k = 1 or 2 for a degenerate region).
-    point_xy
-        The point (2,) (or (3,): its XY is used), m.
-
-    Returns
-    -------
-    float
-        0 inside or on the boundary, the distance to the boundary outside,
-        ``inf`` for an empty polygon.
-
-    Notes
-    -----
-    Plain-Python loops over the few vertices: ~3 µs inside, ~10 µs outside for
-    20 vertices, several times faster than the NumPy equivalent at this size
-    (the point-in-polygon test the planner runs against a cached polygon).
-    """
-    vertices = np.asarray(polygon, dtype=float).tolist()
-    px, py = float(point_xy[0]), float(point_xy[1])
-    if not vertices:
-        return math.inf
-    if len(vertices) >= 3:
-        x0, y0 = vertices[-1]
-        for x1, y1 in vertices:
-            if (x1 - x0) * (py - y0) - (y1 - y0) * (px - x0) < 0.0:
-                break
-            x0, y0 = x1, y1
-        else:
-            return 0.0
-    best = math.inf
-    x0, y0 = vertices[-1]
-    for x1, y1 in vertices:
-        ex, ey = x1 - x0, y1 - y0
-        rx, ry = px - x0, py - y0
-        length2 = ex * ex + ey * ey
-        t = (rx * ex + ry * ey) / length2 if length2 > 1e-18 else 0.0
-        t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
-        dx, dy = rx - t * ex, ry - t * ey
-        best = min(best, dx * dx + dy * dy)
-        x0, y0 = x1, y1
-    return math.sqrt(best)
 
 
 class SupportPolygons:
