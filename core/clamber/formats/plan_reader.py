@@ -27,7 +27,7 @@ from clamber.model.geometry import FloatArray
 from clamber.model.types import Contact, Environment
 
 QUATERNION_TOLERANCE = 1e-3
-"""Largest | |q| - 1 | of a stored quaternion."""
+"""Largest deviation of a stored quaternion's norm from 1."""
 
 __all__ = ["PLAN_FORMAT", "QUATERNION_TOLERANCE", "FieldReader", "check_plan_structure", "load_plan_document",
            "plan_environment", "plan_footprint_sizes", "plan_stances"]
