@@ -74,7 +74,7 @@ def gap_steps(context: PlanningContext, longest: float) -> ContactProjection:
 
 
 # (gap m, longest forward step m, whether the exhaustive search crosses it)
-GAPS = [(0.35, 0.72, True), (0.7, 0.4, False), (1.2, 0.72, False)]
+GAPS = [(0.35, 0.72, True), (0.55, 0.72, True), (0.7, 0.4, False), (1.2, 0.72, False)]
 
 
 @pytest.mark.parametrize("name", _names("heuristic"))
@@ -84,8 +84,8 @@ def test_heuristic_infinity_claims_agree_with_exhaustive_search(name: str, gap: 
     """A sound +inf is never on a path the transition model can take, and h(start) = +inf means no path."""
     context = gap_context(gap)
     cls = REGISTRY.get("heuristic", name).cls
-    h_start, reached = check_sound_infinity(cls(cls.Config(), context), gap_steps(context, longest), context)
-    assert reached == crossable
+    h_start, path = check_sound_infinity(cls(cls.Config(), context), gap_steps(context, longest), context)
+    assert (path is not None) == crossable
     if name == "dijkstra_grid":  # bound to a model with stride_max, its +inf is a proof
         heuristic = cls(cls.Config(), context)
         assert heuristic.sound_infinity is False  # unbound: no proof
@@ -95,6 +95,8 @@ def test_heuristic_infinity_claims_agree_with_exhaustive_search(name: str, gap: 
         start = context.environment.start
         # the grid itself joins the platforms where a stride crosses the gap (not only the fallback)
         assert math.isfinite(heuristic.grid_distance(start.feet_midpoint[:2], start.heading)) == crossable
+        for state in path.states if path is not None else ():  # the mid-point astride the gap too
+            assert math.isfinite(heuristic.grid_distance(state.stance.feet_midpoint[:2], state.stance.heading))
 
 
 def test_sound_infinity_check_catches_a_false_claim() -> None:

@@ -26,6 +26,7 @@ from clamber.interfaces import (
     SearchAlgorithm,
     SearchLimits,
     SearchResult,
+    Solution,
     StrategyConfig,
     TransitionModel,
 )
@@ -205,15 +206,15 @@ class BlindHeuristic(Heuristic):
 
 
 def check_sound_infinity(heuristic: Heuristic, transitions: TransitionModel, context: PlanningContext,
-                         time_limit: float = 30.0) -> tuple[float, bool]:
+                         time_limit: float = 30.0) -> tuple[float, Solution | None]:
     """Compare the +inf claims of ``heuristic`` (bound to ``transitions``) with an exhaustive search.
 
     The exhaustive search expands every state ``transitions`` can reach from
     the start (no feasibility checker: a superset of what any planner
     explores), with zero edge costs and h = 0. If it finds a goal, no state of
     that path may have h = +inf; if h(start) = +inf and the heuristic
-    declares ``sound_infinity``, it must find none. Returns h(start) and
-    whether the exhaustive search reached the goal.
+    declares ``sound_infinity``, it must find none. Returns h(start) and the
+    exhaustive search's path to the goal (``None`` if there is none).
     """
     from clamber.builtin.pfs import ContactGraph
     from clamber.search import AStar
@@ -230,4 +231,4 @@ def check_sound_infinity(heuristic: Heuristic, transitions: TransitionModel, con
     if heuristic.sound_infinity and h_start == math.inf:
         assert result.best is None and result.reason == "exhausted", \
             "h(start) = +inf is declared sound, but the goal is reachable"
-    return h_start, result.best is not None
+    return h_start, result.best

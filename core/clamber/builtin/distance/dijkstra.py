@@ -224,10 +224,20 @@ class DijkstraGrid(Heuristic):
         value = self.distance[i, j, k]
         if np.isfinite(value):
             return float(value)
-        # feet can stand where the box's cell is pruned (edge of a surface): nearest free neighbour
-        window = self.distance[max(0, i - 1):i + 2, max(0, j - 1):j + 2, :]
-        best = float(np.min(window))
-        return best + self.config.resolution if np.isfinite(best) else math.inf  # type: ignore[attr-defined]
+        # feet can stand where the box's cell is pruned (edge of a surface), and the mid-point of
+        # feet astride a gap lies over it: nearest free cell within one cell, or within half a
+        # stride over a hole, plus the distance to it
+        res = self.config.resolution  # type: ignore[attr-defined]
+        if self.stride is None or not self.hole[i, j]:
+            best = float(np.min(self.distance[max(0, i - 1):i + 2, max(0, j - 1):j + 2, :])) + res
+            return best if np.isfinite(best) else math.inf
+        r = max(1, int(math.ceil(self.stride / 2.0 / res)))
+        i0, j0 = max(0, i - r), max(0, j - r)
+        window = self.distance[i0:i + r + 1, j0:j + r + 1, :].min(axis=2)
+        di, dj = np.meshgrid(np.arange(i0, i0 + window.shape[0]) - i, np.arange(j0, j0 + window.shape[1]) - j,
+                             indexing="ij")
+        best = float(np.min(window + res * np.hypot(di, dj)))
+        return best if np.isfinite(best) else math.inf
 
     def estimate(self, states: Sequence[State]) -> np.ndarray:
         config: DijkstraGridConfig = self.config  # type: ignore[assignment]
