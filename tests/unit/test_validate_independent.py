@@ -102,3 +102,20 @@ def test_palm_beyond_arm_length_breaks_reach():
     reach = [v for v in report.violations if v.check == "reach"]
     assert reach and all(v.end_effector == hand and "palm_distance" in v.message for v in reach)
     assert reach[0].stance == placed
+
+
+def test_recorded_com_is_checked_at_touch_down():
+    """walk_flat with the CoM each stance records when it is reached: over the foot that stayed down it
+    balances; over the foot just placed (not yet carrying weight) it does not, though the torso-point disc
+    alone would have found a CoM."""
+    plan = example_plan()
+    plan["stances"][1]["com"] = [0.0, -0.08, 0.9]      # over the right foot: transition 0's support
+    plan["stances"][2]["com"] = [0.2, 0.08, 0.9]       # over the left foot: transition 1's support
+    report = validate_plan(plan)
+    assert report.ok, report.summary()
+    plan["stances"][1]["com"] = [0.2, 0.1, 0.9]        # over the left foot that just touched down
+    report = validate_plan(plan)
+    (v,) = report.violations
+    assert (v.check, v.stance, v.transition) == ("balance", 1, 0)
+    assert v.message == ("at touch-down, the CoM [0.2, 0.1, 0.9] the stance records is not in static "
+                         "equilibrium on the support {right_foot}")

@@ -17,10 +17,14 @@ decides it without any of that code: one feasibility LP per critical
 configuration over the corner forces, solved by HiGHS
 (:func:`scipy.optimize.linprog`), with
 
-* the CoM the stance records (``stances[i].com``) when there is one; else
-* any CoM at the robot's height (``robot.com_height``) above the feet whose
-  horizontal offset from the torso point of Eq. 3.1 (the feet mid-point) is at
-  most ``robot.reach.com_offset_max`` — the humanoid's reachable CoM region.
+* at touch-down, the CoM stance ``t + 1`` records (``stances[t + 1].com``, the
+  CoM when the stance is reached: a dynamic plan's first sample in it) when
+  there is one;
+* otherwise any CoM at the robot's height (``robot.com_height``) above the feet
+  whose horizontal offset from the torso point of Eq. 3.1 (the feet mid-point)
+  is at most ``robot.reach.com_offset_max`` — the humanoid's reachable CoM
+  region. Lift-off always uses this: between reaching stance ``t`` and lifting
+  off, the CoM shifts over the support while all of stance ``t`` holds it.
 
 Discretisation, chosen so the validator never rejects what the planner
 legitimately accepts and never accepts forces outside the true cone:
@@ -135,7 +139,7 @@ def check_quasi_static(stances: list[PlanStance], recorded_com: list[FloatArray 
     stances
         The plan's stances.
     recorded_com
-        ``stances[i].com`` (3,) where the plan records it, else None.
+        ``stances[i].com`` (3,) where the plan records it, else None (used at touch-down).
     env, robot
         Friction per surface; ``reach.com_offset_max`` and ``com_height``.
     report
@@ -152,7 +156,7 @@ def check_quasi_static(stances: list[PlanStance], recorded_com: list[FloatArray 
         for s in (t, t + 1):
             stance = stances[s]
             moment = "lift-off" if s == t else "touch-down"
-            com = recorded_com[s]
+            com = recorded_com[s] if s == t + 1 else None
             if com is not None:
                 if not com_in_equilibrium(support, env, com):
                     report.add("balance", f"at {moment}, the CoM {np.round(com, 3).tolist()} the stance records "
