@@ -6,7 +6,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-import pytest
 import yaml
 
 import clamber.physics.statics as statics
