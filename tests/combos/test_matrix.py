@@ -1,66 +1,163 @@
-"""A matrix over plugin combinations: the default pipeline and every one-component swap, each plan validated.
+"""A matrix over strategy combinations, each case with the outcome it must have, each plan validated.
 
-The full product of all strategies runs under the ``slow`` marker (``pytest -m slow``).
+- the default pipeline and every one-component swap (every registered strategy of every group, and
+  every feasibility set) on a short walk: each must succeed, and ``clamber validate`` must pass;
+- the full product (every search × heuristic × edge cost × feasibility set × planner that goes
+  together) on a shorter walk, in CI: fast because the scene needs one or two steps, ANA* stops at its
+  first solution and the expansions are capped;
+- the one combination that does not go together, with the outcome it has.
+
+Feasibility *sets* always include ``quasistatic``: its footprint, reach and collision tests are what
+keeps the transition model's candidates physical (``kinematics`` alone accepts a stance with the legs
+crossed, which the validator's reach check rightly rejects). The learned-dynamics strategies
+(``edge_cost=dynamics``, ``feasibility=[.., dynamics]``) run under ``planner=pfs_dynamic``: they record
+the regressor's predicted CoM in the stances, which only that planner's whole-sequence optimization
+proves (see ``test_dynamics_strategies_under_pfs_are_refused_by_validation``).
 """
 from __future__ import annotations
 
+import copy
+import functools
 import itertools
+from pathlib import Path
 
 import pytest
+import yaml
+from omegaconf import OmegaConf
 
 from clamber.app.cli import compose, run_plan
-from clamber.app.compose import load_env
+from clamber.app.compose import build_planner, load_env, robot_of
+from clamber.formats.plan import plan_document
+from clamber.interfaces import SearchLimits
 from clamber.registry import LIST_GROUPS, build_registry
+from clamber.scenes import scene_document
 from clamber.validate import validate_plan
 
 REGISTRY = build_registry()
 DEFAULTS = {"search": "ana_star", "heuristic": "euclidean", "edge_cost": "distance",
             "feasibility": "quasistatic", "transition": "contact_projection", "planner": "pfs"}
+FEASIBILITY_SETS = ["quasistatic", *(f"quasistatic,{name}" for name in REGISTRY.names("feasibility")
+                                     if name != "quasistatic")]
+LEARNED = "dynamics"  # the strategies of the learned-dynamics plugin (edge cost and checker)
+
+
+def _planner_for(choice: dict[str, str]) -> dict[str, str]:
+    """Learned-dynamics strategies plan under pfs_dynamic (module docstring)."""
+    uses_learned = choice["edge_cost"] == LEARNED or LEARNED in choice["feasibility"].split(",")
+    if uses_learned and "pfs_dynamic" in REGISTRY.names("planner"):
+        return {**choice, "planner": "pfs_dynamic"}
+    return choice
+
+
+def _walk(tmp_path_factory, goal_x: float) -> str:  # type: ignore[no-untyped-def]
+    """The SPEC example scene (flat ground, a wall for palms) with the goal ``goal_x`` m ahead."""
+    document = scene_document("walk_flat_with_wall")
+    document["goal"]["position"] = [goal_x, 0.0, 0.0]
+    path = Path(tmp_path_factory.mktemp("matrix")) / f"walk_{goal_x}.yaml"
+    path.write_text(yaml.safe_dump(document))
+    return str(path)
 
 
 @pytest.fixture(scope="module")
-def scene(tmp_path_factory) -> str:  # type: ignore[no-untyped-def]
-    """The SPEC example scene (flat ground, a wall for palms) with the goal 0.6 m ahead: small enough for A*."""
-    import yaml
+def short_walk(tmp_path_factory) -> str:  # type: ignore[no-untyped-def]
+    """Goal 0.6 m ahead (2-3 steps): small enough for A* with the Euclidean heuristic."""
+    return _walk(tmp_path_factory, 0.6)
 
-    from clamber.scenes import scene_document
 
-    document = scene_document("walk_flat_with_wall")
-    document["goal"]["position"] = [0.6, 0.0, 0.0]
-    path = tmp_path_factory.mktemp("matrix") / "short_walk.yaml"
-    path.write_text(yaml.safe_dump(document))
-    return str(path)
+@pytest.fixture(scope="module")
+def one_step_walk(tmp_path_factory) -> str:  # type: ignore[no-untyped-def]
+    """Goal 0.35 m ahead (radius 0.2): one or two steps, for the full product."""
+    return _walk(tmp_path_factory, 0.35)
 
 
 def _overrides(choice: dict[str, str]) -> list[str]:
     return [f"{g}=[{n}]" if g in LIST_GROUPS else f"{g}={n}" for g, n in choice.items()]
 
 
-def _plan_and_validate(choice: dict[str, str], scene: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    extra = ["search.stop_at_first=true"] if choice["search"] == "ana_star" else []
+def _stop_early(choice: dict[str, str]) -> list[str]:
+    return ["search.stop_at_first=true"] if choice["search"] == "ana_star" else []
+
+
+def _assert_success_and_valid(choice: dict[str, str], scene: str, tmp_path, max_expansions: int) -> None:  # type: ignore[no-untyped-def]
     cfg, registry = compose([*_overrides(choice), f"env={scene}", f"out={tmp_path / 'plan.json'}", "plot=null",
-                             "time_limit=60", "max_expansions=2000", "progress=false", *extra])
+                             "time_limit=60", f"max_expansions={max_expansions}", "progress=false",
+                             *_stop_early(choice)], registry=REGISTRY)
     code, document = run_plan(cfg, registry, quiet=True)
-    assert document["status"] in ("success", "no_plan")
+    assert document["status"] == "success", document.get("message")
     report = validate_plan(document, load_env(scene))
     assert report.ok, report.summary()
-    if choice["feasibility"] == "quasistatic":
-        assert code == 0, document["message"]
+    assert code == 0 and document["stats"]["validation"] == "passed"
 
 
-SWAPS = [dict(DEFAULTS)] + [{**DEFAULTS, group: name} for group in DEFAULTS for name in REGISTRY.names(group)
+SWAPS = [dict(DEFAULTS)] + [_planner_for({**DEFAULTS, group: name}) for group in DEFAULTS
+                            for name in (FEASIBILITY_SETS if group == "feasibility" else REGISTRY.names(group))
                             if name != DEFAULTS[group]]
 
 
 @pytest.mark.parametrize("choice", SWAPS, ids=lambda c: "-".join(c.values()))
-def test_default_and_one_component_swaps(choice: dict[str, str], scene: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    _plan_and_validate(choice, scene, tmp_path)
+def test_default_and_one_component_swaps_succeed_and_validate(choice: dict[str, str], short_walk: str,
+                                                              tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Every case: status ``success`` (the walk is on flat ground, every strategy can plan it), valid plan."""
+    _assert_success_and_valid(choice, short_walk, tmp_path, max_expansions=2000)
 
 
-PRODUCT = [dict(zip(DEFAULTS, values)) for values in itertools.product(*(REGISTRY.names(g) for g in DEFAULTS))]
+PRODUCT = [dict(zip(DEFAULTS, values)) for values in itertools.product(
+    REGISTRY.names("search"), REGISTRY.names("heuristic"), REGISTRY.names("edge_cost"), FEASIBILITY_SETS,
+    REGISTRY.names("transition"), REGISTRY.names("planner"))]
+PRODUCT = [c for c in PRODUCT if _planner_for(c) == c]  # the learned strategies go with pfs_dynamic only
 
 
-@pytest.mark.slow
+@functools.cache
+def _base() -> dict:
+    return OmegaConf.to_container(compose(["plot=null", "progress=false"], registry=REGISTRY)[0])  # type: ignore[return-value]
+
+
+def _structured(choice: dict[str, str]) -> dict:
+    """The config Hydra composes for ``choice`` (each group: its strategy's Config defaults), built without
+    a Hydra composition per case (0.25 s each); ``test_structured_equals_composed`` shows it is the same."""
+    base = copy.deepcopy(_base())
+    for group, value in choice.items():
+        nodes = {name: OmegaConf.to_container(OmegaConf.structured(REGISTRY.get(group, name).cls.Config))
+                 for name in value.split(",")}
+        base[group] = nodes if group in LIST_GROUPS else nodes[value]  # type: ignore[index]
+    return base  # type: ignore[return-value]
+
+
+def test_structured_equals_composed() -> None:
+    choice = {**DEFAULTS, "search": "weighted_astar", "heuristic": "dijkstra_grid",
+              "feasibility": FEASIBILITY_SETS[-1], "planner": REGISTRY.names("planner")[-1]}
+    composed, _ = compose([*_overrides(choice), "plot=null", "progress=false"], registry=REGISTRY)
+    assert _structured(choice) == OmegaConf.to_container(composed)
+
+
 @pytest.mark.parametrize("choice", PRODUCT, ids=lambda c: "-".join(c.values()))
-def test_full_product(choice: dict[str, str], scene: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    _plan_and_validate(choice, scene, tmp_path)
+def test_full_product_succeeds_and_validates(choice: dict[str, str], one_step_walk: str) -> None:
+    """Every combination plans the one-step walk (``success``) and the plan is valid."""
+    cfg = OmegaConf.create(_structured(choice))
+    if choice["search"] == "ana_star":
+        cfg.search.stop_at_first = True
+    environment = load_env(one_step_walk)
+    robot = robot_of(cfg)
+    outcome = build_planner(cfg, REGISTRY, environment, robot).plan(SearchLimits(time_limit=30.0, max_expansions=150))
+    config = OmegaConf.to_container(cfg, resolve=True)
+    document = plan_document(outcome, environment, robot, config)  # type: ignore[arg-type]
+    REGISTRY.manager.hook.clamber_plan_finished(document=document, environment=environment, robot=robot,
+                                                config=config)
+    assert outcome.status == "success", (outcome.status, outcome.stats)
+    report = validate_plan(document, environment, robot)
+    assert report.ok, report.summary()
+
+
+@pytest.mark.skipif("pfs_dynamic" not in REGISTRY.names("planner"), reason="the dynamics plugin is not installed")
+def test_dynamics_strategies_under_pfs_are_refused_by_validation(short_walk: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """The documented incompatibility: the learned checker under plain ``pfs`` finds a sequence whose recorded
+    (predicted) CoM is not statically balanced and that nothing optimized dynamically, so validation
+    fails and ``clamber plan`` exits 1 — it is never reported as a valid plan."""
+    choice = {**DEFAULTS, "feasibility": f"quasistatic,{LEARNED}"}
+    cfg, registry = compose([*_overrides(choice), f"env={short_walk}", f"out={tmp_path / 'plan.json'}", "plot=null",
+                             "time_limit=60", "max_expansions=2000", "progress=false", *_stop_early(choice)],
+                            registry=REGISTRY)
+    code, document = run_plan(cfg, registry, quiet=True)
+    assert document["status"] == "success"
+    assert code == 1
+    assert any("static equilibrium" in line for line in document["stats"]["validation"])
