@@ -30,7 +30,7 @@ from clamber.model.geometry import distances_to_convex_polygon
 from clamber.model.types import FEET, ActionType, Transition
 from clamber.physics.statics import SupportPolygons
 from clamber.validate.balance import reachable_equilibrium
-from clamber.validate.structure import PlanContact, PlanStance, shared_support
+from clamber.validate.structure import PlanContact, PlanStance, same_pose, shared_support
 
 
 def record_balance_tests(monkeypatch_setattr, record: list) -> None:
@@ -59,6 +59,18 @@ def validator_accepts(env: Environment, transition: Transition, robot: RobotMode
         if not reachable_equilibrium(support, env, torso, height + robot.com_height, robot.reach.com_offset_max):
             return False
     return True
+
+
+def moves(transition: Transition) -> bool:
+    """Whether the transition changes its end effector's contact (the transition model also proposes a foot
+    "step" onto its own pose; a plan holding one fails the validator's ``transition`` check, not balance)."""
+    ee = transition.action.end_effector
+    before, after = transition.parent.stance.contacts.get(ee), transition.child.stance.contacts.get(ee)
+    return before is None or after is None or not same_pose(before, after)
+
+
+def real_transitions(records: Iterable[tuple[Environment, Transition, bool]]) -> list:
+    return [record for record in records if moves(record[1])]
 
 
 def agreement(records: Iterable[tuple[Environment, Transition, bool]], robot: RobotModel) -> Counter:
@@ -94,7 +106,7 @@ def test_validator_never_rejects_what_the_planner_accepts(monkeypatch, tmp_path)
     balance) and at 0.05 m (where about half do not): the LP never rejects what the planner accepts, and
     accepts what it rejects at most for 2 % of the candidates (its larger cones and disc polygon)."""
     monkeypatch.chdir(tmp_path)
-    records = plan_and_record("walk_flat_with_wall", monkeypatch.setattr, expansions=25)
+    records = real_transitions(plan_and_record("walk_flat_with_wall", monkeypatch.setattr, expansions=25))
     sample = random.Random(0).sample(records, min(len(records), 150))
     robot = load_robot("talos")
     counts = agreement(sample, robot)
@@ -125,6 +137,7 @@ def main(scenes: list[str], per_scene: int = 400,
         records = plan_and_record(name, setattr_, seed=int(seed or 0), expansions=80)
         for owner, attribute, value in reversed(patched):
             setattr(owner, attribute, value)
+        null = len(records) - len(records := real_transitions(records))
         sample = random.Random(0).sample(records, min(len(records), per_scene))
         counts = agreement(sample, robot)                       # the real radius, the planner's real verdicts
         env = sample[0][0]
@@ -138,7 +151,8 @@ def main(scenes: list[str], per_scene: int = 400,
         n = sum(counts.values())
         print(f"{scene:20s} {n:5d} checks  both accept {counts[(True, True)]:5d}  both reject "
               f"{counts[(False, False)]:5d}  planner only {counts[(True, False)]:3d}  validator only "
-              f"{counts[(False, True)]:3d}  ({time.perf_counter() - started:.0f} s)", flush=True)
+              f"{counts[(False, True)]:3d}  (null moves left out: {null}; {time.perf_counter() - started:.0f} s)",
+              flush=True)
     n = sum(total.values())
     print(f"{'all':20s} {n:5d} checks  both accept {total[(True, True)]:5d}  both reject "
           f"{total[(False, False)]:5d}  planner only {total[(True, False)]:3d}  validator only "
