@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 import pluggy
 
 if TYPE_CHECKING:
+    from clamber.data.spec import DatasetSpec
     from clamber.interfaces import (
         EdgeCost,
         FeasibilityChecker,
@@ -86,6 +87,16 @@ def clamber_commands() -> "dict[str, Callable[[Sequence[str]], int]]":
 
     A command raises :class:`clamber.errors.InputError` for bad input; the CLI
     prints it as one line and exits 2.
+    """
+
+
+@hookspec
+def clamber_datasets() -> "dict[str, DatasetSpec]":
+    """Data kinds for ``clamber datagen KIND`` and ``clamber train KIND``: ``{kind: DatasetSpec}``.
+
+    The spec gives the domain part (make one shard from its seed, the kind's
+    options, check a shard, train from a data folder); the core driver
+    (:mod:`clamber.data`) shards, resumes, runs the backends and writes the manifest.
     """
 
 

@@ -11,15 +11,8 @@ solutions, latest first), with the preset ``experiment=ch6_dynamic``.
 """
 from __future__ import annotations
 
-from typing import Sequence
-
-from clamber.errors import InputError
 from clamber.hookspecs import hookimpl
 from clamber_dynamics.planner import DynamicsChecker, DynamicsCost, PfsDynamic
-
-USAGE = {"datagen": "clamber datagen dynamics [n=..] [shards=..] [out=..] [seed=..] [workers=..]",
-         "train": "clamber train dynamics [data=..] [out=..] [epochs=..]"}
-
 
 @hookimpl
 def clamber_feasibility_checkers():  # type: ignore[no-untyped-def]
@@ -41,19 +34,9 @@ def clamber_config_searchpath():  # type: ignore[no-untyped-def]
     return ["pkg://clamber_dynamics.conf"]
 
 
-def _dispatch(command: str):  # type: ignore[no-untyped-def]
-    def run(argv: Sequence[str]) -> int:
-        if not argv or argv[0] != "dynamics":
-            raise InputError(f"usage: {USAGE[command]} (models: dynamics)")
-        if command == "datagen":
-            from clamber_dynamics.datagen import main
-        else:
-            from clamber_dynamics.train import main
-        return main(list(argv[1:]))
-
-    return run
-
-
 @hookimpl
-def clamber_commands():  # type: ignore[no-untyped-def]
-    return {"datagen": _dispatch("datagen"), "train": _dispatch("train")}
+def clamber_datasets():  # type: ignore[no-untyped-def]
+    """The ``dynamics`` data kind of ``clamber datagen`` / ``clamber train`` (:mod:`.datagen`)."""
+    from clamber_dynamics.datagen import DYNAMICS_DATA
+
+    return {"dynamics": DYNAMICS_DATA}

@@ -1,43 +1,32 @@
-"""``clamber datagen dynamics``: labelled contact transitions, sharded, resumable, seeded, parallel.
+"""The ``dynamics`` data kind: contact transitions labelled by the centroidal optimizer (Ch. VI §6.5).
 
-Usage::
+``clamber datagen dynamics [n=20000] [robot=talos] [driver options]`` — the
+core driver (:mod:`clamber.data`, docs/data.md) shards, seeds, resumes,
+checks shards, reports progress, writes ``manifest.json`` and runs the
+shards on joblib, Ray (``backend=ray``) or Slurm (``backend=slurm``). This
+module is only the domain part: :func:`label_shard` samples random
+environments and contact sequences and labels each transition with the
+optimizer; :data:`DYNAMICS_DATA` declares the kind (its ``robot`` option,
+the optimizer and sampler settings that define the data, the per-category
+shard check and the trainer, :mod:`clamber_dynamics.train`).
 
-    clamber datagen dynamics [n=20000] [shards=80] [out=data/dynamics] [seed=0] [workers=<cores>]
-                             [robot=talos] [backend=loky|ray|sequential] [range=START:STOP]
-
-``n`` samples are split over ``shards`` shards; shard ``i`` is generated from
-the seed sequence ``(seed, i)`` alone, so it is the same whichever machine or
-worker makes it. Each shard is one ``shard_NNNNN.npz`` written atomically
-(temporary file + rename); a finished shard is skipped on resume, a corrupt
-one is reported and made again, so a killed run resumes where it stopped.
-``manifest.json`` records the settings; resuming with other settings is an
-error.
-
-Parallelism: joblib over local cores (``backend=loky``, the default), or
-``backend=ray`` (joblib's Ray backend; ``ray`` must be installed and a
-cluster started — ``ray.init(address="auto")`` is used), or
-``range=START:STOP`` to make only some shards: on a cluster, run the same
-command as an array job, one range per node, on a shared ``out`` folder
-(e.g. SLURM: ``range=$((ID*10)):$((ID*10+10))``); the shards are
-independent and the files named by index, so nodes never collide.
+A shard holds, per category ``c`` of Fig. 6.4, ``x_c`` (the encoded
+transitions), ``feasible_c``, ``y_c`` (objective, final CoM and velocity in
+the transition's frame; NaN when infeasible), ``status_c`` (the solver's
+status code); the shard's meta holds the optimizer's solve seconds per
+category (a measurement, so not an array: arrays are the same bit for bit
+on every backend).
 """
 from __future__ import annotations
 
-import json
-import math
-import os
-import sys
-import tempfile
-import time
-import zipfile
 from collections import Counter
 from dataclasses import asdict
-from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 
-from clamber.errors import InputError
+from clamber.app.arguments import Option
+from clamber.data import DatasetSpec, Shard, ShardTask
 from clamber.model.robot import RobotModel, load_robot
 from clamber.model.types import HANDS
 
@@ -46,17 +35,24 @@ from clamber.physics.centroidal import OptimizerSettings, nominal_com
 from clamber_dynamics.sampling import SamplerSettings, candidate_transitions, random_environment
 from clamber_dynamics.sequence import transition_problem
 
-DATA_FORMAT = "clamber.dynamics-data/1"
+DATA_FORMAT = "clamber.dynamics-data/2"
 STATUS_CODES = {"optimal": 0, "iteration_limit": 1, "infeasible": 2, "solver_error": 3}
 
 
-def label_shard(seed: int, shard: int, samples: int, robot: RobotModel,
+def label_shard(rng: np.random.Generator, samples: int, robot: RobotModel,
                 optimizer: OptimizerSettings | None = None,
-                sampler: SamplerSettings | None = None) -> dict[str, np.ndarray]:
-    """``samples`` labelled transitions of shard ``shard`` (arrays per category, see :func:`write_shard`)."""
+                sampler: SamplerSettings | None = None) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+    """``samples`` labelled transitions drawn from ``rng`` (§6.5, Fig. 6.4 right).
+
+    Returns
+    -------
+    arrays, solve_seconds
+        The arrays per category (see the module docstring) — a pure function of
+        ``rng``'s state — and the optimizer's summed solve seconds per category
+        (a measurement, so kept out of the arrays).
+    """
     optimizer = optimizer or OptimizerSettings()
     sampler = sampler or SamplerSettings()
-    rng = np.random.default_rng(np.random.SeedSequence([int(seed), int(shard)]))
     records: dict[int, list[tuple[np.ndarray, int, np.ndarray, int, float]]] = {c: [] for c in CATEGORIES}
     counts: Counter[int] = Counter()
     visits: Counter[int] = Counter()          # states visited by number of palms in contact
@@ -108,168 +104,62 @@ def label_shard(seed: int, shard: int, samples: int, robot: RobotModel,
             ee, _, stance = candidates[i]
             last, com, velocity = ee, result.final_com, result.final_com_velocity
     arrays: dict[str, np.ndarray] = {}
+    seconds = {str(c): float(sum(r[4] for r in records[c])) for c in CATEGORIES}
     for c in CATEGORIES:
         rows = records[c]
         arrays[f"x_{c}"] = np.array([r[0] for r in rows], dtype=np.float64).reshape(-1, DIMENSIONS[c])
         arrays[f"feasible_{c}"] = np.array([r[1] for r in rows], dtype=np.int8)
         arrays[f"y_{c}"] = np.array([r[2] for r in rows], dtype=np.float64).reshape(-1, 7)
         arrays[f"status_{c}"] = np.array([r[3] for r in rows], dtype=np.int8)
-        arrays[f"time_{c}"] = np.array([r[4] for r in rows], dtype=np.float64)
-    return arrays
+    return arrays, seconds
 
 
-def shard_path(out: Path, shard: int) -> Path:
-    return out / f"shard_{shard:05d}.npz"
+def make_shard(task: ShardTask) -> Shard:
+    """One shard of ``task.size`` labelled transitions for the robot ``task.options['robot']``."""
+    robot = load_robot(str(task.options["robot"]))
+    arrays, seconds = label_shard(task.rng(), task.size, robot, OptimizerSettings(), SamplerSettings())
+    per_category = {str(c): int(len(arrays[f"x_{c}"])) for c in CATEGORIES}
+    feasible = int(sum(int(arrays[f"feasible_{c}"].sum()) for c in CATEGORIES))
+    return Shard(arrays, {"robot": robot.name, "mass": robot.mass, "feasible": feasible,
+                          "per_category": per_category, "solve_seconds": seconds}, note=f"{feasible} feasible")
 
 
-def write_shard(path: Path, arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> None:
-    """Atomically write one shard: arrays ``x_c, feasible_c, y_c, status_c, time_c`` per category + ``meta``."""
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".npz", dir=path.parent)
-    os.close(handle)
-    try:
-        np.savez_compressed(temporary, meta=np.array(json.dumps(meta, sort_keys=True)), **arrays)
-        os.replace(temporary, path)
-    except BaseException:
-        Path(temporary).unlink(missing_ok=True)
-        raise
+def settings(options: Mapping[str, Any]) -> dict[str, Any]:
+    """The robot (its name must load) and the optimizer and sampler settings that define the data."""
+    robot = load_robot(str(options["robot"]))
+    return {"robot": robot.name, "mass": robot.mass, "optimizer": asdict(OptimizerSettings()),
+            "sampler": asdict(SamplerSettings())}
 
 
-def read_shard(path: Path, robot: str | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-    """One shard's arrays and meta; raises ``ValueError`` naming the problem when it is corrupt."""
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            arrays = {key: data[key] for key in data.files}
-    except (OSError, ValueError, zipfile.BadZipFile, EOFError) as exc:
-        raise ValueError(f"{path}: unreadable ({type(exc).__name__}: {exc})") from None
-    try:
-        meta = json.loads(str(arrays.pop("meta")))
-    except (KeyError, json.JSONDecodeError):
-        raise ValueError(f"{path}: no valid meta record") from None
-    if meta.get("format") != DATA_FORMAT:
-        raise ValueError(f"{path}: format {meta.get('format')!r}, expected {DATA_FORMAT!r}")
-    if robot is not None and meta.get("robot") != robot:
-        raise ValueError(f"{path}: data for robot {meta.get('robot')!r}, not {robot!r}")
+def check_shard(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], options: Mapping[str, Any]) -> None:
+    """Every category's ``x``, ``feasible``, ``y`` present with the Fig. 6.4 input dimension; else ``ValueError``."""
     for c in CATEGORIES:
         x, f, y = arrays.get(f"x_{c}"), arrays.get(f"feasible_{c}"), arrays.get(f"y_{c}")
         if x is None or f is None or y is None or x.shape[1:] != (DIMENSIONS[c],) or len(f) != len(x) \
                 or y.shape != (len(x), 7):
-            raise ValueError(f"{path}: arrays of category {c} missing or of the wrong shape")
-    return arrays, meta
+            raise ValueError(f"arrays of category {c} missing or of the wrong shape")
 
 
-def _make_shard(out: str, shard: int, samples: int, seed: int, robot_name: str) -> dict[str, Any]:
-    started = time.perf_counter()
-    robot = load_robot(robot_name)
-    optimizer, sampler = OptimizerSettings(), SamplerSettings()
-    arrays = label_shard(seed, shard, samples, robot, optimizer, sampler)
-    elapsed = time.perf_counter() - started
-    meta = {"format": DATA_FORMAT, "robot": robot.name, "mass": robot.mass, "seed": seed, "shard": shard,
-            "samples": samples, "elapsed_s": elapsed, "optimizer": asdict(optimizer), "sampler": asdict(sampler)}
-    write_shard(shard_path(Path(out), shard), arrays, meta)
-    per_category = {c: int(len(arrays[f"x_{c}"])) for c in CATEGORIES}
-    feasible = int(sum(int(arrays[f"feasible_{c}"].sum()) for c in CATEGORIES))
-    return {"shard": shard, "elapsed_s": elapsed, "samples": samples, "feasible": feasible,
-            "per_category": per_category}
+def _train(dataset: Any, options: Mapping[str, Any]) -> int:
+    from clamber_dynamics.train import train
+
+    return train(dataset, options)
 
 
-def parse_options(argv: Sequence[str], allowed: dict[str, Any], command: str) -> dict[str, Any]:
-    """``key=value`` options with defaults; unknown keys and bad values are one-line InputErrors."""
-    options = dict(allowed)
-    for item in argv:
-        if "=" not in item:
-            raise InputError(f"{command}: expected key=value, got {item!r}; options: {sorted(allowed)}")
-        key, value = item.split("=", 1)
-        if key not in allowed:
-            raise InputError(f"{command}: unknown option {key!r}; options: {sorted(allowed)}")
-        default = allowed[key]
-        try:
-            options[key] = type(default)(value) if default is not None and not isinstance(default, str) else value
-        except ValueError:
-            raise InputError(f"{command}: {key}={value!r} is not a {type(default).__name__}") from None
-    return options
+#: the options of ``clamber train dynamics`` (besides the core's ``data=``)
+TRAIN_OPTIONS = {
+    "out": Option("models/dynamics", str, help="folder for the category models, metadata and metrics"),
+    "epochs": Option(100, int, gt=0, help="training epochs per network"),
+    "seed": Option(0, int, ge=0, help="seed of the held-out split, initial weights and batches"),
+    "robot": Option("talos", str, help="robot the data must be for"),
+    "batch": Option(128, int, gt=0, help="mini-batch size"),
+    "test_fraction": Option(0.1, float, gt=0, lt=1, help="held-out share per category (at most 1000 samples)"),
+    "threads": Option(0, int, ge=0, help="torch threads (0: torch's default)"),
+}
 
-
-def main(argv: Sequence[str]) -> int:
-    """``clamber datagen dynamics ...`` (see the module docstring)."""
-    options = parse_options(argv, {"n": 20000, "shards": 0, "out": "data/dynamics", "seed": 0,
-                                   "workers": os.cpu_count() or 1, "robot": "talos", "backend": "loky",
-                                   "range": ""}, "datagen dynamics")
-    n, seed = int(options["n"]), int(options["seed"])
-    shards = int(options["shards"]) or max(1, math.ceil(n / 250))
-    if n <= 0 or shards <= 0 or shards > n:
-        raise InputError(f"datagen dynamics: need 0 < shards <= n, got n={n}, shards={shards}")
-    robot = load_robot(str(options["robot"]))
-    out = Path(str(options["out"]))
-    out.mkdir(parents=True, exist_ok=True)
-    manifest = {"format": DATA_FORMAT, "robot": robot.name, "n": n, "shards": shards, "seed": seed,
-                "optimizer": asdict(OptimizerSettings()), "sampler": asdict(SamplerSettings())}
-    manifest = json.loads(json.dumps(manifest))          # tuples as lists, as read back
-    manifest_path = out / "manifest.json"
-    if manifest_path.exists():
-        try:
-            previous = json.loads(manifest_path.read_text())
-        except json.JSONDecodeError:
-            raise InputError(f"{manifest_path}: not valid JSON; remove it to start afresh") from None
-        if previous != manifest:
-            changed = sorted(k for k in manifest if previous.get(k) != manifest[k])
-            raise InputError(f"{manifest_path}: made with other settings ({', '.join(changed)}); "
-                             f"use another out= or the same settings to resume")
-    else:
-        manifest_path.write_text(json.dumps(manifest, indent=1, sort_keys=True) + "\n")
-    start, stop = 0, shards
-    if options["range"]:
-        try:
-            start, stop = (int(v) for v in str(options["range"]).split(":"))
-        except ValueError:
-            raise InputError(f"datagen dynamics: range={options['range']!r} is not START:STOP") from None
-        start, stop = max(0, start), min(shards, stop)
-    sizes = [n // shards + (1 if i < n % shards else 0) for i in range(shards)]
-    todo = []
-    for i in range(start, stop):
-        path = shard_path(out, i)
-        if path.exists():
-            try:
-                read_shard(path, robot.name)
-                continue
-            except ValueError as exc:
-                print(f"clamber: datagen dynamics: corrupt shard skipped and made again: {exc}", file=sys.stderr)
-        todo.append(i)
-    print(f"clamber: datagen dynamics: {len(todo)} of {stop - start} shards to make "
-          f"({sum(sizes[i] for i in todo)} samples) -> {out}", file=sys.stderr, flush=True)
-    started = time.perf_counter()
-    done = 0
-    for summary in _run(todo, sizes, str(out), seed, robot.name, int(options["workers"]), str(options["backend"])):
-        done += 1
-        rate = summary["samples"] / max(summary["elapsed_s"], 1e-9)
-        print(f"clamber: datagen dynamics: shard {summary['shard']} done ({done}/{len(todo)}): "
-              f"{summary['samples']} samples, {summary['feasible']} feasible, {rate:.1f}/s, "
-              f"{time.perf_counter() - started:.0f} s elapsed", file=sys.stderr, flush=True)
-    return 0
-
-
-def _run(todo: list[int], sizes: list[int], out: str, seed: int, robot: str, workers: int,  # type: ignore[no-untyped-def]
-         backend: str):
-    if not todo:
-        return iter(())
-    if backend == "sequential" or workers <= 1 and backend != "ray":
-        return (_make_shard(out, i, sizes[i], seed, robot) for i in todo)
-    from joblib import Parallel, delayed, parallel_backend
-
-    if backend == "ray":
-        try:
-            import ray
-            from ray.util.joblib import register_ray
-        except ImportError:
-            raise InputError("datagen dynamics: backend=ray needs the 'ray' package") from None
-        register_ray()
-        if not ray.is_initialized():
-            ray.init(address=os.environ.get("RAY_ADDRESS", "auto"))
-    elif backend != "loky":
-        raise InputError(f"datagen dynamics: unknown backend {backend!r}; available: loky, ray, sequential")
-
-    def generate():  # type: ignore[no-untyped-def]
-        with parallel_backend(backend, n_jobs=workers):
-            yield from Parallel(return_as="generator_unordered")(
-                delayed(_make_shard)(out, i, sizes[i], seed, robot) for i in todo)
-
-    return generate()
+DYNAMICS_DATA = DatasetSpec(
+    kind="dynamics", format=DATA_FORMAT,
+    description="contact transitions labelled by the centroidal optimizer (Ch. VI, Fig. 6.4 categories)",
+    make_shard=make_shard, options={"robot": Option("talos", str, help="robot whose transitions are labelled")},
+    settings=settings, check_shard=check_shard, train=_train, train_options=TRAIN_OPTIONS,
+    default_n=20000, shard_size=250)

@@ -5,7 +5,9 @@ Usage::
     clamber train dynamics [data=data/dynamics] [out=models/dynamics] [epochs=100] [seed=0]
                            [robot=talos] [batch=128] [test_fraction=0.1] [threads=0]
 
-Shards that cannot be read are reported and skipped (never mixed in). Per
+The core reads the data folder (:func:`clamber.data.open_dataset`: shards
+that cannot be read are reported and skipped, never mixed in) and calls
+:func:`train` with the options declared in :data:`clamber_dynamics.datagen.TRAIN_OPTIONS`. Per
 category, a held-out test set (``test_fraction``, at most 1000 samples, as
 the 1000 of §6.7.5) is kept out of training; the ±2π duplicates of §6.6 are
 added to the training rows only. Writes ``category_<c>.pt``,
@@ -18,23 +20,22 @@ check that the files reproduce them).
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import math
 import sys
 import time
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping
 
 import numpy as np
 import torch
 from torch import nn
 
+from clamber.data import Dataset
 from clamber.errors import InputError
 from clamber.model.robot import load_robot
 
 from clamber_dynamics.categories import CATEGORIES, DESCRIPTIONS, DIMENSIONS, duplicate_near_pi
-from clamber_dynamics.datagen import parse_options, read_shard
 from clamber_dynamics.networks import (
     MODEL_FORMAT,
     CategoryModel,
@@ -51,29 +52,14 @@ REGRESSOR_LR = 5e-4
 STORED_TEST = 200
 
 
-def load_dataset(directory: Path, robot: str) -> tuple[dict[int, dict[str, np.ndarray]], str, int]:
-    """Concatenated arrays per category, the dataset hash (of the shards used) and the number of shards."""
-    paths = sorted(directory.glob("shard_*.npz"))
-    if not paths:
-        raise InputError(f"train dynamics: no shard_*.npz in {directory} (run `clamber datagen dynamics`)")
-    parts: dict[int, list[dict[str, np.ndarray]]] = {c: [] for c in CATEGORIES}
-    digest = hashlib.sha256()
-    used = 0
-    for path in paths:
-        try:
-            arrays, _ = read_shard(path, robot)
-        except ValueError as exc:
-            print(f"clamber: train dynamics: skipping corrupt shard: {exc}", file=sys.stderr)
-            continue
-        digest.update(path.name.encode())
-        digest.update(hashlib.sha256(path.read_bytes()).digest())
-        used += 1
-        for c in CATEGORIES:
-            parts[c].append({k: arrays[f"{k}_{c}"] for k in ("x", "feasible", "y")})
-    if not used:
-        raise InputError(f"train dynamics: every shard in {directory} is corrupt")
-    data = {c: {k: np.concatenate([p[k] for p in parts[c]]) for k in ("x", "feasible", "y")} for c in CATEGORIES}
-    return data, digest.hexdigest(), used
+def category_arrays(dataset: Dataset, robot: str) -> dict[int, dict[str, np.ndarray]]:
+    """The dataset's ``x``, ``feasible``, ``y`` per category, refusing data made for another robot."""
+    made_for = dataset.options.get("robot")
+    if made_for != robot:
+        raise InputError(f"train dynamics: {dataset.path} holds data for robot {made_for!r}, not {robot!r}")
+    return {c: {k: v for k, v in zip(("x", "feasible", "y"),
+                                     dataset.concatenate([f"x_{c}", f"feasible_{c}", f"y_{c}"]).values())}
+            for c in CATEGORIES}
 
 
 def _batches(n: int, batch: int, rng: np.random.Generator):  # type: ignore[no-untyped-def]
@@ -157,19 +143,15 @@ def train_category(c: int, x: np.ndarray, feasible: np.ndarray, y: np.ndarray, e
     return CategoryModel(c, classifier, regressor, x_mean, x_std, y_mean, y_std)
 
 
-def main(argv: Sequence[str]) -> int:
-    """``clamber train dynamics ...`` (see the module docstring)."""
-    options = parse_options(argv, {"data": "data/dynamics", "out": "models/dynamics", "epochs": 100, "seed": 0,
-                                   "robot": "talos", "batch": 128, "test_fraction": 0.1, "threads": 0},
-                            "train dynamics")
+def train(dataset: Dataset, options: Mapping[str, Any]) -> int:
+    """``clamber train dynamics ...`` on a data folder read by the core (see the module docstring)."""
     robot = load_robot(str(options["robot"]))
     epochs, batch, seed = int(options["epochs"]), int(options["batch"]), int(options["seed"])
     fraction = float(options["test_fraction"])
-    if epochs <= 0 or batch <= 0 or not 0.0 < fraction < 1.0:
-        raise InputError("train dynamics: epochs and batch must be positive, 0 < test_fraction < 1")
     if int(options["threads"]) > 0:
         torch.set_num_threads(int(options["threads"]))
-    data, dataset_hash, shards = load_dataset(Path(str(options["data"])), robot.name)
+    data = category_arrays(dataset, robot.name)
+    dataset_hash, shards = dataset.sha256, len(dataset.shards)
     out = Path(str(options["out"]))
     out.mkdir(parents=True, exist_ok=True)
     metrics: dict[str, Any] = {"format": MODEL_FORMAT, "robot": robot.name, "dataset_sha256": dataset_hash,

@@ -122,13 +122,14 @@ def tiny(tmp_path_factory):  # type: ignore[no-untyped-def]
 
 
 def test_datagen_writes_seeded_shards_and_resumes(tiny, capsys) -> None:  # type: ignore[no-untyped-def]
-    from clamber_dynamics.datagen import read_shard
+    from clamber.data import read_shard
+    from clamber_dynamics.datagen import DYNAMICS_DATA
 
     data, _ = tiny
     shards = sorted(data.glob("shard_*.npz"))
     assert [p.name for p in shards] == ["shard_00000.npz", "shard_00001.npz", "shard_00002.npz"]
-    arrays, meta = read_shard(shards[0], "talos")
-    assert meta["seed"] == 5 and meta["samples"] == 8
+    arrays, record = read_shard(shards[0], DYNAMICS_DATA)
+    assert record["seed"] == 5 and record["size"] == 8 and record["options"] == {"robot": "talos"}
     assert sum(len(arrays[f"x_{c}"]) for c in CATEGORIES) == 8
     before = {k: v.copy() for k, v in arrays.items()}
     capsys.readouterr()
@@ -138,10 +139,8 @@ def test_datagen_writes_seeded_shards_and_resumes(tiny, capsys) -> None:  # type
     assert cli(["datagen", "dynamics", "n=24", "shards=3", f"out={data}", "seed=5", "workers=1"]) == 0
     err = capsys.readouterr().err
     assert "corrupt shard" in err and "1 of 3 shards" in err
-    again, _ = read_shard(shards[0], "talos")
-    for key, value in before.items():                                # same seed, same shard
-        if key.startswith("time_"):
-            continue
+    again, _ = read_shard(shards[0], DYNAMICS_DATA)
+    for key, value in before.items():                                # same seed, same shard, bit for bit
         assert np.array_equal(value, again[key], equal_nan=True), key
     assert cli(["datagen", "dynamics", "n=30", "shards=3", f"out={data}", "seed=5"]) == 2   # other settings
     assert "other settings" in capsys.readouterr().err

@@ -31,6 +31,8 @@ commands:
   plugins                       list installed plugins and the strategies they provide
   envs                          list the builtin scenes
   bench [key=value ...]         benchmark over scenes and seeds (see docs/benchmarks.md)
+  datagen KIND [key=value ...]  make a plugin's training data: sharded, resumable; backend=joblib|ray|slurm
+  train KIND [data=DIR ...]     train a plugin's model on a data folder (see docs/data.md)
 """
 
 
@@ -361,8 +363,21 @@ def cmd_bench(argv: Sequence[str]) -> int:
     return run_bench(argv)
 
 
+def cmd_datagen(argv: Sequence[str]) -> int:
+    from clamber.data.commands import datagen_command
+
+    return datagen_command(argv)
+
+
+def cmd_train(argv: Sequence[str]) -> int:
+    from clamber.data.commands import train_command
+
+    return train_command(argv)
+
+
 COMMANDS: dict[str, Callable[[Sequence[str]], int]] = {
     "plan": cmd_plan, "validate": cmd_validate, "plugins": cmd_plugins, "envs": cmd_envs, "bench": cmd_bench,
+    "datagen": cmd_datagen, "train": cmd_train,
 }
 
 
