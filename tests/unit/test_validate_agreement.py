@@ -104,7 +104,7 @@ def planner_accepts_at(env: Environment, transition: Transition, robot: RobotMod
 def test_validator_never_rejects_what_the_planner_accepts(monkeypatch, tmp_path):
     """walk_flat_with_wall: the candidates 25 expansions test, at the real com_offset_max (0.28 m, where all
     balance) and at 0.05 m (where about half do not): the LP never rejects what the planner accepts, and
-    accepts what it rejects at most for 2 % of the candidates (its larger cones and disc polygon)."""
+    accepts what it rejects at most for 1 % of the candidates (its larger cones and disc polygon)."""
     monkeypatch.chdir(tmp_path)
     records = real_transitions(plan_and_record("walk_flat_with_wall", monkeypatch.setattr, expansions=25))
     sample = random.Random(0).sample(records, min(len(records), 150))
@@ -118,7 +118,7 @@ def test_validator_never_rejects_what_the_planner_accepts(monkeypatch, tmp_path)
                 validator_accepts(env, transition, small))] += 1
     assert counts[(True, False)] == 0, counts
     assert counts[(True, True)] > 150 and counts[(False, False)] > 30, counts
-    assert counts[(False, True)] <= 0.02 * sum(counts.values()), counts
+    assert counts[(False, True)] <= 0.01 * sum(counts.values()), counts
 
 
 def main(scenes: list[str], per_scene: int = 400,
