@@ -20,13 +20,13 @@ VIEW_USAGE = "usage: clamber view PLAN.json [out=PLAN.html] [meshes=collision|vi
 
 
 def _arguments(argv: Sequence[str], usage: str, allowed: set[str]) -> tuple[str, dict[str, str]]:
-    paths = [a for a in argv if "=" not in a]
-    options = dict(a.split("=", 1) for a in argv if "=" in a)
-    unknown = sorted(set(options) - allowed)
-    if len(paths) != 1 or unknown:
-        detail = f" (unknown option {unknown[0]!r})" if unknown else ""
-        raise InputError(usage + detail)
-    return paths[0], options
+    """The plan path and the options given (as typed; :func:`motion_settings` converts them)."""
+    from clamber.app.arguments import Option, parse_arguments
+
+    command = usage.split()[2]  # "usage: clamber motion ..." -> "motion"
+    args = parse_arguments(argv, {key: Option("", str) for key in sorted(allowed)}, command, positional=1,
+                           usage=usage)
+    return args.positional[0], {key: args.options[key] for key in sorted(args.given)}
 
 
 def motion_settings(options: Mapping[str, Any], source: str = "motion") -> MotionSettings:

@@ -37,6 +37,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any, Sequence
 
+from clamber.app.arguments import override_key, parse_overrides, split_positional
 from clamber.app.cli import run_plan
 from clamber.formats.plan import write_atomic
 from clamber.errors import InputError
@@ -109,17 +110,11 @@ def _flag(key: str, value: Any) -> bool:
 
 def parse_args(argv: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
     """Split ``argv`` into the bench options and the plan overrides (Hydra override grammar)."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-    from hydra.errors import HydraException
-
-    for item in argv:
-        if "=" not in item or item.startswith("-"):
-            raise InputError(f"bench: unexpected argument {item!r}; arguments are key=value overrides "
-                             "(see docs/benchmarks.md)")
-    try:
-        parsed = OverridesParser.create().parse_overrides(list(argv))
-    except HydraException as exc:
-        raise InputError(f"bench: {str(exc).splitlines()[0]}") from None
+    plain, _ = split_positional(argv)
+    for item in [*plain, *(a for a in argv if a.startswith("-"))]:
+        raise InputError(f"bench: unexpected argument {item!r}; arguments are key=value overrides "
+                         "(see docs/benchmarks.md)")
+    parsed = parse_overrides(argv, "bench")
     options: dict[str, Any] = {"scenes": None, "seeds": DEFAULT_SEEDS, "out_dir": DEFAULT_OUT_DIR,
                                "keep_plans": False, "warmup": True}
     plan_overrides: list[str] = []
@@ -499,7 +494,7 @@ def _bench_sweep(argv: Sequence[str]) -> int:
     from clamber.app.cli import _multirun
 
     def is_bench_key(item: str) -> bool:
-        return item.split("=", 1)[0].lstrip("~+") in BENCH_KEYS
+        return override_key(item) in BENCH_KEYS
 
     bench_args = [a for a in argv if is_bench_key(a) and not a.startswith("out_dir=")]
     hydra_args = [a for a in argv if not is_bench_key(a)]
@@ -548,7 +543,7 @@ def run_bench(argv: Sequence[str]) -> int:
         }
         if options["warmup"]:
             unlimited = [o for o in plan_overrides
-                         if o.split("=", 1)[0].lstrip("~+") not in ("time_limit", "max_expansions")]
+                         if override_key(o) not in ("time_limit", "max_expansions")]
             warm, registry = _compose_run(unlimited, scenes[0], seeds[0], Path(scratch) / "warmup.json",
                                           time_limit=min(1.0, float(time_limit)), max_expansions=20)
             try:
