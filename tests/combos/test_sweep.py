@@ -41,3 +41,18 @@ def test_joblib_sweep_over_heuristics_validates_every_plan_and_leaves_no_child(t
             break
         time.sleep(0.1)
     assert _session_members(process.pid) == []
+
+
+def test_a_bad_value_in_any_job_stops_the_sweep_before_any_job_runs(tmp_path: Path) -> None:
+    """Every job's config is composed and checked first: one line, exit 2, no job folder, no plan."""
+    result = subprocess.run(
+        [*CLAMBER, "plan", "-m", "hydra/launcher=joblib", "heuristic=euclidean,dijkstra_grid",
+         "edge_cost.distance.w_step=3,-20", "env=walk_flat_with_wall", "time_limit=3", "plot=null",
+         "progress=false", f"hydra.sweep.dir={tmp_path / 'sweep'}"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2, result.stderr
+    assert "Traceback" not in result.stderr
+    assert result.stderr.strip().splitlines() == [
+        "clamber: error: sweep job heuristic=euclidean edge_cost.distance.w_step=-20: "
+        "edge_cost.distance.w_step must be ≥ 0, got -20"]
+    assert not (tmp_path / "sweep").exists() and list(tmp_path.iterdir()) == []
