@@ -30,7 +30,15 @@ import numpy as np
 
 from clamber.builtin.pfs import Pfs, PfsConfig
 from clamber.errors import InputError
-from clamber.interfaces import EdgeCost, FeasibilityChecker, PlanOutcome, PlanStep, SearchLimits, StrategyConfig
+from clamber.interfaces import (
+    EdgeCost,
+    FeasibilityChecker,
+    PlanOutcome,
+    PlanStep,
+    SearchLimits,
+    Solution,
+    StrategyConfig,
+)
 from clamber.model.extensions import COM_STATE, CentroidalState, StateExtension
 from clamber.interfaces.options import option
 from clamber.model.types import State, Transition
@@ -197,15 +205,39 @@ class PfsDynamic(Pfs):
             if result is not None and result.reason == "time_limit" and share > 0.0:
                 outcome.message += f" (the search's share; planner.optimize_share={share:g} is kept for the dynamics)"
             return outcome
-        attempts: list[dict[str, Any]] = []
-        robot, environment = self.context.robot, self.context.environment
-        candidates = list(reversed(result_solutions))
-        if config.max_sequences > 0:
-            candidates = candidates[:config.max_sequences]
         if not config.optimize:
             outcome.status, outcome.message = "no_plan", "pfs_dynamic.optimize=false: dynamics not verified"
             return outcome
-        for index, solution in zip(range(len(result_solutions) - 1, -1, -1), candidates):
+        return self.certify(outcome, result_solutions, limits, deadline)
+
+    def certify(self, outcome: PlanOutcome, solutions: Sequence[Solution], limits: SearchLimits,
+                deadline: float) -> PlanOutcome:
+        """Optimize the whole sequence of each anytime solution, latest first, until one is feasible (§6.7).
+
+        Parameters
+        ----------
+        outcome
+            The search's outcome (status ``success``, the latest solution as its plan).
+        solutions
+            The anytime solutions, first to last; at most ``max_sequences`` of the latest are tried.
+        limits, deadline
+            The command's stop event, and the clock time (``time.monotonic``) every solve ends by.
+
+        Returns
+        -------
+        PlanOutcome
+            The latest dynamically feasible solution as a ``dynamic`` plan (its
+            ``dynamics`` block, each stance's optimized CoM state, the anytime
+            history cut after it), else ``no_plan`` saying why; every attempt in
+            ``stats.dynamics_optimization``.
+        """
+        config: PfsDynamicConfig = self.config  # type: ignore[assignment]
+        attempts: list[dict[str, Any]] = []
+        robot, environment = self.context.robot, self.context.environment
+        candidates = list(reversed(solutions))
+        if config.max_sequences > 0:
+            candidates = candidates[:config.max_sequences]
+        for index, solution in zip(range(len(solutions) - 1, -1, -1), candidates):
             if time.monotonic() >= deadline or limits.stop.is_set():
                 break
             stances = [s.stance for s in solution.states]
@@ -225,9 +257,9 @@ class PfsDynamic(Pfs):
                 outcome.extra = {**outcome.extra, "dynamics": dynamics_document(result)}
                 outcome.stats["dynamics_optimization"] = attempts
                 outcome.stats["dynamics_optimization_time_s"] = sum(a["time_s"] for a in attempts)
-                if index != len(result_solutions) - 1:
+                if index != len(solutions) - 1:
                     outcome.solutions = outcome.solutions[:index + 1]
-                    outcome.message = (f"{outcome.message}; solution {index + 1} of {len(result_solutions)} is the "
+                    outcome.message = (f"{outcome.message}; solution {index + 1} of {len(solutions)} is the "
                                        f"latest whose whole sequence is dynamically feasible").lstrip("; ")
                 return outcome
         outcome.stats["dynamics_optimization"] = attempts

@@ -11,6 +11,7 @@ from clamber.app.compose import load_env
 from clamber.testing import check_edge_cost, check_feasibility_checker, small_context
 from clamber.validate import validate_plan
 from clamber.model.extensions import COM_STATE
+from clamber.model.types import State
 from clamber_dynamics.planner import EDGE_DYNAMICS, DynamicsChecker, DynamicsCost
 
 
@@ -64,32 +65,73 @@ def test_states_carry_the_predicted_com() -> None:
     assert grandchildren and all(g.child.get(COM_STATE) is not None for g in grandchildren)
 
 
-def test_latest_feasible_sequence_is_kept(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
-    """If the latest anytime solution fails the whole-sequence optimization, an earlier one is used."""
-    import clamber_dynamics.planner as planner_module
+def _walk(planner, moves):  # type: ignore[no-untyped-def]
+    """A contact sequence from the start: per ``(end effector, x, y)``, the transition model's nearest candidate.
 
-    real = planner_module.sequence_problem
-    calls = []
+    Each edge is priced by the planner's own edge cost (which attaches the
+    learned prediction); the feasibility checkers are not asked, as for a
+    sequence the classifier misjudged.
+    """
+    from clamber.interfaces import Edge, PlanStep, Solution
 
-    class _Infeasible:
-        def solve(self, deadline=None):  # type: ignore[no-untyped-def]
-            from clamber.physics.centroidal import DynamicsResult
+    state = planner.graph.start
+    states, edges = [state], []
+    for ee, x, y in moves:
+        candidates = [t for t in planner.graph.transitions.candidates(state) if t.action.end_effector == ee]
+        t = min(candidates, key=lambda t: float(np.linalg.norm(t.child.stance[ee].position[:2] - [x, y])))
+        terms = {k: float(v[0]) for cost in planner.graph.edge_costs for k, v in cost.terms([t]).items()}
+        edges.append(Edge(t.child, sum(terms.values()), PlanStep(t, terms)))
+        states.append(state := t.child)
+    return Solution(tuple(states), tuple(edges), sum(e.cost for e in edges), 0.0)
 
-            return DynamicsResult("infeasible", False)
 
-    def fake(stances, actions, *args, **kwargs):  # type: ignore[no-untyped-def]
-        calls.append(len(actions))
-        return _Infeasible() if len(calls) == 1 else real(stances, actions, *args, **kwargs)
+def test_the_latest_infeasible_sequence_falls_back_to_an_earlier_one() -> None:
+    """§6.7 latest first, with the real optimizer: the latest sequence stands on the 30° slope, the earlier one not.
 
-    monkeypatch.setattr(planner_module, "sequence_problem", fake)
-    code, doc = _plan(tmp_path, "experiment=ch6_dynamic", "env=flat", "time_limit=8", "search.epsilon=0.0")
-    attempts = doc["stats"]["dynamics_optimization"]
-    if len(attempts) == 1:                       # only one solution was found: nothing to fall back on
-        assert code == 1 and doc["status"] == "no_plan" and "dynamically feasible" in doc["message"]
-    else:
-        assert code == 0 and attempts[0]["status"] == "infeasible" and doc["balance"] == "dynamic"
-        assert len(doc["solutions"]) == attempts[1]["solution"] + 1
-        assert validate_plan(doc, load_env("flat")).ok
+    On ``steep_slope`` with the goal on the start platform, sequence A steps
+    twice on the platform; sequence B (the latest) walks down onto the slope
+    until both feet stand on it, then back: tan 30° > μ = 0.5, so the
+    whole-sequence optimization certifies B infeasible and keeps A.
+    """
+    import time
+
+    from clamber.app.compose import build_planner, robot_of
+    from clamber.formats.environment import environment_from_document
+    from clamber.formats.plan import plan_document
+    from clamber.interfaces import PlanOutcome, SearchLimits
+    from clamber.scenes import scene_document
+
+    document = scene_document("steep_slope")
+    document["goal"] = {"position": [0.35, 0.0, 0.0], "radius": 0.25}
+    environment = environment_from_document(document)
+    cfg, registry = compose(["experiment=ch6_dynamic"])
+    planner = build_planner(cfg, registry, environment, robot_of(cfg))
+    a = _walk(planner, [("left_foot", 0.3, 0.1), ("right_foot", 0.3, -0.1)])
+    b = _walk(planner, [("right_foot", 0.3, -0.1), ("left_foot", 0.7, 0.1), ("right_foot", 0.8, -0.1),
+                        ("left_foot", 0.6, 0.1), ("right_foot", 0.4, -0.1), ("left_foot", 0.3, 0.1),
+                        ("right_foot", 0.3, -0.1)])
+    slope = next(s.index for s in environment.surfaces if s.tilt > 0.1)
+    assert all(environment.reached_goal(s.states[-1].stance) for s in (a, b))
+    assert all(c.surface != slope for s in a.states for c in s.stance)
+    assert any(all(c.surface == slope for c in s.stance) for s in b.states)     # both feet on the slope
+
+    def certify(solutions):  # type: ignore[no-untyped-def]
+        latest = solutions[-1]
+        outcome = PlanOutcome("success", "", [s.stance for s in latest.states], [e.info for e in latest.edges],
+                              [{"time_s": 0.0, "cost": s.cost} for s in solutions], {})
+        return planner.certify(outcome, solutions, SearchLimits(time_limit=60.0), time.monotonic() + 60.0)
+
+    out = certify([a, b])
+    attempts = [(x["solution"], x["status"]) for x in out.stats["dynamics_optimization"]]
+    assert attempts[0] == (1, "infeasible") and attempts[1][0] == 0 and attempts[1][1] in ("optimal", "iteration_limit")
+    assert out.status == "success" and out.balance == "dynamic" and len(out.solutions) == 1
+    assert "solution 1 of 2 is the latest whose whole sequence is dynamically feasible" in out.message
+    assert [s.key() for s in out.stances] == [s.stance.key() for s in a.states]
+    plan = plan_document(out, environment, planner.context.robot, {})
+    assert validate_plan(json.loads(json.dumps(plan)), environment).ok
+    alone = certify([b])
+    assert alone.status == "no_plan" and alone.stances == [environment.start]
+    assert alone.message == "none of the 1 contact sequences found is dynamically feasible (whole-sequence optimization)"
 
 
 def test_the_time_limit_covers_the_dynamics_optimization(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
@@ -175,23 +217,59 @@ def test_dynamic_plan_down_the_walkable_slope_validates(tmp_path) -> None:  # ty
     assert doc["stances"][-1]["contacts"]["left_foot"]["position"][2] < -1.0
 
 
-@pytest.mark.slow
-def test_wide_gap_dynamic_plan(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """§6.7.1: the quasi-static baseline (CWC + whole-body IK) finds no plan; the dynamics planner crosses."""
-    code, doc = _plan(tmp_path, "experiment=ch6_quasistatic_wide_gap", "time_limit=20")
-    assert code == 1 and doc["status"] == "no_plan"
+def test_wide_gap_is_crossed_dynamically_and_not_quasi_statically(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """§6.7.1 on the shipped scene and presets: the dynamics planner crosses the 0.5 m gap (a validated dynamic
+    plan); from every stance of that plan before the gap, every crossing candidate of the same large-step
+    transition model is rejected by the quasi-static baseline's checkers (CWC + whole-body IK)."""
+    from clamber.app.compose import build_planner, robot_of
+    from clamber.formats.plan import stance_from_document
+
     code, doc = _plan(tmp_path, "experiment=ch6_dynamic_wide_gap", "time_limit=30", "search.stop_at_first=true")
+    environment = load_env("wide_gap")
     assert code == 0 and doc["balance"] == "dynamic", doc["message"]
-    assert validate_plan(doc, load_env("wide_gap")).ok
-    xs = [max(c["position"][0] for c in s["contacts"].values()) for s in doc["stances"]]
-    assert max(xs) > 1.5                          # a foot landed beyond the gap
+    assert validate_plan(doc, environment).ok
+    near, far = sorted(environment.surfaces, key=lambda s: s.origin[0])
+    stances = [stance_from_document(s) for s in doc["stances"]]
+    crossing = next(k for k, s in enumerate(stances) if any(c.surface == far.index for c in s))
+    assert stances[-1]["left_foot"].position[0] > 1.5 and stances[-1]["right_foot"].position[0] > 1.5
+    cfg, registry = compose(["experiment=ch6_quasistatic_wide_gap"])
+    baseline = build_planner(cfg, registry, environment, robot_of(cfg)).graph
+    tried = 0
+    for stance in stances[:crossing]:
+        across = [t for t in baseline.transitions.candidates(State(stance))
+                  if any(c.surface == far.index for c in t.child.stance)]
+        tried += len(across)
+        assert baseline.feasible(across) == []
+    assert tried > 0 and baseline.rejections["balance"] > 0
 
 
-@pytest.mark.slow
+def test_the_quasi_static_baseline_does_not_cross_the_wide_gap(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """The shipped baseline preset on wide_gap: no plan (as in §6.7.1) within a short budget."""
+    code, doc = _plan(tmp_path, "experiment=ch6_quasistatic_wide_gap", "time_limit=3")
+    assert code == 1 and doc["status"] == "no_plan"
+    assert doc["stats"]["rejections"]["balance"] > 0
+
+
+#: A forward-only foot lattice (0, 0.2, 0.4 m ahead, 0.2 m across, no turns, no palms): its state space on the
+#: slope scenes is small enough to search exhaustively, so ``no_plan`` is a proof within it.
+FORWARD_LATTICE = ["transition.step_x=[0.0,0.2,0.4]", "transition.step_y=[0.2]", "transition.step_yaw_deg=[0.0]",
+                   "transition.palms=false"]
+
+
 @pytest.mark.parametrize("experiment", ["ch6_quasistatic_baseline", "ch6_dynamic"])
 def test_nobody_descends_the_30_degree_slope(tmp_path, experiment) -> None:  # type: ignore[no-untyped-def]
-    """tan 30° > μ = 0.5: no plan; the dynamics planner's candidate sequences are certified infeasible."""
-    code, doc = _plan(tmp_path, f"experiment={experiment}", "env=steep_slope", "time_limit=20")
-    assert code == 1 and doc["status"] == "no_plan"
-    for attempt in doc["stats"].get("dynamics_optimization", []):
-        assert attempt["status"] == "infeasible"
+    """§6.7.2, tan 30° > μ = 0.5: on the forward lattice both planners exhaust their search space without a plan.
+
+    The quasi-static planner descends the 25° slope with the same lattice (17 transitions), so its refusal
+    at 30° is the friction cone's. The dynamics classifier refuses this lattice at 25° too; its refusal at
+    30° is checked against the optimizer by ``test_standing_on_the_30_degree_slope_is_infeasible``, and the
+    full transition model descends 25° (``test_dynamic_plan_down_the_walkable_slope_validates``).
+    """
+    code, doc = _plan(tmp_path, f"experiment={experiment}", "env=steep_slope", "time_limit=60", *FORWARD_LATTICE)
+    assert code == 1 and doc["status"] == "no_plan" and doc["stats"]["end_reason"] == "exhausted", doc["message"]
+    assert doc["stats"]["rejections"].get("balance" if experiment == "ch6_quasistatic_baseline" else "dynamics")
+    if experiment == "ch6_quasistatic_baseline":
+        code, doc = _plan(tmp_path, f"experiment={experiment}", "env=slope_25", "time_limit=60",
+                          "search.stop_at_first=true", *FORWARD_LATTICE)
+        assert code == 0 and doc["status"] == "success", doc["message"]
+        assert validate_plan(doc, load_env("slope_25")).ok
