@@ -143,8 +143,9 @@ def test_whole_sequence_stops_and_labels_every_step() -> None:
 
 
 def test_dynamics_block_passes_clamber_validate() -> None:
-    from clamber.interfaces import PlanOutcome
     from clamber.formats.plan import plan_document
+    from clamber.interfaces import PlanOutcome, PlanStep
+    from clamber.model.types import Action, State, Transition
     from clamber.scenes import load_scene
     from clamber.validate import validate_plan
 
@@ -156,16 +157,8 @@ def test_dynamics_block_passes_clamber_validate() -> None:
                               environment).solve()
     assert result.feasible
 
-    class _Action:
-        end_effector, type = LEFT_FOOT, ActionType.MOVE
-
-    class _Transition:
-        action = _Action()
-
-    class _Step:
-        transition, cost_terms = _Transition(), {"step": 1.0}
-
-    outcome = PlanOutcome("no_plan", "", [s0, s1], [_Step()], [], {}, balance="dynamic",  # type: ignore[list-item]
+    step = PlanStep(Transition(State(s0), Action(LEFT_FOOT, ActionType.MOVE), State(s1, LEFT_FOOT)), {"step": 1.0})
+    outcome = PlanOutcome("no_plan", "", [s0, s1], [step], [], {}, balance="dynamic",
                           extra={"dynamics": dynamics_document(result)})
     document = plan_document(outcome, environment, ROBOT, {})
     report = validate_plan(document, environment, ROBOT)
