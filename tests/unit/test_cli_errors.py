@@ -135,6 +135,20 @@ def test_plan_with_a_bad_value(tmp_path, monkeypatch, capsys, overrides, expecte
     assert_nothing_written(tmp_path)
 
 
+def test_a_sweep_reads_every_job_s_environment_file_before_any_job_runs(tmp_path, monkeypatch, capsys):
+    bad = tmp_path / "dart.yaml"
+    bad.write_text(yaml.safe_dump({"format": "clamber.environment/1", "surfaces": [
+        {"vertices": [[-1, -1, 0], [2, -1, 0], [0.5, 0, 0], [2, 1, 0], [-1, 1, 0]]}]}))
+    from clamber.app.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    code = main([*plan_args(tmp_path, f"hydra.sweep.dir={tmp_path / 'multirun'}"), "-m", f"env=flat,{bad}"])
+    captured = capsys.readouterr()
+    line = assert_input_error(subprocess.CompletedProcess([], code, captured.out, captured.err), "dart.yaml")
+    assert line.startswith(f"clamber: error: sweep job env={bad}: ")
+    assert_nothing_written(tmp_path, "dart.yaml")
+
+
 def test_internal_errors_are_exit_3_never_bad_input(tmp_path):
     """A third-party plugin with bugs (installed as a real distribution on PYTHONPATH): a strategy whose
     constructor raises KeyError and one whose Config raises TypeError are exit 3, not exit 2."""

@@ -242,7 +242,10 @@ def _multirun(argv: Sequence[str], task: Callable[[Any, Any], int]) -> int:
             for key in ("out", "plot"):
                 if cfg.get(key) and not Path(str(cfg[key])).is_absolute():
                     cfg[key] = str(job_dir / str(cfg[key]))
-        code = task(cfg, prepare_registry(argv))
+        try:
+            code = task(cfg, prepare_registry(argv))
+        except InputError as exc:  # input only a job can find (its own scene file, a model file): this job only
+            code = _fail(str(exc))
         folder = Path(os.environ[SWEEP_STATUS_ENV])
         (folder / f"job-{HydraConfig.get().job.num}").write_text(str(code))
 

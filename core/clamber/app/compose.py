@@ -18,6 +18,8 @@ from clamber.errors import InputError
 from clamber.interfaces import Planner, PlanningContext
 from clamber.interfaces.options import check_fields, option
 from clamber.formats.environment import load_environment
+from clamber.model.robot import RobotModel, robot_from_mapping
+from clamber.model.types import Environment
 from clamber.registry import GROUPS, LIST_GROUPS, Registry
 
 
@@ -69,21 +71,33 @@ def check_config(cfg: DictConfig, registry: Registry) -> RunOptions:
                 registry.make_config(group, sub)
         else:
             registry.make_config(group, node)
+    registry.check_options(cfg)  # the plugins' top-level options (clamber_config_options)
+    source = env_source(options.env)
+    if isinstance(source, Path):
+        load_environment(source)  # a file is read and checked here too (a sweep job's, before any job runs)
     return options
-from clamber.model.robot import RobotModel, robot_from_mapping
-from clamber.model.types import Environment
+
+
+def env_source(spec: str) -> str | Path:
+    """``spec`` as a builtin scene name or an existing environment file, else an :class:`InputError`."""
+    from clamber.scenes import SCENES
+
+    if spec in SCENES:
+        return spec
+    path = Path(spec)
+    if path.suffix.lower() in (".yaml", ".yml", ".json") or path.exists():
+        if not path.is_file():
+            raise InputError("cannot read environment file (No such file or directory)", spec)
+        return path
+    raise InputError(f"env={spec!r} is neither a builtin scene nor a file; builtin: {sorted(SCENES)}")
 
 
 def load_env(spec: str, seed: int = 0) -> Environment:
     """A builtin scene by name, or an environment file by path."""
-    from clamber.scenes import SCENES, load_scene
+    from clamber.scenes import load_scene
 
-    if spec in SCENES:
-        return load_scene(spec, seed)
-    path = Path(spec)
-    if path.suffix.lower() in (".yaml", ".yml", ".json") or path.exists():
-        return load_environment(path)
-    raise InputError(f"env={spec!r} is neither a builtin scene nor a file; builtin: {sorted(SCENES)}")
+    source = env_source(spec)
+    return load_scene(spec, seed) if isinstance(source, str) else load_environment(source)
 
 
 def robot_of(cfg: DictConfig) -> RobotModel:
