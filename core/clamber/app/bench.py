@@ -518,11 +518,10 @@ def run_bench(argv: Sequence[str]) -> int:
     options, plan_overrides = parse_args(argv)
     scenes, seeds = options["scenes"], options["seeds"]
     with tempfile.TemporaryDirectory(prefix="clamber-bench-") as scratch:
-        # Compose once up front: a bad plan override fails here, before anything runs.
+        # Compose (and check: clamber.app.compose.check_config) once up front: a bad plan override or value
+        # fails here, before anything runs.
         cfg, _ = _compose_run(plan_overrides, scenes[0], seeds[0], Path(scratch) / "plan.json")
         time_limit = cfg.time_limit
-        if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) or not time_limit > 0:
-            raise InputError(f"time_limit must be a positive number of seconds, got {time_limit!r}")
         config = OmegaConf.to_container(cfg, resolve=True)
         for key in ("env", "seed", "out"):
             config.pop(key, None)  # type: ignore[union-attr]
