@@ -222,6 +222,7 @@ def ray_cluster(tmp_path_factory):  # type: ignore[no-untyped-def]
     with pytest.MonkeyPatch.context() as patch:
         patch.setenv("HOME", str(home))
         patch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+        patch.delenv("RAY_ADDRESS", raising=False)
         subprocess.run([str(RAY), "get-auth-token", "--generate"], check=True, capture_output=True, timeout=60)
         head = subprocess.Popen([str(RAY), "start", "--head", "--block", f"--port={port}", "--num-cpus=2",
                                  "--include-dashboard=false", "--disable-usage-stats",
@@ -248,21 +249,20 @@ def ray_cluster(tmp_path_factory):  # type: ignore[no-untyped-def]
 
 def test_ray_makes_the_same_shards_as_joblib_bit_for_bit(ray_cluster, tmp_path, capsys) -> None:
     common = ["datagen", "dynamics", "n=8", "shards=4", "seed=11"]
-    timings = {}
+    names = []
     for name, extra in (("joblib", ["workers=2"]), ("ray", ["backend=ray", f"address={ray_cluster}"]),
                         ("ray_local", ["backend=ray", "workers=2"])):
-        started = time.perf_counter()
         assert cli([*common, f"out={tmp_path / name}", *extra]) == 0, capsys.readouterr().err
-        timings[name] = time.perf_counter() - started
+        names.append(name)
     err = capsys.readouterr().err
     assert err.count("backend ray") == 2 and "shard 3 done" in err
     from clamber_dynamics.datagen import DYNAMICS_DATA
 
     assert same_arrays(tmp_path / "joblib", tmp_path / "ray", 4, DYNAMICS_DATA)
     assert same_arrays(tmp_path / "joblib", tmp_path / "ray_local", 4, DYNAMICS_DATA)
-    manifests = {name: json.loads((tmp_path / name / "manifest.json").read_text()) for name in timings}
+    manifests = {name: json.loads((tmp_path / name / "manifest.json").read_text()) for name in names}
     assert manifests["ray"]["backend"] == "ray" and "ray" in manifests["ray"]["versions"]
-    print(f"timings (s, n=8 shards=4 dynamics): {timings}", file=sys.__stderr__)
+    assert manifests["joblib"]["shards_made"].keys() == manifests["ray"]["shards_made"].keys() == set("0123")
 
 
 # --- the dynamics kind end to end ------------------------------------------------------------------

@@ -12,6 +12,7 @@ Ray and submitit are optional extras (``pip install 'clamber[ray]'``,
 """
 from __future__ import annotations
 
+import os
 import socket
 import sys
 import time
@@ -83,16 +84,18 @@ def _probe(address: str, timeout: float = 3.0) -> None:
     except OSError as exc:
         raise InputError(f"backend=ray: no Ray cluster reachable at address={address!r} "
                          f"({exc.strerror or type(exc).__name__}); start one with `ray start --head` "
-                         f"or leave address= out for a local Ray runtime") from None
+                         f"or leave address= (and RAY_ADDRESS) unset for a local Ray runtime") from None
 
 
 def connect_ray(address: str | None, workers: int) -> bool:
     """Connect to the Ray cluster at ``address`` or start a local runtime; True when this call started Ray.
 
-    ``address=None``: ``ray.init(num_cpus=workers)``, a local runtime for this
-    command only. ``address='auto'`` or ``HOST:PORT``: an existing cluster
-    (``ray start --head``); unreachable is an :class:`InputError`.
+    ``address=None`` (and no ``RAY_ADDRESS`` in the environment):
+    ``ray.init(num_cpus=workers)``, a local runtime for this command only.
+    ``address='auto'`` or ``HOST:PORT``: an existing cluster (``ray start
+    --head``); unreachable is an :class:`InputError`.
     """
+    address = address or os.environ.get("RAY_ADDRESS") or None
     try:
         import ray
     except ImportError:
@@ -103,7 +106,8 @@ def connect_ray(address: str | None, workers: int) -> bool:
         _probe(address)
     try:
         if address is None:
-            ray.init(num_cpus=workers or None, include_dashboard=False, log_to_driver=False,
+            # "local": a new runtime even when a `ray start` cluster runs on this machine
+            ray.init(address="local", num_cpus=workers or None, include_dashboard=False, log_to_driver=False,
                      logging_level="WARNING")
         else:
             ray.init(address=address, log_to_driver=False, logging_level="WARNING")
