@@ -25,7 +25,7 @@ class GuidingPath:
     modes
         ``(n - 1,)`` index into :data:`CONTACT_MODES` of each edge ``i → i + 1``.
     traversability
-        ``(n - 1,)`` Δg_tr = exp(−|Γ+|_pred) ∈ (0, 1] of each edge (the
+        ``(n - 1,)`` Δg_tr = exp(−``|Γ+|_pred``) ∈ (0, 1] of each edge (the
         traversability cost of Eq. 5.3; high: hard for PFS).
     """
 
@@ -65,7 +65,7 @@ class Segment:
 
 
 class Segmenter(ABC):
-    """Cuts a guiding path into segments (§5.9): at mode changes, then by Eq. 5.9 (|ψ_i| ≥ N_seg = 5).
+    """Cuts a guiding path into segments (§5.9): at mode changes, then by Eq. 5.9 (``|ψ_i|`` ≥ N_seg = 5).
 
     Contract: the segments cover the path in order without gaps or overlaps
     (``segments[0].start == 0``, ``segments[i].end == segments[i + 1].start``,
