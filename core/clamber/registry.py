@@ -167,7 +167,7 @@ class Registry:
         from omegaconf import DictConfig, OmegaConf
         from omegaconf.errors import MissingMandatoryValue, ValidationError
 
-        from clamber.interfaces.options import check_fields
+        from clamber.interfaces.options import check_booleans, check_fields
 
         mapping = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node)
         name = mapping.get("name")
@@ -180,6 +180,7 @@ class Registry:
         if unknown:
             raise InputError(f"{key}.{unknown[0]}: unknown option of {group} {name!r}; "
                              f"options: {sorted(allowed - {'name'})}")
+        check_booleans(config_cls, mapping, key)
         schema = OmegaConf.structured(config_cls)  # a Config OmegaConf cannot read is the plugin's bug: not caught
         try:  # only a value of the wrong type (or a missing one) is bad input
             config = OmegaConf.to_object(OmegaConf.merge(schema, mapping))

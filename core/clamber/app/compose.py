@@ -7,16 +7,17 @@ is a one-line error before any file is written or any sweep job launched.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any, Optional
 
 from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import ValidationError
+from omegaconf.errors import InterpolationResolutionError, ValidationError
 
 from clamber.errors import InputError
 from clamber.interfaces import Planner, PlanningContext
-from clamber.interfaces.options import check_fields, option
+from clamber.interfaces.options import check_booleans, check_fields, option
 from clamber.formats.environment import load_environment
 from clamber.model.robot import RobotModel, robot_from_mapping
 from clamber.model.types import Environment
@@ -41,9 +42,11 @@ _KINDS = (("int", "an integer"), ("float", "a number"), ("str", "a string"), ("b
 
 def run_options(cfg: DictConfig) -> RunOptions:
     """The top-level keys of ``cfg`` as :class:`RunOptions`; a wrong type or range is an :class:`InputError`."""
-    given = {f.name: cfg[f.name] for f in fields(RunOptions) if f.name in cfg}
-    if not isinstance(given.get("progress", True), bool):  # OmegaConf would read progress=3 as true
-        raise InputError(f"progress must be true or false, got {given['progress']!r}")
+    missing = [f.name for f in fields(RunOptions) if f.name not in cfg]
+    if missing:
+        raise InputError(f"{missing[0]}= is required (a top-level key of conf/config.yaml)")
+    given = {f.name: cfg[f.name] for f in fields(RunOptions)}
+    check_booleans(RunOptions, given, "")
     try:
         options = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(RunOptions), given))
     except ValidationError as exc:
@@ -60,8 +63,14 @@ def run_options(cfg: DictConfig) -> RunOptions:
 
 
 def check_config(cfg: DictConfig, registry: Registry) -> RunOptions:
-    """Check a composed config without planning: the top-level keys and every selected strategy's options."""
+    """Check a composed config without planning: interpolations, the top-level keys, the robot and every
+    selected strategy's options."""
+    try:
+        OmegaConf.to_container(cfg, resolve=True)
+    except InterpolationResolutionError as exc:
+        raise InputError(f"{exc.full_key}: {str(exc).splitlines()[0]}") from None
     options = run_options(cfg)
+    check_robot(cfg.robot)
     for group in GROUPS:
         node = cfg.get(group)
         if node is None:
@@ -98,6 +107,34 @@ def load_env(spec: str, seed: int = 0) -> Environment:
 
     source = env_source(spec)
     return load_scene(spec, seed) if isinstance(source, str) else load_environment(source)
+
+
+def _number(key: str, value: Any, positive: bool) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise InputError(f"{key} must be a finite number, got {value!r}")
+    if positive and value <= 0:
+        raise InputError(f"{key} must be > 0, got {value!r}")
+
+
+def check_robot(node: Any) -> None:
+    """The numbers of a robot description (``conf/robot/*.yaml``, ``robot.mass=...``): finite, and positive
+    for masses, heights, sizes and reach bounds; keys are named ``robot.…``."""
+    data = OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else node
+    if not isinstance(data, dict):
+        raise InputError(f"robot must be a robot description, got {data!r}")
+    for key in ("mass", "torso_height", "com_height"):
+        if key in data:
+            _number(f"robot.{key}", data[key], positive=True)
+    for key, value in (data.get("reach") or {}).items():
+        for index, item in enumerate(value if isinstance(value, list) else [value]):
+            _number(f"robot.reach.{key}" + (f"[{index}]" if isinstance(value, list) else ""), item, positive=True)
+    for name, entry in (data.get("end_effectors") or {}).items():
+        for key in ("size", "link_box", "frame_offset"):
+            for index, item in enumerate((entry or {}).get(key) or []):
+                _number(f"robot.end_effectors.{name}.{key}[{index}]", item, positive=key != "frame_offset")
+    for hand, point in (data.get("shoulders") or {}).items():
+        for index, item in enumerate(point or []):
+            _number(f"robot.shoulders.{hand}[{index}]", item, positive=False)
 
 
 def robot_of(cfg: DictConfig) -> RobotModel:

@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any, Iterable, Mapping
 
 from clamber.errors import InputError
 
@@ -79,6 +80,24 @@ def bounds_of(field: dataclasses.Field) -> Bounds:  # type: ignore[type-arg]
     return field.metadata.get(BOUNDS_KEY, Bounds())
 
 
+def check_booleans(config_cls: type, mapping: Mapping[str, Any], prefix: str) -> None:
+    """Refuse a boolean for a number and a non-boolean for a flag, which OmegaConf would convert
+    (``w_step=true`` as 1.0, ``palms=3`` as true); keys are ``prefix.field``."""
+    hints = typing.get_type_hints(config_cls)
+    for name, value in mapping.items():
+        if name not in hints:
+            continue
+        kinds = set(typing.get_args(hints[name])) - {type(None)} or {hints[name]}
+        elements = {a for k in kinds if typing.get_origin(k) is list for a in typing.get_args(k)}
+        key = f"{prefix}.{name}" if prefix else name
+        if kinds == {bool} and value is not None and not isinstance(value, bool):
+            raise InputError(f"{key} must be true or false, got {value!r}")
+        numeric = kinds & {int, float} or elements & {int, float}
+        items = value if isinstance(value, (list, tuple)) else [value]
+        if numeric and any(isinstance(item, bool) for item in items):
+            raise InputError(f"{key} must be a number, got {value!r}")
+
+
 def check_fields(config: Any, prefix: str) -> None:
     """Check every field of the dataclass instance ``config`` against its bounds; keys are ``prefix.field``."""
     for field in dataclasses.fields(config):
@@ -86,4 +105,4 @@ def check_fields(config: Any, prefix: str) -> None:
         bounds_of(field).check(key, getattr(config, field.name))
 
 
-__all__ = ["Bounds", "option", "bounds_of", "check_fields", "BOUNDS_KEY"]
+__all__ = ["Bounds", "option", "bounds_of", "check_fields", "check_booleans", "BOUNDS_KEY"]
