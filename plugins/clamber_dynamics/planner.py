@@ -3,16 +3,18 @@
 * checker ``dynamics`` — rejects the transitions the feasibility classifier
   predicts infeasible (reason ``dynamics``); one batched prediction per
   expansion, run last (``cost_rank`` 10). It attaches to each child its
-  edge's prediction (:data:`EDGE_DYNAMICS`: probability and objective) and
-  the CoM state the edge ends in (the core's
-  :data:`~clamber.model.extensions.COM_STATE`), so the next expansion's
-  inputs start from there.
+  edge's prediction (:data:`EDGE_DYNAMICS`: probability, objective and the
+  CoM state the edge ends in).
 * edge cost ``dynamics`` — Eq. 6.6, ``Δg = w_xy d + w_s + w_dyn d_dyn``
   (terms ``distance``, ``step``, ``dynamics``; 1, 3, 0.1 in §6.7): ``d`` is
   the XY distance the mean position of the contacting end effectors
   travels, ``d_dyn`` the predicted objective (read from the checker's
   :data:`EDGE_DYNAMICS`, or predicted here in one batch and attached).
-* planner ``pfs_dynamic`` — PFS on these states; after the search, the whole
+* planner ``pfs_dynamic`` — PFS whose states carry a CoM state (the core's
+  :data:`~clamber.model.extensions.COM_STATE`, attached to each child from its
+  edge's prediction by :meth:`PfsDynamic.annotate`), so the next expansion's
+  inputs start from there (plain PFS with the checker predicts every
+  transition from rest); after the search, the whole
   contact sequence of each anytime solution is optimized, latest first,
   until one is dynamically feasible (§6.7); that plan gets ``balance:
   dynamic``, its ``dynamics`` block, and each stance's ``com`` and
@@ -48,12 +50,18 @@ from clamber_dynamics.model import LearnedDynamics
 from clamber_dynamics.sequence import sequence_problem
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class EdgePrediction:
-    """What the learned model predicted for the edge into a state: P(feasible) and the objective ``d_dyn`` (≥ 0)."""
+    """What the learned model predicted for the edge into a state.
+
+    P(feasible), the objective ``d_dyn`` (≥ 0, Eqs. 6.4–6.5) and the CoM
+    position (m) and velocity (m/s, world frame) the edge ends in.
+    """
 
     probability: float
     objective: float
+    com: np.ndarray
+    com_velocity: np.ndarray
 
 
 def _prediction_block(values: Sequence[EdgePrediction | None]) -> dict[str, list[float | None]]:
@@ -64,7 +72,8 @@ def _prediction_block(values: Sequence[EdgePrediction | None]) -> dict[str, list
 
 EDGE_DYNAMICS: StateExtension[EdgePrediction] = StateExtension(
     "dynamics_prediction", EdgePrediction,
-    "the learned model's P(feasible) and predicted objective d_dyn (Eqs. 6.4-6.5) of the edge into this state",
+    "the learned model's P(feasible), objective d_dyn (Eqs. 6.4-6.5) and final CoM state of the edge into "
+    "this state",
     plan_block=_prediction_block)
 
 
@@ -89,12 +98,12 @@ class DynamicsCheckerConfig(StrategyConfig):
 
 
 def _predict_into(model: LearnedDynamics, transitions: Sequence[Transition]) -> np.ndarray:
-    """Predict a batch; attach each edge's prediction and final CoM state to its child (see the module)."""
+    """Predict a batch; attach each edge's prediction to its child (:data:`EDGE_DYNAMICS`)."""
     predictions = model.predict(transitions)
     probability, objective = predictions.probability.tolist(), predictions.objective.tolist()
     for i, t in enumerate(transitions):
-        t.child.attach(EDGE_DYNAMICS, EdgePrediction(probability[i], objective[i]))
-        t.child.attach(COM_STATE, CentroidalState(predictions.com[i], predictions.com_velocity[i]))
+        t.child.attach(EDGE_DYNAMICS, EdgePrediction(probability[i], objective[i], predictions.com[i],
+                                                     predictions.com_velocity[i]))
     return predictions.feasible
 
 
@@ -104,7 +113,7 @@ class DynamicsChecker(FeasibilityChecker):
     Config = DynamicsCheckerConfig
     cost_rank = 10.0
     reasons = ("dynamics",)
-    extensions = (EDGE_DYNAMICS, COM_STATE)
+    extensions = (EDGE_DYNAMICS,)
 
     def __init__(self, config: DynamicsCheckerConfig, context: Any) -> None:
         super().__init__(config, context)
@@ -132,7 +141,7 @@ class DynamicsCost(EdgeCost):
     """Eq. 6.6: terms ``distance`` (w_xy d), ``step`` (w_s) and ``dynamics`` (w_dyn d_dyn)."""
 
     Config = DynamicsCostConfig
-    extensions = (EDGE_DYNAMICS, COM_STATE)
+    extensions = (EDGE_DYNAMICS,)
 
     def __init__(self, config: DynamicsCostConfig, context: Any) -> None:
         super().__init__(config, context)
@@ -193,6 +202,17 @@ class PfsDynamic(Pfs):
         super().__init__(config, context, **components)
         self.settings = OptimizerSettings()
 
+    def annotate(self, transitions: list[Transition]) -> None:
+        """Each child's :data:`COM_STATE` is the CoM state its edge is predicted to end in (§6.5).
+
+        The next expansion's predictions start from there; the plan's stances
+        get the optimized CoM states instead (:func:`with_optimized_com`).
+        """
+        for t in transitions:
+            prediction = t.child.get(EDGE_DYNAMICS)
+            if prediction is not None:
+                t.child.attach(COM_STATE, CentroidalState(prediction.com, prediction.com_velocity))
+
     def plan(self, limits: SearchLimits) -> PlanOutcome:
         config: PfsDynamicConfig = self.config  # type: ignore[assignment]
         clock = time.monotonic() if limits.started is None else limits.started
@@ -205,8 +225,9 @@ class PfsDynamic(Pfs):
             if result is not None and result.reason == "time_limit" and share > 0.0:
                 outcome.message += f" (the search's share; planner.optimize_share={share:g} is kept for the dynamics)"
             return outcome
-        if not config.optimize:
+        if not config.optimize:                 # unverified: the plan records no CoM state
             outcome.status, outcome.message = "no_plan", "pfs_dynamic.optimize=false: dynamics not verified"
+            outcome.steps = with_com_states(outcome.steps, [None] * len(outcome.stances))
             return outcome
         return self.certify(outcome, result_solutions, limits, deadline)
 
@@ -275,21 +296,29 @@ class PfsDynamic(Pfs):
         return PlanOutcome("no_plan", message, [self.graph.start.stance], [], outcome.solutions, outcome.stats)
 
 
-def with_optimized_com(steps: list[PlanStep], result: DynamicsResult) -> list[PlanStep]:
-    """The plan's steps on copies of its states whose :data:`COM_STATE` is the optimized one.
+def with_com_states(steps: list[PlanStep], com_states: Sequence[CentroidalState | None]) -> list[PlanStep]:
+    """The plan's steps on copies of its states whose :data:`COM_STATE` is ``com_states[i]`` (``None``: none)."""
+    if not steps:
+        return []
+    searched = [steps[0].transition.parent] + [step.transition.child for step in steps]
+    states = []
+    for state, com_state in zip(searched, com_states, strict=True):
+        values = {e: v for e, v in state.values.items() if e is not COM_STATE}
+        states.append(State(state.stance, state.last_moved, values if com_state is None
+                            else {**values, COM_STATE: com_state}))
+    return [PlanStep(replace(step.transition, parent=states[k], child=states[k + 1]), step.cost_terms)
+            for k, step in enumerate(steps)]
 
-    Stance ``i`` gets the CoM and velocity ``l / M`` of the first time step
-    of the whole-sequence trajectory labelled ``i`` (where its phases start).
-    """
+
+def with_optimized_com(steps: list[PlanStep], result: DynamicsResult) -> list[PlanStep]:
+    """The plan's steps with the optimized CoM states: stance ``i`` gets the CoM and velocity ``l / M``
+    of the first time step of the whole-sequence trajectory labelled ``i`` (where its phases start)."""
     assert result.com is not None and result.lmom is not None
     first: dict[int, int] = {}
     for t, label in enumerate(result.labels):
         first.setdefault(int(label), t)
-    searched = [steps[0].transition.parent] + [step.transition.child for step in steps] if steps else []
-    states = [state.with_value(COM_STATE, CentroidalState(result.com[first[i]], result.lmom[first[i]] / result.mass))
-              for i, state in enumerate(searched)]
-    return [PlanStep(replace(step.transition, parent=states[k], child=states[k + 1]), step.cost_terms)
-            for k, step in enumerate(steps)]
+    return with_com_states(steps, [CentroidalState(result.com[first[i]], result.lmom[first[i]] / result.mass)
+                                   for i in range(len(steps) + 1)])
 
 
 __all__ = ["DynamicsChecker", "DynamicsCost", "EDGE_DYNAMICS", "EdgePrediction", "PfsDynamic"]

@@ -63,6 +63,14 @@ def test_states_carry_the_predicted_com() -> None:
     assert edges and all(e.child.get(COM_STATE) is not None for e in edges)
     grandchildren = planner.graph.expand(edges[0].child)
     assert grandchildren and all(g.child.get(COM_STATE) is not None for g in grandchildren)
+    for edge in edges:                      # the CoM state is the one predicted for the edge into the child
+        prediction, com_state = edge.child.get(EDGE_DYNAMICS), edge.child.get(COM_STATE)
+        assert np.array_equal(prediction.com, com_state.com)
+        assert np.array_equal(prediction.com_velocity, com_state.com_velocity)
+    # plain PFS with the same checker and cost predicts every transition from rest: no CoM state on the states
+    cfg, registry = compose(["experiment=ch6_dynamic", "env=flat", "planner=pfs"])
+    plain = build_planner(cfg, registry, environment, robot_of(cfg)).graph.expand(planner.graph.start)
+    assert plain and all(e.child.get(EDGE_DYNAMICS) is not None and e.child.get(COM_STATE) is None for e in plain)
 
 
 def _walk(planner, moves):  # type: ignore[no-untyped-def]

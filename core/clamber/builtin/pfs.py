@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass
-from typing import Any, Hashable, Sequence
+from typing import Any, Callable, Hashable, Sequence
 
 import numpy as np
 
@@ -51,7 +51,8 @@ class ContactGraph:
 
     def __init__(self, context: PlanningContext, transitions: TransitionModel,
                  checkers: Sequence[FeasibilityChecker], edge_costs: Sequence[EdgeCost],
-                 heuristic: Heuristic) -> None:
+                 heuristic: Heuristic, annotate: Callable[[list[Transition]], None] | None = None) -> None:
+        self.annotate = annotate  # the planner's hook on each expansion's priced transitions (Pfs.annotate)
         self.environment = context.environment
         self.start = State(context.environment.start)
         self.transitions = transitions
@@ -97,6 +98,8 @@ class ContactGraph:
                 if name in terms:
                     raise InputError(f"edge cost term {name!r} is produced by two edge_cost strategies")
                 terms[name] = self._checked_term(cost, name, values, alive)
+        if self.annotate is not None:
+            self.annotate(alive)
         total = np.sum(np.vstack(list(terms.values())), axis=0) if terms else np.zeros(len(alive))
         edges = []
         for i, transition in enumerate(alive):
@@ -143,8 +146,15 @@ class Pfs(Planner):
                  edge_cost: Sequence[EdgeCost], heuristic: Heuristic) -> None:
         super().__init__(config, context)
         self.search = search
-        self.graph = ContactGraph(context, transition, feasibility, edge_cost, heuristic)
+        self.graph = ContactGraph(context, transition, feasibility, edge_cost, heuristic, self.annotate)
         self.search_result: SearchResult | None = None
+
+    def annotate(self, transitions: list[Transition]) -> None:
+        """Attach this planner's state extensions (its ``extensions``) to the children of one expansion.
+
+        Called once per expansion on the feasible, priced transitions, before
+        the search sees the children; plain PFS attaches nothing.
+        """
 
     def plan(self, limits: SearchLimits) -> PlanOutcome:
         result = self.search_result = self.search.search(self.graph, limits)
