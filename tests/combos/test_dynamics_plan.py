@@ -281,3 +281,13 @@ def test_nobody_descends_the_30_degree_slope(tmp_path, experiment) -> None:  # t
                           "search.stop_at_first=true", *FORWARD_LATTICE)
         assert code == 0 and doc["status"] == "success", doc["message"]
         assert validate_plan(doc, load_env("slope_25")).ok
+
+
+def test_clamber_plugins_lists_the_declared_extensions(capsys) -> None:  # type: ignore[no-untyped-def]
+    from clamber.app.cli import main
+
+    assert main(["plugins"]) == 0
+    out = capsys.readouterr().out
+    assert "    dynamics attaches dynamics_prediction: EdgePrediction, not in the key, plan: block " \
+           "'dynamics_prediction'" in out
+    assert "    pfs_dynamic attaches com_state: CentroidalState, not in the key, plan: stances — CoM position" in out
