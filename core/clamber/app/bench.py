@@ -491,7 +491,7 @@ def _bench_sweep(argv: Sequence[str]) -> int:
     Each job benchmarks its own overrides (e.g. one heuristic of ``heuristic=glob(*)``) and writes its
     results under ``<job folder>/bench``; ``hydra/launcher=joblib`` runs the jobs on all local cores.
     """
-    from clamber.app.cli import _multirun
+    from clamber.app.sweep import multirun
 
     def is_bench_key(item: str) -> bool:
         return override_key(item) in BENCH_KEYS
@@ -506,7 +506,7 @@ def _bench_sweep(argv: Sequence[str]) -> int:
         out_dir = Path(config.runtime.output_dir) / "bench"
         return run_bench([*config.overrides.task, *bench_args, f"out_dir={out_dir}", "warmup=false"])
 
-    return _multirun(hydra_args, job)
+    return multirun(hydra_args, job)
 
 
 def run_bench(argv: Sequence[str]) -> int:
