@@ -41,8 +41,8 @@ from clamber.interfaces import (
     Solution,
     StrategyConfig,
 )
-from clamber.model.extensions import COM_STATE, CentroidalState, StateExtension
 from clamber.interfaces.options import option
+from clamber.model.extensions import COM_STATE, CentroidalState, StateExtension
 from clamber.model.types import State, Transition
 from clamber.physics.centroidal import DynamicsResult, OptimizerSettings, dynamics_document
 
@@ -172,7 +172,7 @@ class PfsDynamicConfig(PfsConfig):
     ----------
     optimize
         Run the whole-sequence dynamics optimization after the search (else
-        the plan keeps the predicted CoM states only and claims no balance
+        the plan is the search's, with no CoM states, and claims no balance
         it has not checked: status ``no_plan``).
     max_sequences
         At most this many anytime solutions are optimized (latest first); 0: all.
