@@ -2,17 +2,15 @@
 
 - the default pipeline and every one-component swap (every registered strategy of every group, and
   every feasibility set) on a short walk: each must succeed, and ``clamber validate`` must pass;
-- the full product (every search × heuristic × edge cost × feasibility set × planner that goes
-  together) on a shorter walk, in CI: fast because the scene needs one or two steps, ANA* stops at its
-  first solution and the expansions are capped;
-- the one combination that does not go together, with the outcome it has.
+- the full product (every search × heuristic × edge cost × feasibility set × planner) on a shorter
+  walk, in CI: fast because the scene needs one or two steps, ANA* stops at its first solution and the
+  expansions are capped.
 
 Feasibility *sets* always include ``quasistatic``: its footprint, reach and collision tests are what
 keeps the transition model's candidates physical (``kinematics`` alone accepts a stance with the legs
-crossed, which the validator's reach check rightly rejects). The learned-dynamics strategies
-(``edge_cost=dynamics``, ``feasibility=[.., dynamics]``) run under ``planner=pfs_dynamic``: they record
-the regressor's predicted CoM in the stances, which only that planner's whole-sequence optimization
-proves (see ``test_dynamics_strategies_under_pfs_are_refused_by_validation``).
+crossed, which the validator's reach check rightly rejects). Every combination composes and goes
+together: the learned-dynamics strategies under plain ``pfs`` record no CoM of their own (only
+``pfs_dynamic``, whose whole-sequence optimization verifies it, does), so their plans validate too.
 """
 from __future__ import annotations
 
@@ -38,15 +36,6 @@ DEFAULTS = {"search": "ana_star", "heuristic": "euclidean", "edge_cost": "distan
             "feasibility": "quasistatic", "transition": "contact_projection", "planner": "pfs"}
 FEASIBILITY_SETS = ["quasistatic", *(f"quasistatic,{name}" for name in REGISTRY.names("feasibility")
                                      if name != "quasistatic")]
-LEARNED = "dynamics"  # the strategies of the learned-dynamics plugin (edge cost and checker)
-
-
-def _planner_for(choice: dict[str, str]) -> dict[str, str]:
-    """Learned-dynamics strategies plan under pfs_dynamic (module docstring)."""
-    uses_learned = choice["edge_cost"] == LEARNED or LEARNED in choice["feasibility"].split(",")
-    if uses_learned and "pfs_dynamic" in REGISTRY.names("planner"):
-        return {**choice, "planner": "pfs_dynamic"}
-    return choice
 
 
 def _walk(tmp_path_factory, goal_x: float) -> str:  # type: ignore[no-untyped-def]
@@ -89,7 +78,7 @@ def _assert_success_and_valid(choice: dict[str, str], scene: str, tmp_path, max_
     assert code == 0 and document["stats"]["validation"] == "passed"
 
 
-SWAPS = [dict(DEFAULTS)] + [_planner_for({**DEFAULTS, group: name}) for group in DEFAULTS
+SWAPS = [dict(DEFAULTS)] + [{**DEFAULTS, group: name} for group in DEFAULTS
                             for name in (FEASIBILITY_SETS if group == "feasibility" else REGISTRY.names(group))
                             if name != DEFAULTS[group]]
 
@@ -104,7 +93,6 @@ def test_default_and_one_component_swaps_succeed_and_validate(choice: dict[str, 
 PRODUCT = [dict(zip(DEFAULTS, values)) for values in itertools.product(
     REGISTRY.names("search"), REGISTRY.names("heuristic"), REGISTRY.names("edge_cost"), FEASIBILITY_SETS,
     REGISTRY.names("transition"), REGISTRY.names("planner"))]
-PRODUCT = [c for c in PRODUCT if _planner_for(c) == c]  # the learned strategies go with pfs_dynamic only
 
 
 @functools.cache
@@ -146,18 +134,3 @@ def test_full_product_succeeds_and_validates(choice: dict[str, str], one_step_wa
     assert outcome.status == "success", (outcome.status, outcome.stats)
     report = validate_plan(document, environment, robot)
     assert report.ok, report.summary()
-
-
-@pytest.mark.skipif("pfs_dynamic" not in REGISTRY.names("planner"), reason="the dynamics plugin is not installed")
-def test_dynamics_strategies_under_pfs_are_refused_by_validation(short_walk: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    """The documented incompatibility: the learned checker under plain ``pfs`` finds a sequence whose recorded
-    (predicted) CoM is not statically balanced and that nothing optimized dynamically, so validation
-    fails and ``clamber plan`` exits 1 — it is never reported as a valid plan."""
-    choice = {**DEFAULTS, "feasibility": f"quasistatic,{LEARNED}"}
-    cfg, registry = compose([*_overrides(choice), f"env={short_walk}", f"out={tmp_path / 'plan.json'}", "plot=null",
-                             "time_limit=60", "max_expansions=2000", "progress=false", *_stop_early(choice)],
-                            registry=REGISTRY)
-    code, document = run_plan(cfg, registry, quiet=True)
-    assert document["status"] == "success"
-    assert code == 1
-    assert any("static equilibrium" in line for line in document["stats"]["validation"])

@@ -24,14 +24,11 @@ EXPECTED = {
 
 def _overrides(group: str, name: str) -> list[str]:
     """One option swapped in; checkers join the quasistatic one (its footprint, reach and collision tests keep
-    the candidates physical) and the learned-dynamics strategies plan under pfs_dynamic, whose whole-sequence
-    optimization proves the CoM they record (see tests/combos/test_matrix.py)."""
+    the candidates physical; see tests/combos/test_matrix.py)."""
     if group == "feasibility":
         overrides = [f"feasibility=[{','.join(dict.fromkeys(['quasistatic', name]))}]"]
     else:
         overrides = [f"{group}=[{name}]" if group in LIST_GROUPS else f"{group}={name}"]
-    if name == "dynamics" and "pfs_dynamic" in REGISTRY.names("planner"):
-        overrides.append("planner=pfs_dynamic")
     if group != "search" or name == "ana_star":
         overrides.append("search.stop_at_first=true")  # the first solution is what this test checks
     return overrides
