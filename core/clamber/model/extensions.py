@@ -25,6 +25,7 @@ reads and writes the same key.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Callable, Generic, Hashable, Mapping, Sequence, TypeVar
 
@@ -105,11 +106,12 @@ class CentroidalState:
     com_velocity: FloatArray
 
     def __post_init__(self) -> None:
-        for name in ("com", "com_velocity"):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.shape != (3,) or not np.all(np.isfinite(value)):
+        com, velocity = np.asarray(self.com, dtype=float), np.asarray(self.com_velocity, dtype=float)
+        for name, value in (("com", com), ("com_velocity", velocity)):
+            if value.shape != (3,) or not math.isfinite(value[0] + value[1] + value[2]):
                 raise ValueError(f"CentroidalState.{name} must be 3 finite numbers, got {value!r}")
-            object.__setattr__(self, name, value)
+        object.__setattr__(self, "com", com)
+        object.__setattr__(self, "com_velocity", velocity)
 
 
 COM_STATE: StateExtension[CentroidalState] = StateExtension(
