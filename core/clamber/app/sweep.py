@@ -34,7 +34,9 @@ def sweep_jobs(argv: Sequence[str], registry) -> list[list[str]]:  # type: ignor
         with initialize_config_dir(config_dir=str(CONF_DIR), version_base="1.3"):
             parser = OverridesParser.create(config_loader=GlobalHydra.instance().config_loader())
             parsed = parser.parse_overrides([*overrides, *searchpath_override(registry)])
-            jobs = BasicSweeper.split_arguments(parsed, None)[0]
+            # interval sweeps are for sweepers such as optuna's, which choose their values as they go
+            discrete = [o for o in parsed if not o.is_sweep_override() or o.is_discrete_sweep()]
+            jobs = BasicSweeper.split_arguments(discrete, None)[0]
     except _composition_errors() as exc:
         raise _hydra_error(exc, registry) from None
     swept = {o.get_key_element() for o in parsed if o.is_sweep_override()}
