@@ -1,7 +1,7 @@
 # @package _global_
 # Ch. VI §6.7.1 wide gap with learned dynamics: as ch6_dynamic, with the large-step foot transition
-# model and the Euclidean heuristic (w_s = 3): the Eq. 6.7 grid heuristic has no walking cell in the
-# gap, so it is infinite on the start side (see docs/plugins/dynamics.md).
+# model and the Euclidean heuristic (w_s = 3), the baseline's heuristic too, so that the two planners differ
+# only in their balance model (see docs/plugins/dynamics.md).
 # Usage: clamber plan experiment=ch6_dynamic_wide_gap   (compare: experiment=ch6_quasistatic_wide_gap)
 # Strategy options live in each group's own preset (conf/<group>/*.yaml), so that swapping one strategy
 # (heuristic=euclidean, edge_cost=[distance], ...) drops that strategy's options with it.
@@ -14,3 +14,6 @@ defaults:
   - override /transition: large_steps
 env: wide_gap
 time_limit: 30.0
+bench:
+  scenes: [wide_gap]
+  seeds: 5

@@ -15,3 +15,6 @@ defaults:
   - override /feasibility: [quasistatic, kinematics]
 env: wide_gap
 time_limit: 30.0
+bench:
+  scenes: [wide_gap]
+  seeds: 5
