@@ -10,11 +10,6 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
-pytest.importorskip("sphinx")
-pytest.importorskip("myst_parser")
-
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
 

@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from clamber import testing
@@ -26,7 +27,6 @@ from clamber_kinematics.commands import add_motion
 from clamber_kinematics.motion import MotionSettings
 from tests.unit.test_kinematics_plans import flat_plan, wall_plan, write_plan
 
-pin = pytest.importorskip("pinocchio")
 
 TOLERANCE_M, TOLERANCE_RAD = 1e-3, math.radians(1.0)
 

@@ -62,8 +62,11 @@ def test_ana_star_stop_at_first() -> None:
 def test_astar_optimal_and_weighted_bounded(seed: int) -> None:
     graph = GridGraph(9, seed)
     optimum = graph.optimal_cost()
-    if math.isinf(optimum):
-        pytest.skip("disconnected")
+    if math.isinf(optimum):  # disconnected: both searches exhaust the graph without a solution
+        for algorithm in (AStar, WeightedAStar):
+            result = _search(algorithm, graph)
+            assert result.reason == "exhausted" and not result.solutions
+        return
     assert _search(AStar, graph).best.cost == pytest.approx(optimum)
     weighted = _search(WeightedAStar, graph, weight=2.0).best.cost
     assert optimum - 1e-9 <= weighted <= 2.0 * optimum + 1e-9
