@@ -1,0 +1,545 @@
+"""Planning speed of this checkout against a baseline revision, with the same verdicts (issue 10, target 1).
+
+``python benchmarks/bench_search.py --baseline REV`` makes a git worktree of ``REV`` (in a temporary
+directory, removed afterwards) and runs the default quasi-static pipeline of Ch. III — PFS, ANA*, the
+Euclidean heuristic, the distance edge cost and the quasi-static checker — as ``clamber plan env=SCENE
+seed=S time_limit=T`` for this checkout and for ``REV`` *alternately*, each run in its own subprocess
+with that revision's ``core/`` and ``plugins/`` first on ``PYTHONPATH`` and plugin autoloading off, so
+that neither sees the other's code (every ``clamber*`` module a run imported is checked to come from its
+own tree). Each pair of adjacent runs gives one ratio; the medians over repeats are reported.
+
+Modes
+-----
+default
+    Same time budget: expansions/s and candidates checked/s (``stats.expansions``, ``stats.candidates``
+    over ``stats.planning_time_s``), the status, the first anytime solution (cost, and its stances from
+    one extra ``search.stop_at_first=true`` run per revision) and the final plan. With the search order
+    unchanged the first solution must be the same plan, and the slower revision's sequence of improving
+    costs a prefix of the faster one's.
+``--fixed-expansions N``
+    Same work: ``max_expansions=N`` and no time limit to speak of; wall time per expansion, and the plans
+    must be identical (same stances, same cost, same improving solutions) where the search order is
+    unchanged. This is the cleanest ratio.
+``--profile N``
+    cProfile of N expansions on ``rubble_corridor`` (seed 0) for both revisions: the share of each stage
+    of an expansion (candidate generation, each quasi-static test, edge cost, heuristic, search
+    overhead). cProfile's per-call overhead inflates call-heavy code; shares, not absolute times, are the
+    point.
+
+Every plan either revision produces is re-checked by this checkout's independent validator
+(:func:`clamber.validate.validate_plan`); failures are listed.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import os
+import platform
+import pstats
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterator
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = ("rubble_corridor", "two_corridor", "rubble_field")
+PLAN_TOLERANCE = 1e-9  # positions (m) and quaternion components; beyond it two plans differ
+
+#: run in each subprocess: the revision's own CLI, optionally under cProfile, then which files it imported
+DRIVER = r"""
+import importlib, json, sys
+cli_module, meta, profile, *args = sys.argv[1:]
+cli = importlib.import_module(cli_module)
+if profile:
+    import cProfile
+    profiler = cProfile.Profile()
+    rc = profiler.runcall(cli.main, args)
+    profiler.dump_stats(profile)
+else:
+    rc = cli.main(args)
+modules = {name: getattr(m, "__file__", None) for name, m in list(sys.modules.items())
+           if name.split(".")[0].startswith("clamber")}
+with open(meta, "w") as f:
+    json.dump({"rc": rc, "modules": modules}, f)
+"""
+
+
+@dataclass
+class Revision:
+    """One side of the comparison: a source tree and the git revision it holds."""
+
+    label: str  # "baseline" or "current"
+    name: str   # short sha, "+worktree" when it is this checkout with uncommitted changes
+    root: Path
+
+    @property
+    def cli_module(self) -> str:
+        """``clamber.app.cli`` since the core was grouped by concern, ``clamber.cli`` before."""
+        return "clamber.app.cli" if (self.root / "core/clamber/app/cli.py").exists() else "clamber.cli"
+
+    def environment(self) -> dict[str, str]:
+        env = dict(os.environ)
+        paths = [str(self.root / sub) for sub in ("core", "plugins") if (self.root / sub).is_dir()]
+        env["PYTHONPATH"] = os.pathsep.join(paths)
+        env["CLAMBER_DISABLE_PLUGIN_AUTOLOAD"] = "1"
+        return env
+
+
+def git(*args: str) -> str:
+    return subprocess.run(["git", "-C", str(ROOT), *args], check=True, capture_output=True,
+                          text=True).stdout.strip()
+
+
+@contextlib.contextmanager
+def worktree(rev: str, label: str) -> Iterator[Revision]:
+    """A detached git worktree of ``rev`` in a temporary directory, removed on exit."""
+    try:
+        sha = git("rev-parse", "--verify", "--quiet", f"{rev}^{{commit}}")
+    except subprocess.CalledProcessError:
+        raise SystemExit(f"bench_search: error: unknown revision {rev!r}") from None
+    parent = Path(tempfile.mkdtemp(prefix="clamber-bench-"))
+    path = parent / sha[:12]
+    git("worktree", "add", "--detach", "--quiet", str(path), sha)
+    try:
+        yield Revision(label, sha[:7], path)
+    finally:
+        git("worktree", "remove", "--force", str(path))
+        shutil.rmtree(parent, ignore_errors=True)
+
+
+def checkout_revision() -> Revision:
+    """This checkout as it is on disk (uncommitted edits included, and then marked ``+worktree``)."""
+    dirty = git("status", "--porcelain", "--untracked-files=no", "--", "core", "plugins")
+    return Revision("current", git("rev-parse", "--short=7", "HEAD") + ("+worktree" if dirty else ""), ROOT)
+
+
+def plan(revision: Revision, scene: str, seed: int, time_limit: float, workdir: Path,
+         extra: tuple[str, ...] = (), profile: Path | None = None) -> dict[str, Any]:
+    """One ``clamber plan`` of ``revision`` in its own process; the plan document and what was imported."""
+    out = workdir / f"{revision.label}-{scene}-{seed}-{time.monotonic_ns()}.json"
+    meta = out.with_suffix(".meta.json")
+    args = [sys.executable, "-c", DRIVER, revision.cli_module, str(meta), str(profile or ""), "plan",
+            f"env={scene}", f"seed={seed}", f"time_limit={time_limit}", f"out={out}", "plot=null",
+            "progress=false", *extra]
+    started = time.perf_counter()
+    proc = subprocess.run(args, env=revision.environment(), cwd=workdir, capture_output=True, text=True)
+    wall = time.perf_counter() - started
+    if proc.returncode not in (0, 1) or not meta.exists():
+        raise RuntimeError(f"{revision.label} {revision.name} failed on {scene} seed {seed} "
+                           f"(exit {proc.returncode}):\n{proc.stderr[-3000:]}")
+    modules = json.loads(meta.read_text())["modules"]
+    foreign = {name: file for name, file in modules.items()
+               if file is not None and not Path(file).resolve().is_relative_to(revision.root.resolve())}
+    if foreign:
+        raise RuntimeError(f"{revision.label} {revision.name} imported code from outside its tree: {foreign}")
+    document = json.loads(out.read_text())
+    return {"revision": revision.label, "scene": scene, "seed": seed, "wall_s": wall, "document": document,
+            "clamber_file": modules["clamber"]}
+
+
+# --- comparing plans ----------------------------------------------------------------------------------
+
+def _contacts(stance: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    return stance.get("contacts", stance)
+
+
+def plan_difference(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> tuple[str, float]:
+    """Compare two plans' stances: ``("identical"|"equal"|"different", max |Δ|)`` with a reason.
+
+    Positions and quaternions are compared component-wise; ``q`` and ``−q`` are the same rotation.
+    ``equal`` means within :data:`PLAN_TOLERANCE` but not bit-identical; ``different`` carries the
+    first structural difference or the largest numeric one in the returned text.
+    """
+    if a == b:
+        return "identical", 0.0
+    if len(a) != len(b):
+        return f"different: {len(a)} vs {len(b)} stances", float("inf")
+    worst = 0.0
+    for i, (sa, sb) in enumerate(zip(a, b)):
+        ca, cb = _contacts(sa), _contacts(sb)
+        if sorted(ca) != sorted(cb):
+            return f"different: stance {i} has {sorted(ca)} vs {sorted(cb)}", float("inf")
+        for ee in ca:
+            if ca[ee]["surface"] != cb[ee]["surface"]:
+                return (f"different: stance {i} {ee} on surface {ca[ee]['surface']} vs {cb[ee]['surface']}",
+                        float("inf"))
+            dp = max(abs(x - y) for x, y in zip(ca[ee]["position"], cb[ee]["position"]))
+            qa, qb = ca[ee]["quaternion"], cb[ee]["quaternion"]
+            dq = min(max(abs(x - y) for x, y in zip(qa, qb)), max(abs(x + y) for x, y in zip(qa, qb)))
+            worst = max(worst, dp, dq)
+    if worst <= PLAN_TOLERANCE:
+        return "equal", worst
+    return f"different: max |Δ| {worst:.3g} in the contact poses", worst
+
+
+def same_cost(a: float | None, b: float | None) -> bool:
+    if a is None or b is None:
+        return a is b
+    return abs(a - b) <= 1e-9 * max(1.0, abs(a))
+
+
+def describe(kind: str, da: dict[str, Any], db: dict[str, Any]) -> str:
+    """One verdict line for the two revisions' (first or final) plans ``da`` (baseline), ``db``."""
+    if da["status"] != db["status"]:
+        return f"{kind}: status {da['status']} vs {db['status']}"
+    if da["status"] != "success":
+        return f"{kind}: both {da['status']}"
+    verdict, _ = plan_difference(da["stances"], db["stances"])
+    ca, cb = plan_cost(da), plan_cost(db)
+    cost = f"cost {ca:.6f}" if same_cost(ca, cb) else f"cost {ca:.6f} vs {cb:.6f}"
+    if verdict in ("identical", "equal") and same_cost(ca, cb):
+        return f"{kind}: same plan ({verdict}, {len(da['stances'])} stances, {cost})"
+    return f"{kind}: {verdict}; {cost}"
+
+
+def plan_cost(document: dict[str, Any]) -> float | None:
+    return document["solutions"][-1]["cost"] if document.get("solutions") else None
+
+
+def costs(document: dict[str, Any]) -> list[float]:
+    return [s["cost"] for s in document.get("solutions", [])]
+
+
+def is_prefix(short: list[float], long: list[float]) -> bool:
+    return len(short) <= len(long) and all(same_cost(a, b) for a, b in zip(short, long))
+
+
+def validation_failures(runs: list[dict[str, Any]]) -> list[str]:
+    """This checkout's independent validator on every plan found; one line per failed plan."""
+    sys.path.insert(0, str(ROOT / "core"))
+    from clamber.validate import validate_plan
+
+    failures = []
+    for run in runs:
+        if run["document"]["status"] == "success":
+            report = validate_plan(run["document"], source=f"{run['revision']} {run['scene']} seed {run['seed']}")
+            run["validation"] = "passed" if report.ok else report.summary()
+            if not report.ok:
+                failures.append(f"{run['revision']} {run['scene']} seed {run['seed']}: {report.summary()}")
+    return failures
+
+
+# --- measuring ----------------------------------------------------------------------------------------
+
+def rates(document: dict[str, Any]) -> dict[str, float]:
+    """Counters and rates of one plan: expansions, candidates checked, generated children."""
+    stats = document["stats"]
+    seconds, expansions = stats["planning_time_s"], stats["expansions"]
+    checked = stats.get("candidates", stats["generated"])
+    return {"expansions": expansions, "candidates": checked, "generated": stats["generated"],
+            "planning_time_s": seconds, "expansions_per_s": expansions / seconds,
+            "candidates_per_s": checked / seconds,
+            "ms_per_expansion": 1e3 * seconds / expansions if expansions else float("nan")}
+
+
+def measure(pair: tuple[Revision, Revision], scenes: list[str], seeds: list[int], repeats: int,
+            time_limit: float, extra: tuple[str, ...], workdir: Path) -> list[dict[str, Any]]:
+    """Every (repeat, scene, seed) once per revision, the two back to back, who goes first alternating."""
+    runs = []
+    for repeat in range(repeats):
+        for j, (scene, seed) in enumerate((sc, s) for sc in scenes for s in seeds):
+            order = pair if (repeat + j) % 2 == 0 else pair[::-1]
+            for revision in order:
+                run = plan(revision, scene, seed, time_limit, workdir, extra)
+                run.update(repeat=repeat, **rates(run["document"]))
+                runs.append(run)
+                print(f"[{repeat}] {scene} seed {seed} {revision.label:8s} {run['document']['status']:8s} "
+                      f"{run['expansions']:6d} exp {run['expansions_per_s']:8.1f} exp/s "
+                      f"{run['candidates_per_s']:9.0f} cand/s", file=sys.stderr, flush=True)
+    return runs
+
+
+def first_solutions(pair: tuple[Revision, Revision], scenes: list[str], seeds: list[int], time_limit: float,
+                    workdir: Path) -> list[dict[str, Any]]:
+    """One ``search.stop_at_first=true`` run per revision and (scene, seed): the first anytime plan itself."""
+    return [dict(plan(revision, scene, seed, time_limit, workdir, ("search.stop_at_first=true",)), repeat=-1)
+            for scene in scenes for seed in seeds for revision in pair]
+
+
+def summarise(runs: list[dict[str, Any]], firsts: list[dict[str, Any]], fixed: bool) -> list[dict[str, Any]]:
+    """Per (scene, seed): medians, paired ratios (current/baseline), and the verdict lines."""
+    rows = []
+    for scene, seed in dict.fromkeys((r["scene"], r["seed"]) for r in runs):
+        mine = [r for r in runs if (r["scene"], r["seed"]) == (scene, seed)]
+        side = {label: sorted((r for r in mine if r["revision"] == label), key=lambda r: r["repeat"])
+                for label in ("baseline", "current")}
+        pairs = list(zip(side["baseline"], side["current"]))
+        row: dict[str, Any] = {"scene": scene, "seed": seed}
+        for key in ("expansions_per_s", "candidates_per_s", "ms_per_expansion"):
+            for label in side:
+                row[f"{label}_{key}"] = statistics.median(r[key] for r in side[label])
+        row["expansions_ratio"] = statistics.median(c["expansions_per_s"] / b["expansions_per_s"] for b, c in pairs)
+        row["candidates_ratio"] = statistics.median(c["candidates_per_s"] / b["candidates_per_s"] for b, c in pairs)
+        row["status"] = {label: sorted({r["document"]["status"] for r in side[label]}) for label in side}
+        base, cur = pairs[-1][0]["document"], pairs[-1][1]["document"]
+        verdicts = [describe("final plan", base, cur)]
+        row["final_same"] = verdicts[0].startswith("final plan: same plan")
+        if fixed:
+            row["same_work"] = all((b["expansions"], b["candidates"]) == (c["expansions"], c["candidates"])
+                                   for b, c in pairs)
+            row["same_costs"] = all(is_prefix(costs(b["document"]), costs(c["document"])) and
+                                    len(costs(b["document"])) == len(costs(c["document"])) for b, c in pairs)
+            verdicts.append(("same work: " if row["same_work"] else "DIFFERENT work: ") +
+                            f"{pairs[-1][0]['expansions']} vs {pairs[-1][1]['expansions']} expansions, "
+                            f"{pairs[-1][0]['candidates']} vs {pairs[-1][1]['candidates']} candidates")
+            verdicts.append(("same" if row["same_costs"] else "DIFFERENT") + " improving solutions: "
+                            f"{len(costs(base))} vs {len(costs(cur))}")
+        else:
+            ca, cb = costs(base), costs(cur)
+            if len(ca) == len(cb) and is_prefix(ca, cb):
+                verdicts.append(f"same {len(ca)} improving costs")
+            elif is_prefix(ca, cb) or is_prefix(cb, ca):
+                few, many = ("baseline", "current") if len(ca) < len(cb) else ("current", "baseline")
+                verdicts.append(f"improving costs: {few}'s {min(len(ca), len(cb))} are the first of {many}'s "
+                                f"{max(len(ca), len(cb))}")
+            else:
+                k = next(i for i, (a, b) in enumerate(zip(ca, cb)) if not same_cost(a, b))
+                verdicts.append(f"improving costs DIVERGE at solution {k}: {ca[k]:.6f} vs {cb[k]:.6f}")
+            first = {r["revision"]: r["document"] for r in firsts if (r["scene"], r["seed"]) == (scene, seed)}
+            if first:
+                line = describe("first solution", first["baseline"], first["current"])
+                row["first_same"] = line.startswith("first solution: same plan") or "both" in line
+                verdicts.insert(0, line)
+        row["verdicts"] = verdicts
+        rows.append(row)
+    return rows
+
+
+def scene_rows(rows: list[dict[str, Any]], runs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per scene, over its seeds and repeats: median rates and median paired ratio."""
+    out = []
+    for scene in dict.fromkeys(r["scene"] for r in rows):
+        mine = [r for r in runs if r["scene"] == scene]
+        row: dict[str, Any] = {"scene": scene}
+        for key in ("expansions_per_s", "candidates_per_s", "ms_per_expansion"):
+            for label in ("baseline", "current"):
+                row[f"{label}_{key}"] = statistics.median(r[key] for r in mine if r["revision"] == label)
+        by_key = {(r["seed"], r["repeat"], r["revision"]): r for r in mine}
+        pairs = [(by_key[(s, k, "baseline")], by_key[(s, k, "current")]) for (s, k, lab) in by_key
+                 if lab == "baseline"]
+        for key, name in (("expansions_per_s", "expansions_ratio"), ("candidates_per_s", "candidates_ratio")):
+            row[name] = statistics.median(c[key] / b[key] for b, c in pairs)
+        out.append(row)
+    return out
+
+
+# --- profiling one expansion --------------------------------------------------------------------------
+
+CHECK_LABELS = {"_footprint": "footprint check", "_reach": "reach check", "_collision": "collision check",
+                "_balance": "balance check"}
+
+
+def _named(stats: dict, name: str, path_end: str) -> list[tuple]:
+    return [k for k in stats if k[2] == name and k[0].replace(os.sep, "/").endswith(path_end)]
+
+
+def _callees(stats: dict, callers: list[tuple]) -> dict[str, float]:
+    """Cumulative seconds of every function when called from one of ``callers``, by function name."""
+    out: dict[str, float] = {}
+    for key, (_, _, _, _, by_caller) in stats.items():
+        for caller in callers:
+            if caller in by_caller:
+                out[key[2]] = out.get(key[2], 0.0) + by_caller[caller][3]
+    return out
+
+
+def stage_shares(profile: Path, expansions: int, root: Path) -> dict[str, Any]:
+    """Split the profiled search into the stages of an expansion, in ms per expansion.
+
+    The search (``SearchAlgorithm.search``) calls ``ContactGraph.expand`` — candidate generation
+    (``TransitionModel.candidates``), the checkers (``reject``: each quasi-static test in turn), the edge
+    cost (``EdgeCost.terms``) — and ``ContactGraph.heuristic``; everything else of the search (frontier,
+    keys, goal test, edge records) is its overhead.
+    """
+    stats = pstats.Stats(str(profile)).stats  # type: ignore[attr-defined]
+    search = sum(stats[k][3] for k in _named(stats, "search", "clamber/search/base.py"))
+    expand = _callees(stats, _named(stats, "expand", "clamber/builtin/pfs.py"))
+    rejects = [k for k in stats if k[2] == "reject" and any(c[2] == "feasible" for c in stats[k][4])]
+    checks = _callees(stats, rejects)
+    reject_total = sum(stats[k][3] for k in rejects)
+    stages = {"candidate generation": expand.get("candidates", 0.0)}
+    for name, seconds in sorted(checks.items(), key=lambda kv: -kv[1]):
+        if seconds > 0.01 * reject_total:
+            stages[CHECK_LABELS.get(name, f"check: {name}")] = seconds
+    stages["checks: other"] = reject_total - sum(v for k, v in stages.items() if k != "candidate generation")
+    stages["edge cost"] = expand.get("terms", 0.0)
+    stages["heuristic"] = sum(stats[k][3] for k in _named(stats, "heuristic", "clamber/builtin/pfs.py"))
+    stages["search overhead"] = search - sum(stages.values())
+    reached = _reached(stats, _named(stats, "search", "clamber/search/base.py"))
+    top = sorted(reached, key=lambda k: -stats[k][2])[:12]
+    return {"expansions": expansions, "search_ms_per_expansion": 1e3 * search / expansions,
+            "stages_ms": {k: 1e3 * v / expansions for k, v in stages.items()},
+            "top": [(f"{_short(k[0], root)}:{k[1]}({k[2]})", 1e3 * stats[k][2] / expansions, stats[k][1])
+                    for k in top]}
+
+
+def _reached(stats: dict, roots: list[tuple]) -> set[tuple]:
+    """The functions called, directly or not, from ``roots`` (the search): imports and set-up left out."""
+    callees: dict[tuple, list[tuple]] = {}
+    for key, value in stats.items():
+        for caller in value[4]:
+            callees.setdefault(caller, []).append(key)
+    seen, todo = set(roots), list(roots)
+    while todo:
+        for callee in callees.get(todo.pop(), []):
+            if callee not in seen:
+                seen.add(callee)
+                todo.append(callee)
+    return seen
+
+
+def _short(path: str, root: Path) -> str:
+    if path.startswith(str(root)):
+        return path[len(str(root)) + 1:]
+    parts = Path(path).parts
+    return "/".join(parts[parts.index("site-packages") + 1:]) if "site-packages" in parts else path
+
+
+def profile_pair(pair: tuple[Revision, Revision], scene: str, seed: int, expansions: int,
+                 workdir: Path) -> dict[str, Any]:
+    out = {}
+    for revision in pair:
+        target = workdir / f"{revision.label}.prof"
+        run = plan(revision, scene, seed, 1e6, workdir, (f"max_expansions={expansions}",), profile=target)
+        out[revision.label] = stage_shares(target, run["document"]["stats"]["expansions"], revision.root)
+    return out
+
+
+# --- reporting ----------------------------------------------------------------------------------------
+
+def machine() -> dict[str, Any]:
+    cpu = next((line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                if line.startswith("model name")), platform.processor()) if Path("/proc/cpuinfo").exists() else ""
+    return {"platform": platform.platform(), "cpu": cpu, "cpu_count": os.cpu_count(),
+            "usable_cpus": len(os.sched_getaffinity(0)), "python": platform.python_version()}
+
+
+def markdown(bench: dict[str, Any], rows: list[dict[str, Any]], scenes: list[dict[str, Any]],
+             failures: list[str], profile: dict[str, Any] | None) -> str:
+    m = bench["machine"]
+    lines = [f"## Planning speed: current {bench['current']} against baseline {bench['baseline']}", "",
+             f"`{bench['command']}`", "",
+             f"{bench['mode']}; {m['cpu']}, {m['usable_cpus']} of {m['cpu_count']} CPUs, Python {m['python']}; "
+             f"load average {bench['load_before']} before, {bench['load_after']} after; "
+             f"{bench['started']} – {bench['finished']}", ""]
+    if rows:
+        fixed = bench["fixed_expansions"] is not None
+        head = ("| scene | seed | baseline ms/exp | current ms/exp | speed-up | baseline cand/s | current cand/s "
+                "| ratio | status (baseline / current) |" if fixed else
+                "| scene | seed | baseline exp/s | current exp/s | ratio | baseline cand/s | current cand/s | ratio "
+                "| status (baseline / current) |")
+        lines += [head, "|---|---|---:|---:|---:|---:|---:|---:|---|"]
+        key = "ms_per_expansion" if fixed else "expansions_per_s"
+        fmt = "{:.2f}" if fixed else "{:.1f}"
+        for r in rows:
+            status = f"{'/'.join(r['status']['baseline'])} / {'/'.join(r['status']['current'])}"
+            lines.append(f"| {r['scene']} | {r['seed']} | {fmt.format(r['baseline_' + key])} | "
+                         f"{fmt.format(r['current_' + key])} | {r['expansions_ratio']:.2f}× | "
+                         f"{r['baseline_candidates_per_s']:.0f} | {r['current_candidates_per_s']:.0f} | "
+                         f"{r['candidates_ratio']:.2f}× | {status} |")
+        for s in scenes:
+            lines.append(f"| **{s['scene']}** | all | {fmt.format(s['baseline_' + key])} | "
+                         f"{fmt.format(s['current_' + key])} | **{s['expansions_ratio']:.2f}×** | "
+                         f"{s['baseline_candidates_per_s']:.0f} | {s['current_candidates_per_s']:.0f} | "
+                         f"**{s['candidates_ratio']:.2f}×** | |")
+        lines += ["", "Ratios are medians of paired runs (current ÷ baseline, the two back to back).", "",
+                  "Verdicts:", ""]
+        lines += [f"- {r['scene']} seed {r['seed']}: " + "; ".join(r["verdicts"]) for r in rows]
+        checked = bench["plans_validated"]
+        lines += ["", f"Validation (this checkout's `clamber.validate.validate_plan`): {checked} plans, "
+                  + ("all passed." if not failures else f"{len(failures)} FAILED:"), ""]
+        lines += [f"- {f}" for f in failures]
+    if profile:
+        lines += profile_markdown(profile)
+    return "\n".join(lines) + "\n"
+
+
+def profile_markdown(profile: dict[str, Any]) -> list[str]:
+    base, cur = profile["baseline"], profile["current"]
+    lines = ["", f"Profile (cProfile) of {base['expansions']} expansions on {profile['scene']} seed "
+             f"{profile['seed']}: search {base['search_ms_per_expansion']:.2f} ms per expansion (baseline), "
+             f"{cur['search_ms_per_expansion']:.2f} ms (current), profiler overhead included.", "",
+             "| stage | baseline ms/exp | share | current ms/exp | share |", "|---|---:|---:|---:|---:|"]
+    for stage in dict.fromkeys([*base["stages_ms"], *cur["stages_ms"]]):
+        cells = []
+        for side in (base, cur):
+            ms = side["stages_ms"].get(stage)
+            cells += ["–", "–"] if ms is None else [f"{ms:.3f}", f"{100 * ms / side['search_ms_per_expansion']:.0f} %"]
+        lines.append(f"| {stage} | " + " | ".join(cells) + " |")
+    for label, side in (("baseline", base), ("current", cur)):
+        lines += ["", f"Top functions by own time ({label}, ms per expansion, calls):", ""]
+        lines += [f"- `{name}` {ms:.3f} ms, {calls} calls" for name, ms, calls in side["top"]]
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--baseline", required=True, help="git revision to compare against (e.g. 25e0e3b)")
+    parser.add_argument("--current", help="a git revision instead of this checkout as it is on disk")
+    parser.add_argument("--scenes", default=",".join(SCENES))
+    parser.add_argument("--seeds", default="0,1")
+    parser.add_argument("--time-limit", type=float, default=20.0)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--fixed-expansions", type=int, metavar="N", help="max_expansions=N, no time limit")
+    parser.add_argument("--profile", type=int, metavar="N", help="profile N expansions on the first scene")
+    parser.add_argument("--markdown", type=Path)
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args(argv)
+    scenes = [s for s in args.scenes.split(",") if s]
+    seeds = [int(s) for s in args.seeds.split(",") if s]
+    if args.repeats < 1 or not scenes or not seeds or (args.fixed_expansions or 1) < 1 or (args.profile or 1) < 1:
+        parser.error("--repeats, --fixed-expansions and --profile must be positive; --scenes, --seeds non-empty")
+    fixed = args.fixed_expansions
+    mode = (f"profile of {args.profile} expansions" if args.profile else
+            f"fixed work: max_expansions={fixed}, {args.repeats} repeats" if fixed else
+            f"time limit {args.time_limit:g} s, {args.repeats} repeats")
+    bench: dict[str, Any] = {"command": " ".join(["python", "benchmarks/bench_search.py", *sys.argv[1:]]
+                                                 if argv is None else ["bench_search.py", *argv]),
+                             "mode": mode, "fixed_expansions": fixed, "machine": machine(),
+                             "load_before": " ".join(f"{x:.2f}" for x in os.getloadavg()),
+                             "started": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}
+    with contextlib.ExitStack() as stack:
+        baseline = stack.enter_context(worktree(args.baseline, "baseline"))
+        current = (stack.enter_context(worktree(args.current, "current")) if args.current
+                   else checkout_revision())
+        workdir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="clamber-bench-runs-")))
+        pair = (baseline, current)
+        bench.update(baseline=baseline.name, current=current.name)
+        runs, firsts, profile = [], [], None
+        if args.profile:
+            profile = dict(profile_pair(pair, scenes[0], seeds[0], args.profile, workdir),
+                           scene=scenes[0], seed=seeds[0])
+        else:
+            extra = (f"max_expansions={fixed}",) if fixed else ()
+            runs = measure(pair, scenes, seeds, args.repeats, 1e6 if fixed else args.time_limit, extra, workdir)
+            if not fixed:
+                firsts = first_solutions(pair, scenes, seeds, args.time_limit, workdir)
+        bench["code"] = {r["revision"]: r["clamber_file"] for r in runs + firsts}
+    failures = validation_failures(runs + firsts)
+    bench["plans_validated"] = sum(r["document"]["status"] == "success" for r in runs + firsts)
+    rows = summarise(runs, firsts, fixed is not None) if runs else []
+    scene_summary = scene_rows(rows, runs) if runs else []
+    bench.update(load_after=" ".join(f"{x:.2f}" for x in os.getloadavg()),
+                 finished=time.strftime("%H:%M:%S UTC", time.gmtime()))
+    text = markdown(bench, rows, scene_summary, failures, profile)
+    print(text)
+    if args.markdown:
+        args.markdown.write_text(text)
+    if args.json:
+        slim = [{k: v for k, v in r.items() if k != "document"} | {
+            "status": r["document"]["status"], "solutions": r["document"].get("solutions", []),
+            "stances": len(r["document"].get("stances", []))} for r in runs + firsts]
+        args.json.write_text(json.dumps({"bench": bench, "rows": rows, "scenes": scene_summary,
+                                         "validation_failures": failures, "profile": profile, "runs": slim},
+                                        indent=1, default=str))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
