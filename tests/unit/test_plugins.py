@@ -28,6 +28,8 @@ def test_third_party_plugin_is_listed_with_version_and_strategies() -> None:
     assert result.returncode == 0
     assert "example 0.1.0" in result.stdout
     assert "heuristic: straight_line" in result.stdout and "edge_cost: tilt" in result.stdout
+    dynamics = result.stdout.split("clamber_dynamics ", 1)[1].split("\nclamber", 1)[0]
+    assert "\n  datagen: dynamics\n" in dynamics  # the data kind it registers, under its plugin
 
 
 def test_autoload_can_be_disabled_and_plugins_blocked() -> None:

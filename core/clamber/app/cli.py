@@ -221,17 +221,21 @@ def cmd_validate(argv: Sequence[str]) -> int:
 
 
 def cmd_plugins(argv: Sequence[str]) -> int:
+    from clamber.data.commands import dataset_kinds
+
     registry = prepare_registry(argv)
     by_plugin: dict[str, dict[str, list[str]]] = {}
     for group, provided in registry.strategies.items():
         for name, entry in provided.items():
             by_plugin.setdefault(entry.plugin, {}).setdefault(group, []).append(name)
+    for kind, (_, plugin) in dataset_kinds(registry).items():  # `clamber datagen KIND` / `clamber train KIND`
+        by_plugin.setdefault(plugin, {}).setdefault("datagen", []).append(kind)
     for plugin in sorted(by_plugin):
         version = registry.versions.get(plugin, "")
         print(f"{plugin} {version}".rstrip())
         for group, names in sorted(by_plugin[plugin].items()):
             print(f"  {group}: {', '.join(sorted(names))}")
-            for name in sorted(names):                 # the typed state extensions each strategy declares
+            for name in sorted(names) if group in registry.strategies else ():  # typed state extensions
                 for extension in registry.strategies[group][name].cls.extensions:
                     print(f"    {name} attaches {extension.describe()}")
     for plugin, cause in sorted(registry.broken.items()):

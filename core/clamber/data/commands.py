@@ -7,7 +7,7 @@ names none. ``clamber datagen KIND --help`` lists a kind's options.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING, Mapping, Sequence
 
 from clamber.app.arguments import Option, parse_arguments
 from clamber.data.dataset import open_dataset
@@ -15,12 +15,15 @@ from clamber.data.driver import datagen_options, generate
 from clamber.data.spec import DatasetSpec
 from clamber.errors import InputError
 
+if TYPE_CHECKING:
+    from clamber.registry import Registry
 
-def dataset_kinds() -> dict[str, tuple[DatasetSpec, str]]:
+
+def dataset_kinds(registry: "Registry | None" = None) -> dict[str, tuple[DatasetSpec, str]]:
     """Every registered data kind: ``{kind: (spec, the distribution that registered it)}``."""
     from clamber.registry import build_registry
 
-    registry = build_registry()
+    registry = registry or build_registry()
     kinds: dict[str, tuple[DatasetSpec, str]] = {}
     for impl in registry.manager.hook.clamber_datasets.get_hookimpls():
         plugin = registry.manager.get_name(impl.plugin) or repr(impl.plugin)
