@@ -53,9 +53,20 @@ PLAN_TOLERANCE = 1e-9  # positions (m) and quaternion components; beyond it two 
 
 #: run in each subprocess: the revision's own CLI, optionally under cProfile, then which files it imported
 DRIVER = r"""
-import importlib, json, sys
+import importlib, json, sys, time
 cli_module, meta, profile, *args = sys.argv[1:]
 cli = importlib.import_module(cli_module)
+import clamber.search.base as base
+clock, graph_search = {}, getattr(base, "GraphSearch", None)
+if graph_search is not None and "search" in vars(graph_search):  # the search's CPU time: fair on a shared machine
+    inner = graph_search.search
+    def search(self, *a, **k):
+        cpu = time.process_time()
+        try:
+            return inner(self, *a, **k)
+        finally:
+            clock["cpu_s"] = clock.get("cpu_s", 0.0) + time.process_time() - cpu
+    graph_search.search = search
 if profile:
     import cProfile
     profiler = cProfile.Profile()
@@ -66,7 +77,7 @@ else:
 modules = {name: getattr(m, "__file__", None) for name, m in list(sys.modules.items())
            if name.split(".")[0].startswith("clamber")}
 with open(meta, "w") as f:
-    json.dump({"rc": rc, "modules": modules}, f)
+    json.dump({"rc": rc, "modules": modules, "search_cpu_s": clock.get("cpu_s")}, f)
 """
 
 
@@ -133,14 +144,15 @@ def plan(revision: Revision, scene: str, seed: int, time_limit: float, workdir: 
     if proc.returncode not in (0, 1) or not meta.exists():
         raise RuntimeError(f"{revision.label} {revision.name} failed on {scene} seed {seed} "
                            f"(exit {proc.returncode}):\n{proc.stderr[-3000:]}")
-    modules = json.loads(meta.read_text())["modules"]
+    record = json.loads(meta.read_text())
+    modules = record["modules"]
     foreign = {name: file for name, file in modules.items()
                if file is not None and not Path(file).resolve().is_relative_to(revision.root.resolve())}
     if foreign:
         raise RuntimeError(f"{revision.label} {revision.name} imported code from outside its tree: {foreign}")
     document = json.loads(out.read_text())
     return {"revision": revision.label, "scene": scene, "seed": seed, "wall_s": wall, "document": document,
-            "clamber_file": modules["clamber"]}
+            "clamber_file": modules["clamber"], "search_cpu_s": record["search_cpu_s"]}
 
 
 # --- comparing plans ----------------------------------------------------------------------------------
@@ -227,15 +239,23 @@ def validation_failures(runs: list[dict[str, Any]]) -> list[str]:
 
 # --- measuring ----------------------------------------------------------------------------------------
 
-def rates(document: dict[str, Any]) -> dict[str, float]:
-    """Counters and rates of one plan: expansions, candidates checked, generated children."""
+def rates(document: dict[str, Any], cpu_s: float | None) -> dict[str, float]:
+    """Counters and rates of one plan: expansions, candidates checked, generated children.
+
+    ``*_per_s`` are over the plan's own clock (``stats.planning_time_s``, wall time); ``cpu_*`` over
+    the process CPU time of the search call alone, which other processes on the machine disturb far
+    less (the wall-clock rate when a revision's search cannot be timed so).
+    """
     stats = document["stats"]
     seconds, expansions = stats["planning_time_s"], stats["expansions"]
     checked = stats.get("candidates", stats["generated"])
+    cpu = cpu_s if cpu_s else seconds
     return {"expansions": expansions, "candidates": checked, "generated": stats["generated"],
-            "planning_time_s": seconds, "expansions_per_s": expansions / seconds,
-            "candidates_per_s": checked / seconds,
-            "ms_per_expansion": 1e3 * seconds / expansions if expansions else float("nan")}
+            "planning_time_s": seconds, "search_cpu_s": cpu, "expansions_per_s": expansions / seconds,
+            "candidates_per_s": checked / seconds, "cpu_expansions_per_s": expansions / cpu,
+            "cpu_candidates_per_s": checked / cpu,
+            "ms_per_expansion": 1e3 * seconds / expansions if expansions else float("nan"),
+            "cpu_ms_per_expansion": 1e3 * cpu / expansions if expansions else float("nan")}
 
 
 def measure(pair: tuple[Revision, Revision], scenes: list[str], seeds: list[int], repeats: int,
@@ -247,11 +267,12 @@ def measure(pair: tuple[Revision, Revision], scenes: list[str], seeds: list[int]
             order = pair if (repeat + j) % 2 == 0 else pair[::-1]
             for revision in order:
                 run = plan(revision, scene, seed, time_limit, workdir, extra)
-                run.update(repeat=repeat, **rates(run["document"]))
+                run.update(repeat=repeat, **rates(run["document"], run["search_cpu_s"]))
                 runs.append(run)
                 print(f"[{repeat}] {scene} seed {seed} {revision.label:8s} {run['document']['status']:8s} "
                       f"{run['expansions']:6d} exp {run['expansions_per_s']:8.1f} exp/s "
-                      f"{run['candidates_per_s']:9.0f} cand/s", file=sys.stderr, flush=True)
+                      f"{run['candidates_per_s']:9.0f} cand/s ({run['cpu_expansions_per_s']:8.1f} exp/s CPU)",
+                      file=sys.stderr, flush=True)
     return runs
 
 
@@ -270,12 +291,7 @@ def summarise(runs: list[dict[str, Any]], firsts: list[dict[str, Any]], fixed: b
         side = {label: sorted((r for r in mine if r["revision"] == label), key=lambda r: r["repeat"])
                 for label in ("baseline", "current")}
         pairs = list(zip(side["baseline"], side["current"]))
-        row: dict[str, Any] = {"scene": scene, "seed": seed}
-        for key in ("expansions_per_s", "candidates_per_s", "ms_per_expansion"):
-            for label in side:
-                row[f"{label}_{key}"] = statistics.median(r[key] for r in side[label])
-        row["expansions_ratio"] = statistics.median(c["expansions_per_s"] / b["expansions_per_s"] for b, c in pairs)
-        row["candidates_ratio"] = statistics.median(c["candidates_per_s"] / b["candidates_per_s"] for b, c in pairs)
+        row: dict[str, Any] = {"scene": scene, "seed": seed, **medians(side, pairs)}
         row["status"] = {label: sorted({r["document"]["status"] for r in side[label]}) for label in side}
         base, cur = pairs[-1][0]["document"], pairs[-1][1]["document"]
         verdicts = [describe("final plan", base, cur)]
@@ -316,16 +332,23 @@ def scene_rows(rows: list[dict[str, Any]], runs: list[dict[str, Any]]) -> list[d
     out = []
     for scene in dict.fromkeys(r["scene"] for r in rows):
         mine = [r for r in runs if r["scene"] == scene]
-        row: dict[str, Any] = {"scene": scene}
-        for key in ("expansions_per_s", "candidates_per_s", "ms_per_expansion"):
-            for label in ("baseline", "current"):
-                row[f"{label}_{key}"] = statistics.median(r[key] for r in mine if r["revision"] == label)
+        side = {label: [r for r in mine if r["revision"] == label] for label in ("baseline", "current")}
         by_key = {(r["seed"], r["repeat"], r["revision"]): r for r in mine}
         pairs = [(by_key[(s, k, "baseline")], by_key[(s, k, "current")]) for (s, k, lab) in by_key
                  if lab == "baseline"]
-        for key, name in (("expansions_per_s", "expansions_ratio"), ("candidates_per_s", "candidates_ratio")):
-            row[name] = statistics.median(c[key] / b[key] for b, c in pairs)
-        out.append(row)
+        out.append({"scene": scene, **medians(side, pairs)})
+    return out
+
+
+RATES = ("expansions_per_s", "candidates_per_s", "cpu_expansions_per_s", "cpu_candidates_per_s")
+
+
+def medians(side: dict[str, list[dict[str, Any]]], pairs: list[tuple[dict, dict]]) -> dict[str, float]:
+    """Median of each rate per revision, and the median over the pairs of current ÷ baseline."""
+    out = {f"{label}_{key}": statistics.median(r[key] for r in side[label])
+           for key in (*RATES, "ms_per_expansion", "cpu_ms_per_expansion") for label in side}
+    for key in RATES:
+        out[key.replace("_per_s", "_ratio")] = statistics.median(c[key] / b[key] for b, c in pairs)
     return out
 
 
@@ -429,26 +452,32 @@ def markdown(bench: dict[str, Any], rows: list[dict[str, Any]], scenes: list[dic
              f"load average {bench['load_before']} before, {bench['load_after']} after; "
              f"{bench['started']} – {bench['finished']}", ""]
     if rows:
-        fixed = bench["fixed_expansions"] is not None
-        head = ("| scene | seed | baseline ms/exp | current ms/exp | speed-up | baseline cand/s | current cand/s "
-                "| ratio | status (baseline / current) |" if fixed else
-                "| scene | seed | baseline exp/s | current exp/s | ratio | baseline cand/s | current cand/s | ratio "
-                "| status (baseline / current) |")
-        lines += [head, "|---|---|---:|---:|---:|---:|---:|---:|---|"]
-        key = "ms_per_expansion" if fixed else "expansions_per_s"
-        fmt = "{:.2f}" if fixed else "{:.1f}"
+        if bench["fixed_expansions"] is not None:
+            lines += ["| scene | seed | baseline ms/exp | current ms/exp | speed-up | baseline CPU ms/exp "
+                      "| current CPU ms/exp | speed-up (CPU) | status (baseline / current) |",
+                      "|---|---|---:|---:|---:|---:|---:|---:|---|"]
+            cells = [("ms_per_expansion", "{:.2f}", "expansions_ratio"),
+                     ("cpu_ms_per_expansion", "{:.2f}", "cpu_expansions_ratio")]
+        else:
+            lines += ["| scene | seed | baseline exp/s | current exp/s | ratio | ratio (CPU) | baseline cand/s "
+                      "| current cand/s | ratio | ratio (CPU) | status (baseline / current) |",
+                      "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+            cells = [("expansions_per_s", "{:.1f}", "expansions_ratio", "cpu_expansions_ratio"),
+                     ("candidates_per_s", "{:.0f}", "candidates_ratio", "cpu_candidates_ratio")]
+
+        def line(r: dict[str, Any], seed: str, status: str, bold: str) -> str:
+            out = [r["scene"] if not bold else f"**{r['scene']}**", seed]
+            for key, fmt, *ratios in cells:
+                out += [fmt.format(r[f"baseline_{key}"]), fmt.format(r[f"current_{key}"])]
+                out += [f"{bold}{r[ratio]:.2f}×{bold}" for ratio in ratios]
+            return "| " + " | ".join([*out, status]) + " |"
+
         for r in rows:
-            status = f"{'/'.join(r['status']['baseline'])} / {'/'.join(r['status']['current'])}"
-            lines.append(f"| {r['scene']} | {r['seed']} | {fmt.format(r['baseline_' + key])} | "
-                         f"{fmt.format(r['current_' + key])} | {r['expansions_ratio']:.2f}× | "
-                         f"{r['baseline_candidates_per_s']:.0f} | {r['current_candidates_per_s']:.0f} | "
-                         f"{r['candidates_ratio']:.2f}× | {status} |")
-        for s in scenes:
-            lines.append(f"| **{s['scene']}** | all | {fmt.format(s['baseline_' + key])} | "
-                         f"{fmt.format(s['current_' + key])} | **{s['expansions_ratio']:.2f}×** | "
-                         f"{s['baseline_candidates_per_s']:.0f} | {s['current_candidates_per_s']:.0f} | "
-                         f"**{s['candidates_ratio']:.2f}×** | |")
-        lines += ["", "Ratios are medians of paired runs (current ÷ baseline, the two back to back).", "",
+            lines.append(line(r, str(r["seed"]), f"{'/'.join(r['status']['baseline'])} / "
+                                                 f"{'/'.join(r['status']['current'])}", ""))
+        lines += [line(s, "all", "", "**") for s in scenes]
+        lines += ["", "Ratios are medians of paired runs (current ÷ baseline, the two back to back); rates over the "
+                  "plan's clock (wall), ratio (CPU) over the CPU time of the search call.", "",
                   "Verdicts:", ""]
         lines += [f"- {r['scene']} seed {r['seed']}: " + "; ".join(r["verdicts"]) for r in rows]
         checked = bench["plans_validated"]
