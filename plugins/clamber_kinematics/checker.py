@@ -12,15 +12,17 @@ Both are solved by :class:`~clamber_kinematics.stances.StanceSolver` (placo)
 with joint limits and the CoM inside the support's static-equilibrium polygon
 as constraints, then checked for environment and self collisions. The
 lift-off configuration depends only on the parent state and ``e``, so it is
-solved once per expansion and end effector. The solves warm-start from the
-parent state's configuration (its :data:`JOINT_CONFIGURATION`) and each
-accepted child gets its touch-down configuration there (the start state's is
-solved on first use).
+solved once per expansion and end effector, together with what every candidate
+of that expansion moving ``e`` shares (:class:`~clamber_kinematics.stances.Support`:
+the support's targets, polygon and CoM height): a touch-down solve then only
+retargets the moving end effector of the one placo solver built for the
+problem. The solves warm-start from the parent state's configuration (its
+:data:`JOINT_CONFIGURATION`) and each accepted child gets its touch-down
+configuration there (the start state's is solved on first use).
 """
 from __future__ import annotations
 
 import time
-import weakref
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -33,7 +35,10 @@ from clamber.interfaces.options import option
 from clamber_kinematics.collision import CollisionScene
 from clamber_kinematics.ik import IKSettings
 from clamber_kinematics.model import load_body
-from clamber_kinematics.stances import StanceSolver, heading_of
+from clamber_kinematics.stances import StanceSolver, Support, heading_of
+
+#: parent states whose :class:`Move` are kept (some 2 kB each) before the cache is cleared
+MOVES_KEPT = 20_000
 
 JOINT_CONFIGURATION: StateExtension[np.ndarray] = StateExtension(
     "kinematics_q", np.ndarray,
@@ -85,6 +90,16 @@ class Critical:
     com: np.ndarray | None = None
 
 
+@dataclass
+class Move:
+    """What the candidates of one parent state moving one end effector share: the support (None when
+    its polygon is empty: every such candidate is rejected for ``balance``) and the lift-off
+    configuration (solved when the first of them is checked)."""
+
+    support: Support | None
+    lift: Critical | None = None
+
+
 class Kinematics(FeasibilityChecker):
     """Whole-body IK reachability, joint limits, self/environment collision and balance (Ch. III §3.3)."""
 
@@ -103,8 +118,10 @@ class Kinematics(FeasibilityChecker):
                               com_margin=config.com_margin)
         self.solver = StanceSolver(self.body, robot, env, settings, context.support_polygons)
         self.scene = CollisionScene(self.body, env, clearance=config.env_clearance)
-        self._liftoff: "weakref.WeakKeyDictionary[State, dict[str, Critical]]" = weakref.WeakKeyDictionary()
-        self._start: "weakref.WeakKeyDictionary[State, Critical]" = weakref.WeakKeyDictionary()
+        # by parent state (identity: states compare by identity), cleared when full (a re-expanded
+        # state then solves its lift-off configurations again, with the same result)
+        self._moves: dict[State, dict[str, Move]] = {}
+        self._start: dict[State, Critical] = {}
         self.timings: list[float] = []          # seconds per checked candidate (benchmarks)
         self.solved: list[bool] = []            # whether that candidate needed a solve (not only cached ones)
         self.record_timings = False
@@ -128,11 +145,13 @@ class Kinematics(FeasibilityChecker):
         """The rejection reason of one transition, or None (its child then holds its :data:`JOINT_CONFIGURATION`)."""
         config: KinematicsConfig = self.config  # type: ignore[assignment]
         ee, kind = transition.action.end_effector, transition.action.type
-        support = transition.support
-        polygon = self.solver.polygon(support)
-        if len(polygon) < 3:
+        move = self._move(transition.parent, ee, transition)
+        support = move.support
+        if support is None:
             return "balance"
-        lift = self._lift_off(transition.parent, ee, polygon)
+        lift = move.lift
+        if lift is None:
+            lift = move.lift = self._lift_off(transition.parent, ee, support)
         if lift.reason is not None:
             return lift.reason
         if kind is ActionType.BREAK:
@@ -142,21 +161,21 @@ class Kinematics(FeasibilityChecker):
         assert contact is not None
         extra = {ee: self.solver.target(contact, config.lift)}
         heading = heading_of(transition.child.stance)
-        result = self.solver.solve(lift.q, support, extra, heading=heading, polygon=polygon)  # type: ignore[arg-type]
-        reason = self._verdict(result, support, extra, heading, polygon)
+        result = self.solver.solve(lift.q, support, extra, heading=heading)  # type: ignore[arg-type]
+        reason = self._verdict(result, support, extra, heading)
         if reason is None:
             self._store(transition.child, result.q)
         return reason
 
     # ------------------------------------------------------------------ helpers
 
-    def _verdict(self, result: Any, support: Any, extra: Any, heading: float, polygon: np.ndarray) -> str | None:
+    def _verdict(self, result: Any, support: Support, extra: Any, heading: float) -> str | None:
         config: KinematicsConfig = self.config  # type: ignore[assignment]
         if not result.converged:
             if not config.diagnose:
                 return "ik"
-            return self.solver.diagnose(result, support, extra, heading=heading, polygon=polygon)
-        if not self.solver.com_inside(result.com, polygon):
+            return self.solver.diagnose(result, support, extra, heading=heading)
+        if not self.solver.com_inside(result.com, support.polygon):
             return "balance"
         return self.scene.check(result.q, config.self_collision, config.env_collision)
 
@@ -183,25 +202,31 @@ class Kinematics(FeasibilityChecker):
                 self._store(state, cached.q)
         return cached
 
-    def _lift_off(self, parent: State, ee: str, polygon: np.ndarray) -> Critical:
-        per_state = self._liftoff.setdefault(parent, {})
-        cached = per_state.get(ee)
-        if cached is not None:
-            return cached
+    def _move(self, parent: State, ee: str, transition: Transition) -> Move:
+        """The :class:`Move` of ``parent`` and ``ee`` (made on first use)."""
+        moves = self._moves.get(parent)
+        if moves is None:
+            if len(self._moves) >= MOVES_KEPT:
+                self._moves.clear()
+            moves = self._moves[parent] = {}
+        move = moves.get(ee)
+        if move is None:
+            stance = transition.support
+            polygon = self.solver.polygon(stance)
+            move = moves[ee] = Move(self.solver.support(stance, polygon) if len(polygon) >= 3 else None)
+        return move
+
+    def _lift_off(self, parent: State, ee: str, support: Support) -> Critical:
         config: KinematicsConfig = self.config  # type: ignore[assignment]
         base = self.parent_configuration(parent)
         if base.reason is not None:
-            cached = Critical(base.reason, None)
-        else:
-            stance = parent.stance
-            support = stance.without(ee)
-            extra = {ee: self.solver.target(stance[ee], config.lift)} if ee in stance else None
-            heading = heading_of(stance)
-            result = self.solver.solve(base.q, support, extra, heading=heading, polygon=polygon)  # type: ignore[arg-type]
-            reason = self._verdict(result, support, extra, heading, polygon)
-            cached = Critical(reason, result.q if reason is None else None, result.com)
-        per_state[ee] = cached
-        return cached
+            return Critical(base.reason, None)
+        stance = parent.stance
+        extra = {ee: self.solver.target(stance[ee], config.lift)} if ee in stance else None
+        heading = heading_of(stance)
+        result = self.solver.solve(base.q, support, extra, heading=heading)  # type: ignore[arg-type]
+        reason = self._verdict(result, support, extra, heading)
+        return Critical(reason, result.q if reason is None else None, result.com)
 
 
-__all__ = ["JOINT_CONFIGURATION", "Kinematics", "KinematicsConfig"]
+__all__ = ["JOINT_CONFIGURATION", "Critical", "Kinematics", "KinematicsConfig", "Move"]

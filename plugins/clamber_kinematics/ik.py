@@ -169,6 +169,14 @@ class WholeBodyIK:
         self._target_lists: dict[str, list[list[float]]] = {}
         self._loose: set[str] = set()
         self._polygon: Any = None
+        # what the tasks hold now: a solve sets only what differs (the siblings of an expansion share
+        # their support's targets and polygon, the very same arrays)
+        self._task_targets: dict[str, np.ndarray] = {}
+        self._lists: dict[str, tuple[np.ndarray, list[list[float]]]] = {}
+        self._polygon_of: np.ndarray | None = None
+        self._heading: float | None = None
+        self._com_z: float | None = None
+        self._joint_limits = True
         free = np.ones(model.nq - 7, dtype=bool)
         for joint in self.held_joints:
             free[model.joints[model.getJointId(joint)].idx_q - 7] = False
@@ -195,6 +203,7 @@ class WholeBodyIK:
         for ee in list(self._tasks):
             if ee not in targets:
                 self.solver.remove_task(self._tasks.pop(ee))
+                self._task_targets.pop(ee, None)
                 self._loose.discard(ee)
         w = self.settings.contact_weight
         for ee, target in targets.items():
@@ -203,8 +212,10 @@ class WholeBodyIK:
                 task = self.solver.add_frame_task(self.body.end_effectors[ee].frame, target)
                 task.configure(ee, "soft", w, w)
                 self._tasks[ee] = task
-            else:
+                self._task_targets[ee] = target
+            elif self._task_targets.get(ee) is not target:
                 task.T_world_frame = target
+                self._task_targets[ee] = target
             if (ee in loose) != (ee in self._loose):
                 task.configure(ee, "soft", w, 1.0 if ee in loose else w)
                 if ee in loose:
@@ -217,6 +228,9 @@ class WholeBodyIK:
             if self._polygon is not None:
                 self.solver.remove_constraint(self._polygon)
                 self._polygon = None
+                self._polygon_of = None
+            return
+        if self._polygon is not None and polygon is self._polygon_of:
             return
         clockwise = [np.array(p, dtype=float) for p in np.asarray(polygon)[::-1]]   # placo: clockwise
         if self._polygon is None:
@@ -224,6 +238,8 @@ class WholeBodyIK:
             self._polygon.configure("com_polygon", "hard", 1.0)
         else:
             self._polygon.polygon = clockwise
+        # the same array object is the same polygon (the support-polygon cache never mutates one)
+        self._polygon_of = polygon if isinstance(polygon, np.ndarray) else None
 
     def _set_com_xy(self, com_xy: np.ndarray | None) -> None:
         if com_xy is None:
@@ -261,18 +277,28 @@ class WholeBodyIK:
         trace = a0 * d0 + a1 * d1 + a2 * d2 + b0 * e0 + b1 * e1 + b2 * e2 + c0 * f0 + c1 * f1 + c2 * f2
         return p2, (trace - 1.0) / 2.0
 
-    def _converged(self, targets: Mapping[str, np.ndarray], first: str | None) -> tuple[bool, float, float]:
-        """Whether every target is within tolerance; checks ``first`` (the likeliest laggard) first."""
+    def _converged(self, targets: Mapping[str, np.ndarray], first: str | None) -> bool:
+        """Whether every target is within tolerance, the test of :meth:`errors` target by target
+        (square root and arc cosine are monotonic: the largest error is within tolerance exactly
+        when each is), stopping at the first one out; ``first`` (the likeliest laggard) goes first."""
         s = self.settings
-        p2_tol, cos_tol = s.position_tolerance ** 2, math.cos(s.orientation_tolerance)
+        tol, rot_tol = s.position_tolerance, s.orientation_tolerance
+        loose = self._loose
         if first is not None:
             p2, c = self._error(first, targets[first])
-            if first in self._loose:
+            if first in loose:
                 c = 1.0
-            if p2 > p2_tol or c < cos_tol:
-                return False, math.sqrt(p2), math.acos(max(-1.0, min(1.0, c)))
-        pos, rot = self.errors(targets)
-        return pos <= s.position_tolerance and rot <= s.orientation_tolerance, pos, rot
+            if p2 > tol ** 2 or c < math.cos(rot_tol):
+                return False
+            if math.sqrt(p2) > tol or math.acos(max(-1.0, min(1.0, c))) > rot_tol:
+                return False
+        for ee in targets:
+            if ee == first:
+                continue
+            p2, c = self._error(ee, targets[ee])
+            if math.sqrt(p2) > tol or (ee not in loose and math.acos(max(-1.0, min(1.0, c))) > rot_tol):
+                return False
+        return True
 
     def solve(self, q0: np.ndarray, targets: Mapping[str, np.ndarray], polygon: np.ndarray | None,
               com_z: float, heading: float, max_iterations: int | None = None,
@@ -315,19 +341,25 @@ class WholeBodyIK:
         robot.update_kinematics()
         self._set_targets(targets, loose)
         self._set_polygon(polygon)
-        c, si = math.cos(heading), math.sin(heading)
-        self.pelvis.R_world_frame = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
-        self.com_height.target_world = np.array([0.0, 0.0, com_z])
+        if heading != self._heading:
+            c, si = math.cos(heading), math.sin(heading)
+            self.pelvis.R_world_frame = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
+            self._heading = heading
+        if com_z != self._com_z:
+            self.com_height.target_world = np.array([0.0, 0.0, com_z])
+            self._com_z = com_z
         self._set_com_xy(com_xy)
-        self.solver.enable_joint_limits(joint_limits)
+        if joint_limits != self._joint_limits:
+            self.solver.enable_joint_limits(joint_limits)
+            self._joint_limits = joint_limits
         extra_tasks = []
         for frame, position in (pushes or {}).items():
             task = self.solver.add_position_task(frame, np.asarray(position, dtype=float))
             task.configure(f"push_{frame}", "soft", s.push_weight)
             extra_tasks.append(task)
         limit = s.max_iterations if max_iterations is None else max_iterations
-        self._target_lists = {ee: t.tolist() for ee, t in targets.items()}
-        done, pos, rot = self._converged(targets, first)
+        self._target_lists = {ee: self._target_list(ee, t) for ee, t in targets.items()}
+        done = self._converged(targets, first)
         iterations, failed = 0, False
         self.solves += 1
         while iterations < limit and (iterations < min_iterations or not done):
@@ -338,18 +370,26 @@ class WholeBodyIK:
                 break
             robot.update_kinematics()
             iterations += 1
-            done, pos, rot = self._converged(targets, first)
+            done = self._converged(targets, first)
         self.iterations += iterations
         for task in extra_tasks:
             self.solver.remove_task(task)
         q = np.array(robot.state.q, dtype=float)
         joints = q[7:]
         at_limit = bool(np.any(self._free & ((joints <= self.lower + 1e-4) | (joints >= self.upper - 1e-4))))
-        if not done:
-            pos, rot = self.errors(targets)
+        pos, rot = self.errors(targets)
         converged = not failed and done
         return IKResult(q, converged, pos, rot, iterations, np.array(robot.com_world(), dtype=float),
                         at_limit, failed)
+
+    def _target_list(self, ee: str, target: np.ndarray) -> list[list[float]]:
+        """``target.tolist()``, kept while the same array is the end effector's target."""
+        cached = self._lists.get(ee)
+        if cached is not None and cached[0] is target:
+            return cached[1]
+        values = target.tolist()
+        self._lists[ee] = (target, values)
+        return values
 
     def com_at(self, q: np.ndarray) -> np.ndarray:
         """World CoM (m) at ``q``."""

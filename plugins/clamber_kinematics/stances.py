@@ -6,6 +6,7 @@ interpolated transition, Ch. IV §4.3).
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Iterable
 
 import numpy as np
@@ -15,6 +16,23 @@ from clamber.physics.statics import SupportPolygons, polygon_distance
 from clamber.model.types import FEET, Contact, Environment, Stance
 from clamber_kinematics.ik import IKResult, IKSettings, WholeBodyIK
 from clamber_kinematics.model import Body, stance_base_guess
+
+
+@dataclass(frozen=True)
+class Support:
+    """The part of an IK problem its support fixes: the contacts held, their URDF-frame targets,
+    their static-equilibrium polygon and the preferred CoM height.
+
+    Built once per parent state and moving end effector by the checker (every candidate of an
+    expansion moving that end effector shares it): the solver then sets only the moving
+    end effector's target (:class:`~clamber_kinematics.ik.WholeBodyIK` keeps the same arrays).
+    """
+
+    stance: Stance
+    targets: dict[str, np.ndarray]
+    polygon: np.ndarray
+    com_z: float
+    heading: float
 
 
 class StanceSolver:
@@ -60,28 +78,38 @@ class StanceSolver:
 
     # ------------------------------------------------------------------ solves
 
-    def solve(self, q0: np.ndarray, support: Stance, extra: dict[str, np.ndarray] | None = None,
+    def support(self, stance: Stance, polygon: np.ndarray | None = None) -> Support:
+        """The :class:`Support` of a contact set (its polygon computed unless given)."""
+        return Support(stance, self.targets(stance), self.polygon(stance) if polygon is None else polygon,
+                       self.com_height(stance), heading_of(stance))
+
+    def solve(self, q0: np.ndarray, support: Stance | Support, extra: dict[str, np.ndarray] | None = None,
               heading: float | None = None, polygon: np.ndarray | None = None,
               max_iterations: int | None = None, com_xy: np.ndarray | None = None,
               loose: frozenset[str] = frozenset(), min_iterations: int = 0) -> IKResult:
         """IK with the ``support`` contacts on their poses, balanced over ``support``, plus ``extra`` targets."""
-        targets, polygon, heading = self._problem(support, extra, heading, polygon)
+        targets, polygon, heading, com_z = self._problem(support, extra, heading, polygon)
         first = next(iter(extra)) if extra else None
-        return self.ik.solve(q0, targets, polygon, self.com_height(support), heading,
+        return self.ik.solve(q0, targets, polygon, com_z, heading,
                              max_iterations=max_iterations, com_xy=com_xy, first=first, loose=loose,
                              min_iterations=min_iterations)
 
-    def _problem(self, support: Stance, extra: dict[str, np.ndarray] | None, heading: float | None,
-                 polygon: np.ndarray | None) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
-        """Targets (support + ``extra``), balance polygon and heading of an IK problem, defaults filled in."""
+    def _problem(self, support: Stance | Support, extra: dict[str, np.ndarray] | None, heading: float | None,
+                 polygon: np.ndarray | None) -> tuple[dict[str, np.ndarray], np.ndarray, float, float]:
+        """Targets (support + ``extra``), balance polygon, heading and CoM height of an IK problem,
+        defaults filled in."""
+        if isinstance(support, Support):
+            targets = {**support.targets, **extra} if extra else dict(support.targets)
+            return (targets, support.polygon if polygon is None else polygon,
+                    support.heading if heading is None else heading, support.com_z)
         targets = self.targets(support)
         if extra:
             targets.update(extra)
         if polygon is None:
             polygon = self.polygon(support)
-        return targets, polygon, heading_of(support) if heading is None else heading
+        return targets, polygon, heading_of(support) if heading is None else heading, self.com_height(support)
 
-    def diagnose(self, result: IKResult, support: Stance, extra: dict[str, np.ndarray] | None = None,
+    def diagnose(self, result: IKResult, support: Stance | Support, extra: dict[str, np.ndarray] | None = None,
                  heading: float | None = None, polygon: np.ndarray | None = None,
                  com_xy: np.ndarray | None = None) -> str:
         """Why a solve did not converge: ``joint_limits`` (it does without them), ``balance``
@@ -93,11 +121,11 @@ class StanceSolver:
         unbalanced = self._resolve(result.q, support, extra, heading, np.zeros((0, 2)), com_xy)
         return "balance" if unbalanced.converged else "ik"
 
-    def _resolve(self, q0: np.ndarray, support: Stance, extra: dict[str, np.ndarray] | None,
+    def _resolve(self, q0: np.ndarray, support: Stance | Support, extra: dict[str, np.ndarray] | None,
                  heading: float | None, polygon: np.ndarray | None, com_xy: np.ndarray | None,
                  joint_limits: bool = True) -> IKResult:
-        targets, polygon, heading = self._problem(support, extra, heading, polygon)
-        return self.ik.solve(q0, targets, polygon if len(polygon) else None, self.com_height(support), heading,
+        targets, polygon, heading, com_z = self._problem(support, extra, heading, polygon)
+        return self.ik.solve(q0, targets, polygon if len(polygon) else None, com_z, heading,
                              max_iterations=6, com_xy=com_xy, joint_limits=joint_limits)
 
     def repair(self, result: IKResult, scene: Any, support: Stance, extra: dict[str, np.ndarray] | None = None,
@@ -145,12 +173,26 @@ class StanceSolver:
         return self.solve(q0, stance, max_iterations=max_iterations)
 
     def com_inside(self, com: np.ndarray, polygon: np.ndarray, tolerance: float = 1e-3) -> bool:
-        """Whether the CoM's XY lies in ``polygon`` (within ``tolerance``, m)."""
-        return len(polygon) >= 3 and polygon_distance(polygon, com[:2]) <= tolerance
+        """Whether the CoM's XY lies in ``polygon`` (within ``tolerance``, m).
+
+        A point on the inner side of every edge of a counter-clockwise polygon is inside it (the
+        intersection of those half-planes is the polygon's kernel): then the answer is yes at
+        once; otherwise :func:`~clamber.physics.statics.polygon_distance` decides.
+        """
+        if len(polygon) < 3:
+            return False
+        x, y = float(com[0]), float(com[1])
+        vertices = polygon.tolist()
+        px, py = vertices[-1]
+        for qx, qy in vertices:
+            if (qx - px) * (y - py) - (qy - py) * (x - px) < 0.0:
+                return polygon_distance(polygon, com[:2]) <= tolerance
+            px, py = qx, qy
+        return True
 
 
 def heading_of(stance: Stance) -> float:
     return stance.heading if all(f in stance for f in FEET) else 0.0
 
 
-__all__ = ["StanceSolver", "heading_of"]
+__all__ = ["StanceSolver", "Support", "heading_of"]
