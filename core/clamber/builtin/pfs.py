@@ -101,11 +101,10 @@ class ContactGraph:
         if self.annotate is not None:
             self.annotate(alive)
         total = np.sum(np.vstack(list(terms.values())), axis=0) if terms else np.zeros(len(alive))
-        edges = []
-        for i, transition in enumerate(alive):
-            step_terms = {name: float(values[i]) for name, values in terms.items()}
-            edges.append(Edge(transition.child, float(total[i]), PlanStep(transition, step_terms)))
-        return edges
+        names = list(terms)
+        rows = zip(*(values.tolist() for values in terms.values())) if terms else ((),) * len(alive)
+        return [Edge(transition.child, cost, PlanStep(transition, dict(zip(names, row))))
+                for transition, cost, row in zip(alive, total.tolist(), rows)]
 
     @staticmethod
     def _checked_term(cost: EdgeCost, name: str, values: Any, alive: list[Transition]) -> np.ndarray:

@@ -6,6 +6,13 @@ plane and projected along world Z onto the highest surface below or above
 points of the approximate torso pose of Eq. 3.1 (Fig. 3.1 right). Palms can be
 added, moved and broken; the end effector that moved last never moves again
 straight away.
+
+An expansion is computed as array operations over all its candidates (issue
+10): one vertical projection of every step of both feet, the contact frames
+and the footprint snapping of all projected steps at once, one batched cast of
+every palm ray, and the contact identities quantised together; only the
+:class:`~clamber.model.types.Transition` objects the interface hands on are
+built one by one.
 """
 from __future__ import annotations
 
@@ -14,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from clamber.model.geometry import frame_from_normal_and_heading, frame_from_normal_up, rectangle_corners
+from clamber.model.geometry import frame_from_normal_up, rectangle_corners
 from clamber.interfaces.base import StrategyConfig
 from clamber.interfaces.transition_model import TransitionModel
 from clamber.interfaces.options import option
@@ -25,8 +32,10 @@ from clamber.model.types import (
     Action,
     ActionType,
     Contact,
+    Stance,
     State,
     Transition,
+    contact_keys,
 )
 
 
@@ -80,10 +89,14 @@ class ContactProjection(TransitionModel):
         steps = [(x, y, math.radians(t)) for x in config.step_x for y in config.step_y
                  for t in config.step_yaw_deg]
         self._steps = np.array(steps, dtype=float).reshape(-1, 3)
+        self._yaw_offsets = [math.radians(t) for t in config.step_yaw_deg]
+        self._yaw_slot = np.tile(np.arange(len(config.step_yaw_deg)), len(config.step_x) * len(config.step_y))
         self._rays = {hand: self._ray_directions(hand) for hand in HANDS}
         robot = context.robot
         self._foot_corners = {f: rectangle_corners(robot.end_effectors[f].size) for f in FEET}
         self._ray_length = config.palm_ray_length or robot.reach.palm_distance[1]
+        self._palm_frames: dict[int, np.ndarray] = {}   # surface index -> frame_from_normal_up(normal)
+        self._actions = {(ee, kind): Action(ee, kind) for ee in (*FEET, *HANDS) for kind in ActionType}
 
     def stride_max(self) -> float:
         """The longest step offset ``hypot(step_x, step_y)`` plus ``snap_max`` (m).
@@ -108,101 +121,194 @@ class ContactProjection(TransitionModel):
 
     def candidates(self, state: State) -> list[Transition]:
         stance = state.stance
-        out: list[Transition] = []
-        for foot in FEET:
-            if foot != state.last_moved:
-                out.extend(self._foot_steps(state, foot))
+        out = self._foot_steps(state, [foot for foot in FEET if foot != state.last_moved])
         if not self.config.palms:  # type: ignore[attr-defined]
             return out
-        for hand in HANDS:
-            if hand == state.last_moved:
-                continue
-            kind = ActionType.MOVE if hand in stance else ActionType.ADD
-            out.extend(self._palm_contacts(state, hand, kind))
+        hands = [hand for hand in HANDS if hand != state.last_moved]
+        palms = self._palm_contacts(state, hands)
+        for hand in hands:
+            out.extend(palms[hand])
             if hand in stance:
-                child = State(stance.without(hand), last_moved=hand)
-                out.append(Transition(state, Action(hand, ActionType.BREAK), child))
+                lifted = stance.without(hand)
+                out.append(Transition(state, self._actions[hand, ActionType.BREAK], State(lifted, hand), lifted))
         return out
 
-    def _foot_steps(self, state: State, foot: str) -> list[Transition]:
+    def _foot_steps(self, state: State, feet: list[str]) -> list[Transition]:
+        """Every step of ``feet`` (Fig. 3.1 middle), in step order per foot, duplicates dropped.
+
+        All steps of all moving feet are projected, framed and snapped as one
+        batch; a step whose identity (:attr:`Contact.identity`) repeats an
+        earlier step of the same foot is dropped.
+        """
+        if not feet:
+            return []
         stance = state.stance
-        standing = stance[FEET[1] if foot == LEFT_FOOT else FEET[0]]
-        side = 1.0 if foot == LEFT_FOOT else -1.0
-        yaw = standing.yaw
-        c, s = math.cos(yaw), math.sin(yaw)
-        dx, dy, dyaw = self._steps[:, 0], side * self._steps[:, 1], self._steps[:, 2]
-        xs = standing.position[0] + c * dx - s * dy
-        ys = standing.position[1] + s * dx + c * dy
-        z_ref = standing.position[2]
-        limit = self.config.step_height_max  # type: ignore[attr-defined]
+        config: ContactProjectionConfig = self.config  # type: ignore[assignment]
         environment = self.context.environment
-        found, heights = environment.index.project_down_batch(np.column_stack([xs, ys]), z_ref, limit)
-        action = Action(foot, ActionType.MOVE)
-        out = []
-        corners = self._foot_corners[foot]
-        seen: set[tuple[int, ...]] = set()
-        for x, y, z, surface, heading in zip(xs, ys, heights, found, yaw + dyaw):
-            if surface < 0:
+        index = environment.index
+        count = len(self._steps)
+        xs, ys, z_ref, cosines, sines = [], [], [], [], []
+        for foot in feet:
+            standing = stance[FEET[1] if foot == LEFT_FOOT else FEET[0]]
+            side = 1.0 if foot == LEFT_FOOT else -1.0
+            yaw = standing.yaw
+            c, s = math.cos(yaw), math.sin(yaw)
+            dx, dy = self._steps[:, 0], side * self._steps[:, 1]
+            xs.append(standing.position[0] + c * dx - s * dy)
+            ys.append(standing.position[1] + s * dx + c * dy)
+            z_ref.append(np.full(count, standing.position[2]))
+            headings = [yaw + offset for offset in self._yaw_offsets]
+            cosines.append(np.array([math.cos(h) for h in headings])[self._yaw_slot])
+            sines.append(np.array([math.sin(h) for h in headings])[self._yaw_slot])
+        x, y = np.concatenate(xs), np.concatenate(ys)
+        found, heights = index.project_down_batch(np.column_stack([x, y]), np.concatenate(z_ref),
+                                                  config.step_height_max)
+        kept = np.flatnonzero(found >= 0)
+        if not len(kept):
+            return []
+        surfaces = found[kept]
+        rotations = frames_from_normals_and_headings(index.normals[surfaces], np.concatenate(cosines)[kept],
+                                                     np.concatenate(sines)[kept])
+        positions = np.column_stack([x[kept], y[kept], heights[kept]])
+        mover = kept // count   # which of ``feet`` each kept step moves
+        if config.snap_max > 0.0:
+            corners = np.stack([self._foot_corners[foot] for foot in feet])[mover]
+            positions = snap_inside(index, surfaces, positions, rotations, corners, config.snap_max)
+        identities = contact_keys(surfaces, positions, rotations)
+        actions = [self._actions[foot, ActionType.MOVE] for foot in feet]
+        supports = [stance.without(foot) for foot in feet]
+        seen: list[set[tuple[int, ...]]] = [set() for _ in feet]
+        contacts = stance.contacts
+        out: list[Transition] = []
+        # ``mover`` is sorted: the steps come out foot by foot, in step order
+        for slot, identity, position, rotation, surface in zip(mover.tolist(), identities, list(positions),
+                                                               list(rotations), surfaces.tolist()):
+            if identity in seen[slot]:
                 continue
-            plane = environment.surfaces[surface]
-            rotation = frame_from_normal_and_heading(plane.normal, float(heading))
-            position = np.array([x, y, z])
-            if self.config.snap_max > 0.0:  # type: ignore[attr-defined]
-                position = snap_inside(plane, position, rotation, corners, self.config.snap_max)  # type: ignore[attr-defined]
-            contact = Contact(foot, position, rotation, int(surface))
-            if contact.identity in seen:
-                continue
-            seen.add(contact.identity)
-            out.append(Transition(state, action, State(stance.replace(contact), last_moved=foot)))
+            seen[slot].add(identity)
+            foot = feet[slot]
+            contact = Contact(foot, position, rotation, surface, identity)
+            child = State(Stance._ordered({**contacts, foot: contact}), foot)
+            out.append(Transition(state, actions[slot], child, supports[slot]))
         return out
 
-    def _palm_contacts(self, state: State, hand: str, kind: ActionType) -> list[Transition]:
+    def _palm_contacts(self, state: State, hands: list[str]) -> dict[str, list[Transition]]:
+        """The palm transitions of each of ``hands`` (Fig. 3.1 right), from one batched ray cast.
+
+        Rays start at the shoulder points of the torso pose of Eq. 3.1; a hit
+        whose contact key at 1 cm repeats an earlier hit of the same hand is
+        dropped.
+        """
+        if not hands:
+            return {}
         stance = state.stance
         robot = self.context.robot
         torso = stance.torso_pose(robot.torso_height)
-        shoulder = robot.shoulder_points(torso)[hand]
+        shoulders = robot.shoulder_points(torso)
         c, s = math.cos(torso[5]), math.sin(torso[5])
         rotation_z = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        index = self.context.environment.index
-        action = Action(hand, kind)
-        out, seen = [], set()
-        for direction in self._rays[hand] @ rotation_z.T:
-            hit = index.raycast(shoulder, direction, self._ray_length)
-            if hit is None:
+        rays = len(self._rays[hands[0]])
+        directions = np.concatenate([self._rays[hand] @ rotation_z.T for hand in hands])
+        origins = np.repeat(np.array([shoulders[hand] for hand in hands]), rays, axis=0)
+        found, points, _ = self.context.environment.index.raycast_batch(origins, directions, self._ray_length)
+        hit = np.flatnonzero(found >= 0)
+        surfaces = found[hit].tolist()
+        frames = [self._palm_frame(surface) for surface in surfaces]
+        points = points[hit]
+        rotations = np.array(frames).reshape(-1, 3, 3)
+        coarse = contact_keys(surfaces, points, rotations, 1e-2)
+        identities = contact_keys(surfaces, points, rotations)
+        out: dict[str, list[Transition]] = {hand: [] for hand in hands}
+        seen: dict[str, set[tuple[int, ...]]] = {hand: set() for hand in hands}
+        for j, ray in enumerate(hit.tolist()):
+            hand = hands[ray // rays]
+            if coarse[j] in seen[hand]:
                 continue
-            contact = Contact(hand, hit.point, frame_from_normal_up(hit.surface.normal), hit.surface.index)
-            key = contact.key(1e-2)
-            if key in seen:
-                continue
-            seen.add(key)
-            out.append(Transition(state, action, State(stance.replace(contact), last_moved=hand)))
+            seen[hand].add(coarse[j])
+            kind = ActionType.MOVE if hand in stance else ActionType.ADD
+            contact = Contact(hand, points[j], frames[j], surfaces[j], identities[j])
+            out[hand].append(Transition(state, self._actions[hand, kind], State(stance.replace(contact), hand)))
         return out
 
+    def _palm_frame(self, surface: int) -> np.ndarray:
+        """The palm frame on ``surface`` (:func:`frame_from_normal_up` of its normal), computed once, read-only."""
+        frame = self._palm_frames.get(surface)
+        if frame is None:
+            frame = frame_from_normal_up(self.context.environment.surfaces[surface].normal)
+            frame.flags.writeable = False
+            self._palm_frames[surface] = frame
+        return frame
 
-def snap_inside(surface, position: np.ndarray, rotation: np.ndarray, corners: np.ndarray,  # type: ignore[no-untyped-def]
-                snap_max: float, iterations: int = 8) -> np.ndarray:
-    """Slide a footprint inside its surface polygon, in the surface plane, by at most ``snap_max`` (m).
 
-    Repeatedly moves the footprint back across the most violated polygon edge
-    (the corners are ``corners`` in the contact frame). Returns the original
-    position if no shift within ``snap_max`` makes it fit; the footprint check
-    then rejects it.
+def frames_from_normals_and_headings(normals: np.ndarray, cosines: np.ndarray, sines: np.ndarray) -> np.ndarray:
+    """Contact frames (m, 3, 3): z = each normal, x as close as possible to each heading.
+
+    The vectorised :func:`clamber.model.geometry.frame_from_normal_and_heading`
+    (the same arithmetic, row by row), for headings given by their cosines and
+    sines: x is ``(cos, sin, 0)`` projected onto the plane orthogonal to the
+    normal, falling back to world +Z projected where that is degenerate, and
+    y = z × x.
     """
-    a, b = surface.halfplanes
-    local = surface.to_local(position + corners @ rotation.T)[:, :2]
-    shift = np.zeros(2)
+    nx, ny, nz = normals[:, 0], normals[:, 1], normals[:, 2]
+    scale = np.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx / scale, ny / scale, nz / scale
+    along = cosines * nx + sines * ny
+    x0, x1, x2 = cosines - nx * along, sines - ny * along, -nz * along
+    length = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    flat = length < 1e-6
+    if flat.any():
+        x0 = np.where(flat, -nx * nz, x0)
+        x1 = np.where(flat, -ny * nz, x1)
+        x2 = np.where(flat, 1.0 - nz * nz, x2)
+        length = np.where(flat, np.sqrt(x0 * x0 + x1 * x1 + x2 * x2), length)
+    x0, x1, x2 = x0 / length, x1 / length, x2 / length
+    frames = np.empty((len(normals), 3, 3))
+    frames[:, 0, 0], frames[:, 1, 0], frames[:, 2, 0] = x0, x1, x2
+    frames[:, 0, 1], frames[:, 1, 1], frames[:, 2, 1] = ny * x2 - nz * x1, nz * x0 - nx * x2, nx * x1 - ny * x0
+    frames[:, 0, 2], frames[:, 1, 2], frames[:, 2, 2] = nx, ny, nz
+    return frames
+
+
+def snap_inside(index, surfaces: np.ndarray, positions: np.ndarray, rotations: np.ndarray,  # type: ignore[no-untyped-def]
+                corners: np.ndarray, snap_max: float, iterations: int = 8) -> np.ndarray:
+    """Slide footprints inside their surface polygons, in the surface planes, by at most ``snap_max`` (m).
+
+    Vectorised over m footprints: ``surfaces`` (m,) indices into the
+    :class:`~clamber.model.spatial.SurfaceIndex` ``index``, ``positions``
+    (m, 3), ``rotations`` (m, 3, 3) and ``corners`` (m, 4, 3) in each contact
+    frame. Each footprint is repeatedly moved back across its most violated
+    polygon edge; one that no shift within ``snap_max`` makes fit keeps its
+    original position (the footprint check then rejects it).
+
+    Returns
+    -------
+    The snapped positions (m, 3), a new array.
+    """
+    a, b = index.local_a[surfaces], index.local_b[surfaces]                      # (m, w, 2), (m, w)
+    surface_rotations = index.rotations[surfaces]
+    world = positions[:, None, :] + corners @ rotations.transpose(0, 2, 1)
+    local = ((world - index.origins[surfaces][:, None, :]) @ surface_rotations)[:, :, :2]
+    width = a.shape[1]
+    shift = np.zeros((len(positions), 2))
+    active = np.arange(len(positions))
+    fits = np.zeros(len(positions), dtype=bool)
     for _ in range(iterations):
-        slack = (local + shift) @ a.T - b
-        worst = np.unravel_index(int(np.argmax(slack)), slack.shape)
-        violation = float(slack[worst])
-        if violation <= 0.0:
+        if not len(active):
             break
-        shift -= a[worst[1]] * (violation + 1e-4)
-        if float(np.linalg.norm(shift)) > snap_max:
-            return position
+        slack = ((local[active] + shift[active, None, :]) @ a[active].transpose(0, 2, 1)
+                 - b[active, None, :]).reshape(len(active), -1)
+        worst = np.argmax(slack, axis=1)
+        violation = slack[np.arange(len(active)), worst]
+        inside = violation <= 0.0
+        fits[active[inside]] = True
+        active, worst, violation = active[~inside], worst[~inside], violation[~inside]
+        shift[active] -= a[active, worst % width] * (violation + 1e-4)[:, None]
+        active = active[np.hypot(shift[active, 0], shift[active, 1]) <= snap_max]
     else:
-        if float(np.max((local + shift) @ a.T - b)) > 0.0:
-            return position
-    if not shift.any():
-        return position
-    return position + surface.rotation[:, :2] @ shift
+        if len(active):
+            slack = (local[active] + shift[active, None, :]) @ a[active].transpose(0, 2, 1) - b[active, None, :]
+            fits[active[np.max(slack.reshape(len(active), -1), axis=1) <= 0.0]] = True
+    moved = fits & shift.any(axis=1)
+    out = positions.copy()
+    out[moved] += np.einsum("mij,mj->mi", surface_rotations[moved][:, :, :2], shift[moved])
+    return out

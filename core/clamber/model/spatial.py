@@ -57,9 +57,25 @@ class SurfaceIndex:
         self._prepare_batches()
 
     def _prepare_batches(self) -> None:
-        """Per surface: plane z = a x + b y + c and XY half-planes (padded), for batched projection."""
+        """Per-surface arrays for the batched queries.
+
+        For the vertical projection: the plane ``z = a x + b y + c`` and the
+        XY half-planes. For ray casting and footprints: normals, origins,
+        rotations and the half-planes in each surface's own frame
+        (:attr:`Surface.halfplanes`). Half-planes are padded to the largest
+        vertex count with ``0 · p <= +inf`` (never violated).
+        """
         n = len(self.surfaces)
         width = max(len(s.vertices) for s in self.surfaces) if n else 3
+        self.normals = np.array([s.normal for s in self.surfaces]).reshape(n, 3)
+        self.origins = np.array([s.origin for s in self.surfaces]).reshape(n, 3)
+        self.rotations = np.array([s.rotation for s in self.surfaces]).reshape(n, 3, 3)
+        self.local_a = np.zeros((n, width, 2))
+        self.local_b = np.full((n, width), np.inf)
+        for s in self.surfaces:
+            a, b = s.halfplanes
+            self.local_a[s.index, :len(b)] = a
+            self.local_b[s.index, :len(b)] = b
         self._plane = np.full((n, 3), np.nan)
         self._xy_a = np.zeros((n, width, 2))
         self._xy_b = np.full((n, width), np.inf)
@@ -79,13 +95,14 @@ class SurfaceIndex:
             self._xy_a[s.index, :k] = outward
             self._xy_b[s.index, :k] = np.einsum("ij,ij->i", outward, xy)
 
-    def project_down_batch(self, xy: FloatArray, z_reference: float, window: float,
+    def project_down_batch(self, xy: FloatArray, z_reference: float | FloatArray, window: float,
                            kinds: tuple[str, ...] = ("ground", "any"),
                            max_tilt: float = math.pi / 2 - 1e-3) -> tuple[np.ndarray, FloatArray]:
         """Vertical projection of many XY points at once (Fig. 3.1 middle).
 
         For each point, the highest surface (of ``kinds``, tilt below ``max_tilt``)
-        whose height there is within ``window`` (m) of ``z_reference``.
+        whose height there is within ``window`` (m) of ``z_reference`` (one
+        height for all points, or one per point).
 
         Returns
         -------
@@ -104,7 +121,8 @@ class SurfaceIndex:
         plane = self._plane[idx]
         z = xy[:, 0:1] * plane[:, 0] + xy[:, 1:2] * plane[:, 1] + plane[:, 2]
         slack = np.einsum("pd,skd->psk", xy, self._xy_a[idx]) - self._xy_b[idx][None]
-        inside = np.all(slack <= 1e-9, axis=2) & (np.abs(z - z_reference) <= window)
+        reference = np.asarray(z_reference, dtype=float).reshape(-1, 1)
+        inside = np.all(slack <= 1e-9, axis=2) & (np.abs(z - reference) <= window)
         masked = np.where(inside, z, -np.inf)
         best = np.argmax(masked, axis=1)
         rows = np.arange(len(xy))
@@ -162,23 +180,66 @@ class SurfaceIndex:
 
     def raycast(self, origin: FloatArray, direction: FloatArray, max_distance: float,
                 kinds: tuple[str, ...] = ("wall", "any")) -> Hit | None:
-        """First surface (of ``kinds``) hit from its free side by a ray, within ``max_distance`` (m)."""
-        origin = np.asarray(origin, dtype=float)
-        direction = np.asarray(direction, dtype=float)
-        direction = direction / np.linalg.norm(direction)
-        end = origin + direction * max_distance
-        lo, hi = np.minimum(origin, end)[:2], np.maximum(origin, end)[:2]
-        best: Hit | None = None
-        for s in self.near(lo, hi):
-            if s.kind not in kinds:
-                continue
-            facing = float(direction @ s.normal)
-            if facing >= -1e-9:
-                continue
-            t = float((s.origin - origin) @ s.normal) / facing
-            if t < 0.0 or t > max_distance or (best is not None and t >= best.distance):
-                continue
-            point = origin + t * direction
-            if s.inside_margin(point) >= 0.0:
-                best = Hit(s, point, t)
-        return best
+        """First surface (of ``kinds``) hit from its free side by a ray, within ``max_distance`` (m).
+
+        One ray of :meth:`raycast_batch`.
+        """
+        found, points, distances = self.raycast_batch(np.reshape(origin, (1, 3)), np.reshape(direction, (1, 3)),
+                                                      max_distance, kinds)
+        if found[0] < 0:
+            return None
+        return Hit(self.surfaces[int(found[0])], points[0], float(distances[0]))
+
+    def raycast_batch(self, origins: FloatArray, directions: FloatArray, max_distance: float,
+                      kinds: tuple[str, ...] = ("wall", "any")) -> tuple[np.ndarray, FloatArray, FloatArray]:
+        """Many rays at once (the palm rays of Fig. 3.1 right): the first surface each hits from its free side.
+
+        Parameters
+        ----------
+        origins, directions
+            ``(r, 3)`` ray origins (m) and directions (any length, normalised here).
+        max_distance
+            Ray length (m).
+        kinds
+            Surface kinds a ray may hit.
+
+        Returns
+        -------
+        surface indices ``(r,)`` (−1 where nothing is hit), hit points ``(r, 3)``
+        (NaN where none) and distances ``(r,)`` along the ray (m, +inf where none).
+        Of surfaces hit at the same distance the lowest index wins.
+        """
+        origins = np.asarray(origins, dtype=float).reshape(-1, 3)
+        directions = np.asarray(directions, dtype=float).reshape(-1, 3)
+        directions = directions / np.linalg.norm(directions, axis=1, keepdims=True)
+        rays = len(origins)
+        found = np.full(rays, -1)
+        points = np.full((rays, 3), np.nan)
+        distances = np.full(rays, np.inf)
+        if not rays:
+            return found, points, distances
+        ends = origins + directions * max_distance
+        lo = np.minimum(origins, ends)[:, :2].min(axis=0)
+        hi = np.maximum(origins, ends)[:, :2].max(axis=0)
+        near = [s.index for s in self.near(lo, hi) if s.kind in kinds]
+        if not near:
+            return found, points, distances
+        idx = np.array(near)
+        normals, surface_origins = self.normals[idx], self.origins[idx]
+        facing = directions @ normals.T                                              # (r, k)
+        reach = np.einsum("rkd,kd->rk", surface_origins[None] - origins[:, None], normals)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = reach / facing
+        valid = (facing < -1e-9) & (t >= 0.0) & (t <= max_distance)
+        t = np.where(valid, t, 0.0)
+        hits = origins[:, None] + t[..., None] * directions[:, None]                 # (r, k, 3)
+        local = np.einsum("rkd,kde->rke", hits - surface_origins[None], self.rotations[idx])[..., :2]
+        slack = np.einsum("rke,kwe->rkw", local, self.local_a[idx]) - self.local_b[idx][None]
+        t = np.where(valid & (np.max(slack, axis=2) <= 0.0), t, np.inf)
+        best = np.argmin(t, axis=1)
+        rows = np.arange(rays)
+        hit = np.isfinite(t[rows, best])
+        found[hit] = idx[best[hit]]
+        distances[hit] = t[rows, best][hit]
+        points[hit] = hits[rows, best][hit]
+        return found, points, distances

@@ -8,8 +8,7 @@ surface normal (out of the surface) and, for feet, its x axis towards the toes
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-from functools import cached_property
+from dataclasses import dataclass
 from enum import Enum
 from typing import TYPE_CHECKING, Any, Iterator, Mapping, TypeVar
 
@@ -155,14 +154,58 @@ class Goal:
     radius: float
 
 
-@dataclass(frozen=True, eq=False)
-class Contact:
-    """One end effector in contact: pose ``T_world_contact`` and the surface it lies on."""
+class _Immutable:
+    """Base of the search value types: attributes are set once, by the constructor.
 
-    end_effector: str
-    position: FloatArray
-    rotation: FloatArray
-    surface: int
+    Plain ``__slots__`` classes rather than frozen dataclasses: the transition
+    model builds some hundred contacts, stances and states per expansion, and a
+    frozen dataclass pays for ``__setattr__`` checks, a ``__dict__`` and a
+    ``__post_init__`` on each (issue 10).
+    """
+
+    __slots__ = ()
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"{type(self).__name__} is immutable: cannot set {name!r}")
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"{type(self).__name__} is immutable: cannot delete {name!r}")
+
+
+_set = object.__setattr__
+
+
+class Contact(_Immutable):
+    """One end effector in contact: pose ``T_world_contact`` and the surface it lies on.
+
+    Parameters
+    ----------
+    end_effector, position, rotation, surface
+        The end effector, its world position (m), ``R_world_contact`` and the
+        index of its surface.
+    identity
+        :attr:`identity` when the caller computed it already (the transition
+        model quantises a whole batch of candidates at once); computed on first
+        use otherwise.
+    """
+
+    __slots__ = ("end_effector", "position", "rotation", "surface", "_identity", "_yaw")
+
+    def __init__(self, end_effector: str, position: FloatArray, rotation: FloatArray, surface: int,
+                 identity: tuple[int, ...] | None = None) -> None:
+        _set(self, "end_effector", end_effector)
+        _set(self, "position", position)
+        _set(self, "rotation", rotation)
+        _set(self, "surface", surface)
+        _set(self, "_identity", identity)
+        _set(self, "_yaw", None)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Contact, (self.end_effector, self.position, self.rotation, self.surface))
+
+    def __repr__(self) -> str:
+        return (f"Contact({self.end_effector!r}, position={self.position.tolist()}, "
+                f"surface={self.surface})")
 
     @staticmethod
     def from_quaternion(end_effector: str, position: Any, quaternion: Any, surface: int) -> "Contact":
@@ -179,34 +222,75 @@ class Contact:
 
     @property
     def yaw(self) -> float:
-        """Rotation about world Z (rad) of the contact's x axis (θ in Eq. 3.1)."""
-        return yaw_of(self.rotation)
+        """Rotation about world Z (rad) of the contact's x axis (θ in Eq. 3.1), computed once."""
+        if self._yaw is None:
+            _set(self, "_yaw", yaw_of(self.rotation))
+        return self._yaw  # type: ignore[return-value]
 
     def key(self, resolution: float = 1e-3) -> tuple[int, ...]:
         """Hashable identity up to ``resolution`` (m / rad) for duplicate-state detection."""
         if resolution == 1e-3:
             return self.identity
-        return self._key(resolution)
+        return contact_keys(self.surface, self.position, self.rotation, resolution)
 
-    @cached_property
+    @property
     def identity(self) -> tuple[int, ...]:
         """:meth:`key` at 1 mm / 1 mrad, computed once."""
-        return self._key(1e-3)
-
-    def _key(self, resolution: float) -> tuple[int, ...]:
-        values = np.concatenate([self.position, self.rotation[:, 0], self.rotation[:, 2]])
-        return (self.surface, *np.round(values / resolution).astype(np.int64).tolist())
+        if self._identity is None:
+            _set(self, "_identity", contact_keys(self.surface, self.position, self.rotation, 1e-3))
+        return self._identity  # type: ignore[return-value]
 
 
-@dataclass(frozen=True, eq=False)
-class Stance:
-    """The set of end effectors in contact; always holds both feet (SPEC §2)."""
+def contact_keys(surfaces: Any, positions: FloatArray, rotations: FloatArray,
+                 resolution: float = 1e-3) -> Any:
+    """Quantised contact identities: ``(surface, position, x axis, z axis)`` in units of ``resolution``.
 
-    contacts: Mapping[str, Contact]
+    Vectorised: ``surfaces`` (m,), ``positions`` (m, 3) and ``rotations``
+    (m, 3, 3) give a list of m tuples; a single contact (an int, (3,) and
+    (3, 3)) gives its tuple. This is :meth:`Contact.key`; the transition model
+    calls it once per expansion for all its candidates.
+    """
+    positions = np.asarray(positions)
+    single = positions.ndim == 1
+    positions = positions.reshape(-1, 3)
+    rotations = np.asarray(rotations).reshape(-1, 3, 3)
+    values = np.concatenate([positions, rotations[:, :, 0], rotations[:, :, 2]], axis=1)
+    rows = np.round(values / resolution).astype(np.int64).tolist()
+    if single:
+        return (int(surfaces), *rows[0])
+    return [(s, *row) for s, row in zip(np.asarray(surfaces).tolist(), rows)]
 
-    def __post_init__(self) -> None:
-        ordered = {ee: self.contacts[ee] for ee in END_EFFECTORS if ee in self.contacts}
-        object.__setattr__(self, "contacts", ordered)
+
+class Stance(_Immutable):
+    """The set of end effectors in contact; always holds both feet (SPEC §2).
+
+    ``contacts`` is ordered as :data:`END_EFFECTORS`. The key, the feet
+    mid-point and the heading are computed once (a stance is immutable).
+    """
+
+    __slots__ = ("contacts", "_key", "_midpoint", "_heading")
+
+    def __init__(self, contacts: Mapping[str, Contact]) -> None:
+        _set(self, "contacts", {ee: contacts[ee] for ee in END_EFFECTORS if ee in contacts})
+        _set(self, "_key", None)
+        _set(self, "_midpoint", None)
+        _set(self, "_heading", None)
+
+    @classmethod
+    def _ordered(cls, contacts: dict[str, Contact]) -> "Stance":
+        """A stance of ``contacts`` already in :data:`END_EFFECTORS` order (no copy, no reordering)."""
+        stance = object.__new__(cls)
+        _set(stance, "contacts", contacts)
+        _set(stance, "_key", None)
+        _set(stance, "_midpoint", None)
+        _set(stance, "_heading", None)
+        return stance
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Stance, (self.contacts,))
+
+    def __repr__(self) -> str:
+        return f"Stance({list(self.contacts.values())!r})"
 
     def __getitem__(self, end_effector: str) -> Contact:
         return self.contacts[end_effector]
@@ -225,26 +309,38 @@ class Stance:
         return tuple(self.contacts)
 
     def key(self, resolution: float = 1e-3) -> tuple[Any, ...]:
-        return tuple((ee, c.key(resolution)) for ee, c in self.contacts.items())
+        if resolution != 1e-3:
+            return tuple((ee, c.key(resolution)) for ee, c in self.contacts.items())
+        if self._key is None:
+            _set(self, "_key", tuple((ee, c.identity) for ee, c in self.contacts.items()))
+        return self._key  # type: ignore[return-value]
 
     def replace(self, contact: Contact) -> "Stance":
         """This stance with ``contact`` added or moved."""
+        if contact.end_effector in self.contacts:  # moved: the order is kept
+            return Stance._ordered({**self.contacts, contact.end_effector: contact})
         return Stance({**self.contacts, contact.end_effector: contact})
 
     def without(self, end_effector: str) -> "Stance":
         """This stance with ``end_effector`` lifted (the support set of a transition)."""
-        return Stance({ee: c for ee, c in self.contacts.items() if ee != end_effector})
+        return Stance._ordered({ee: c for ee, c in self.contacts.items() if ee != end_effector})
 
     @property
     def feet_midpoint(self) -> FloatArray:
-        """Mean position (m) of the two feet: the point the goal region tests."""
-        return 0.5 * (self.contacts[LEFT_FOOT].position + self.contacts[RIGHT_FOOT].position)
+        """Mean position (m) of the two feet: the point the goal region tests (read-only array)."""
+        if self._midpoint is None:
+            mid = 0.5 * (self.contacts[LEFT_FOOT].position + self.contacts[RIGHT_FOOT].position)
+            mid.flags.writeable = False
+            _set(self, "_midpoint", mid)
+        return self._midpoint  # type: ignore[return-value]
 
     @property
     def heading(self) -> float:
         """Robot orientation (rad): the circular mean of the feet yaws (d_θ of Eq. 3.2)."""
-        a, b = self.contacts[LEFT_FOOT].yaw, self.contacts[RIGHT_FOOT].yaw
-        return math.atan2(math.sin(a) + math.sin(b), math.cos(a) + math.cos(b))
+        if self._heading is None:
+            a, b = self.contacts[LEFT_FOOT].yaw, self.contacts[RIGHT_FOOT].yaw
+            _set(self, "_heading", math.atan2(math.sin(a) + math.sin(b), math.cos(a) + math.cos(b)))
+        return self._heading  # type: ignore[return-value]
 
     def torso_pose(self, z_offset: float) -> FloatArray:
         """Approximate torso pose ``[x, y, z, roll, pitch, yaw]`` of Eq. 3.1."""
@@ -260,8 +356,7 @@ class Action:
     type: ActionType
 
 
-@dataclass(frozen=True, eq=False)
-class State:
+class State(_Immutable):
     """A search state: a stance, the last moved end effector, and the typed values strategies attached.
 
     ``last_moved`` enforces Ch. III §3.2: the same end effector never moves twice
@@ -270,19 +365,30 @@ class State:
     :class:`~clamber.model.extensions.StateExtension` keys they declare, with
     :meth:`attach` (on a state they produce or check) or :meth:`with_value` (a
     copy); :meth:`get` reads a value back. Values of ``in_key`` extensions are
-    part of :meth:`key`; the others are not.
+    part of :meth:`key`; the others are not. The key is computed once: after
+    that no ``in_key`` value may change.
     """
 
-    stance: Stance
-    last_moved: str | None = None
-    values: Mapping["StateExtension[Any]", Any] = field(default_factory=dict)
+    __slots__ = ("stance", "last_moved", "values", "_key")
 
-    def __post_init__(self) -> None:
-        values = dict(self.values)
-        for extension, value in values.items():
-            _check_value(extension, value)
-        object.__setattr__(self, "values", values)
-        object.__setattr__(self, "_keyed", False)
+    def __init__(self, stance: Stance, last_moved: str | None = None,
+                 values: Mapping["StateExtension[Any]", Any] | None = None) -> None:
+        _set(self, "stance", stance)
+        _set(self, "last_moved", last_moved)
+        if values:
+            values = dict(values)
+            for extension, value in values.items():
+                _check_value(extension, value)
+            _set(self, "values", values)
+        else:
+            _set(self, "values", {})
+        _set(self, "_key", None)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (State, (self.stance, self.last_moved, self.values))
+
+    def __repr__(self) -> str:
+        return f"State({self.stance!r}, last_moved={self.last_moved!r})"
 
     def get(self, extension: "StateExtension[T]") -> "T | None":
         """The value attached under ``extension``, or ``None``."""
@@ -299,7 +405,7 @@ class State:
             ``extension`` is part of the search key and the key was already taken.
         """
         _check_value(extension, value)
-        if extension.in_key and self._keyed:  # type: ignore[attr-defined]
+        if extension.in_key and self._key is not None:
             raise RuntimeError(f"state extension {extension.name!r} is part of the search key, "
                                "and this state's key was already taken: attach it before the search sees the state")
         self.values[extension] = value  # type: ignore[index]
@@ -310,11 +416,12 @@ class State:
 
     def key(self) -> tuple[Any, ...]:
         """Identity for duplicate detection: the stance, the last mover and the ``in_key`` values."""
-        object.__setattr__(self, "_keyed", True)
-        keyed = [(e.name, e.key(v)) for e, v in self.values.items() if e.in_key]  # type: ignore[misc]
-        if not keyed:
-            return (self.stance.key(), self.last_moved)
-        return (self.stance.key(), self.last_moved, *sorted(keyed))
+        if self._key is None:
+            keyed = [(e.name, e.key(v)) for e, v in self.values.items() if e.in_key]  # type: ignore[misc]
+            key = (self.stance.key(), self.last_moved, *sorted(keyed)) if keyed else \
+                (self.stance.key(), self.last_moved)
+            _set(self, "_key", key)
+        return self._key  # type: ignore[return-value]
 
 
 def _check_value(extension: "StateExtension[Any]", value: Any) -> None:
@@ -323,13 +430,27 @@ def _check_value(extension: "StateExtension[Any]", value: Any) -> None:
                         f"got {type(value).__name__}")
 
 
-@dataclass(frozen=True, eq=False)
-class Transition:
-    """A candidate edge ``parent → child`` produced by a transition model."""
+class Transition(_Immutable):
+    """A candidate edge ``parent → child`` produced by a transition model.
 
-    parent: State
-    action: Action
-    child: State
+    ``support`` may be given when the caller has it (the transition model
+    shares one support stance among all candidates moving the same end
+    effector); it is computed on first use otherwise.
+    """
+
+    __slots__ = ("parent", "action", "child", "_support")
+
+    def __init__(self, parent: State, action: Action, child: State, support: Stance | None = None) -> None:
+        _set(self, "parent", parent)
+        _set(self, "action", action)
+        _set(self, "child", child)
+        _set(self, "_support", support)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (Transition, (self.parent, self.action, self.child))
+
+    def __repr__(self) -> str:
+        return f"Transition({self.action.type.value} {self.action.end_effector})"
 
     @property
     def contact(self) -> Contact | None:
@@ -340,7 +461,9 @@ class Transition:
     @property
     def support(self) -> Stance:
         """Contacts held during the transition: the parent stance minus the moving end effector."""
-        return self.parent.stance.without(self.action.end_effector)
+        if self._support is None:
+            _set(self, "_support", self.parent.stance.without(self.action.end_effector))
+        return self._support  # type: ignore[return-value]
 
 
 @dataclass

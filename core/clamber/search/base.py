@@ -80,12 +80,14 @@ class SearchRun:
                              f"value >= 0 (or +inf) per state, got {values.tolist()[:5]}")
         return values
 
-    def _checked_cost(self, edge: Edge) -> float:
-        cost = float(edge.cost)
-        if not (math.isfinite(cost) and cost >= 0.0):
-            raise InputError(f"search problem {problem_name(self.problem)}: edge cost {cost!r}; "
+    def _checked_costs(self, edges: Sequence[Edge]) -> list[float]:
+        """The edges' costs as floats, refused unless every one is finite and ≥ 0."""
+        costs = [float(edge.cost) for edge in edges]
+        if not all(0.0 <= cost < math.inf for cost in costs):  # NaN fails both comparisons
+            bad = next(cost for cost in costs if not 0.0 <= cost < math.inf)
+            raise InputError(f"search problem {problem_name(self.problem)}: edge cost {bad!r}; "
                              "edge costs must be finite and >= 0")
-        return cost
+        return costs
 
     def successors(self, key: Hashable) -> list[tuple[Hashable, SearchNode]]:
         """Expand ``key``; relax each successor; return those whose g improved (Alg. 1 l.15–18).
@@ -97,23 +99,23 @@ class SearchRun:
         self.expansions += 1
         edges = self.problem.expand(node.state)
         self.generated += len(edges)
+        g, key_of, nodes = node.g, self.problem.key, self.nodes
         cheapest: dict[Hashable, tuple[float, Edge]] = {}
-        for edge in edges:
-            g_new = node.g + self._checked_cost(edge)
-            child_key = self.problem.key(edge.child)
+        for edge, cost in zip(edges, self._checked_costs(edges)):
+            g_new = g + cost
+            child_key = key_of(edge.child)
             kept = cheapest.get(child_key)
             if kept is None or g_new < kept[0]:
                 cheapest[child_key] = (g_new, edge)
         improved = [(child_key, g_new, edge) for child_key, (g_new, edge) in cheapest.items()
-                    if child_key not in self.nodes or g_new < self.nodes[child_key].g]
-        fresh = [(child_key, edge) for child_key, _, edge in improved if child_key not in self.nodes]
-        fresh_h = dict(zip((k for k, _ in fresh), self._heuristic([e.child for _, e in fresh]))) if fresh else {}
+                    if child_key not in nodes or g_new < nodes[child_key].g]
+        fresh = [edge.child for child_key, _, edge in improved if child_key not in nodes]
+        fresh_h = iter(self._heuristic(fresh).tolist()) if fresh else iter(())
         result = []
         for child_key, g_new, edge in improved:
-            known = self.nodes.get(child_key)
+            known = nodes.get(child_key)
             if known is None:
-                known = SearchNode(edge.child, g_new, float(fresh_h[child_key]), key, edge)
-                self.nodes[child_key] = known
+                known = nodes[child_key] = SearchNode(edge.child, g_new, next(fresh_h), key, edge)
             else:
                 known.g, known.parent, known.edge, known.state = g_new, key, edge, edge.child
             result.append((child_key, known))

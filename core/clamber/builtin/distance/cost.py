@@ -42,18 +42,35 @@ class DistanceCost(EdgeCost):
     Config = DistanceCostConfig
 
     def terms(self, transitions: Sequence[Transition]) -> dict[str, np.ndarray]:
+        """The three terms of Eq. 3.2 for a batch, as array operations over it.
+
+        The batch is gathered into arrays in one pass (the moving end
+        effector's new position and where it left from, the parent and child
+        headings); the shoulder point of an ``add`` is computed once per
+        parent stance.
+        """
         config: DistanceCostConfig = self.config  # type: ignore[assignment]
         robot = self.context.robot
-        distance = np.zeros(len(transitions))
-        turn = np.zeros(len(transitions))
+        count = len(transitions)
+        targets = np.zeros((count, 3))
+        sources = np.zeros((count, 3))
+        headings = np.zeros((count, 2))
+        shoulders: dict[int, dict[str, np.ndarray]] = {}
         for i, t in enumerate(transitions):
-            ee = t.action.end_effector
+            ee, kind = t.action.end_effector, t.action.type
             parent, child = t.parent.stance, t.child.stance
-            if t.action.type is ActionType.MOVE:
-                distance[i] = float(np.linalg.norm(child[ee].position - parent[ee].position))
-            elif t.action.type is ActionType.ADD:
-                shoulder = robot.shoulder_points(parent.torso_pose(robot.torso_height))[ee]
-                distance[i] = float(np.linalg.norm(child[ee].position - shoulder))
-            turn[i] = abs(float(wrap_angle(child.heading - parent.heading)))
+            headings[i] = child.heading, parent.heading
+            if kind is ActionType.MOVE:
+                targets[i] = child.contacts[ee].position
+                sources[i] = parent.contacts[ee].position
+            elif kind is ActionType.ADD:
+                points = shoulders.get(id(parent))
+                if points is None:
+                    points = shoulders[id(parent)] = robot.shoulder_points(parent.torso_pose(robot.torso_height))
+                targets[i] = child.contacts[ee].position
+                sources[i] = points[ee]
+        delta = targets - sources   # 0 for a break
+        distance = np.sqrt(np.einsum("ij,ij->i", delta, delta))
+        turn = np.abs(wrap_angle(headings[:, 0] - headings[:, 1]))
         return {"distance": distance, "orientation": config.w_theta * turn,
-                "step": np.full(len(transitions), config.w_step)}
+                "step": np.full(count, config.w_step)}

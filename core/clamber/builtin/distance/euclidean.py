@@ -8,7 +8,7 @@ import numpy as np
 
 from clamber.model.geometry import wrap_angle
 from clamber.interfaces import Heuristic, StrategyConfig
-from clamber.model.types import FEET, State
+from clamber.model.types import LEFT_FOOT, RIGHT_FOOT, State
 from clamber.interfaces.options import option
 
 
@@ -66,7 +66,8 @@ class Euclidean(Heuristic):
 
     def estimate(self, states: Sequence[State]) -> np.ndarray:
         config: EuclideanConfig = self.config  # type: ignore[assignment]
-        feet = np.array([[s.stance[f].position for f in FEET] for s in states]).reshape(len(states), 2, 3)
+        feet = np.array([(s.stance.contacts[LEFT_FOOT].position, s.stance.contacts[RIGHT_FOOT].position)
+                         for s in states]).reshape(len(states), 2, 3)
         h_e = np.maximum(np.linalg.norm(feet - self.goal, axis=2) - self.slack, 0.0)
         h = np.sum(h_e + config.w_step * h_e / self.step_max, axis=1)
         if config.admissible:
