@@ -522,7 +522,7 @@ def _iterative_projection(support, tolerance: float, max_solves: int) -> FloatAr
 
 def static_equilibrium_polygon(patches: Sequence[ContactPatch], mass: float = 1.0, *,
                                tolerance: float = 1e-5, box: float = 10.0,
-                               solver: str = "clarabel", max_solves: int = 200) -> FloatArray:
+                               solver: str = "clarabel", max_solves: int = 200, edges: int = 4) -> FloatArray:
     """XY static-equilibrium polygon of a set of contacts (Bretl & Lall 2008).
 
     The set of CoM positions in static equilibrium under gravity is a vertical
@@ -547,6 +547,9 @@ def static_equilibrium_polygon(patches: Sequence[ContactPatch], mass: float = 1.
         ``"clarabel"`` (default, faster) or ``"highs"`` for the support LPs.
     max_solves
         Cap on the support LPs in the general case.
+    edges
+        Generators per friction pyramid (4, the default: the inner pyramid along the contact axes; more
+        edges approach the Coulomb cone from inside, see :func:`wrench_generators`).
 
     Returns
     -------
@@ -572,14 +575,14 @@ def static_equilibrium_polygon(patches: Sequence[ContactPatch], mass: float = 1.
     _check_mass(mass)
     if not patches:
         return _EMPTY.copy()
-    all_directions = np.hstack([p._directions for p in patches])
-    if not _vertical_in_cone(all_directions):
+    directions = [p.edge_directions(edges) for p in patches]
+    if not _vertical_in_cone(np.hstack(directions)):
         return _EMPTY.copy()
     corners = np.vstack([p.corners for p in patches])
-    if _coplanar(patches) and all(_vertical_in_cone(p._directions) for p in patches):
+    if _coplanar(patches) and all(_vertical_in_cone(d) for d in directions):
         return _hull_ccw(corners[:, :2])
     ref = corners.mean(axis=0)
-    generators = _shift(wrench_generators(patches), ref)
+    generators = _shift(wrench_generators(patches, edges), ref)
     if solver == "clarabel":
         support = _ClarabelSupport(generators, box)
     elif solver == "highs":
@@ -597,13 +600,16 @@ class SupportPolygons:
 
     One instance per planning problem (:attr:`clamber.interfaces.PlanningContext.support_polygons`)
     is shared by every strategy that needs the support region, so the quasi-static and the
-    whole-body checkers agree on it and compute each polygon once.
+    whole-body checkers agree on it and compute each polygon once. ``edges`` is the friction
+    pyramid's generator count (:func:`static_equilibrium_polygon`).
     """
 
-    def __init__(self, environment: "Environment", robot: "RobotModel", capacity: int = 200_000) -> None:
+    def __init__(self, environment: "Environment", robot: "RobotModel", capacity: int = 200_000,
+                 edges: int = 4) -> None:
         self.surfaces = environment.surfaces
         self.robot = robot
         self.capacity = capacity
+        self.edges = edges
         self._cache: dict[object, FloatArray] = {}
 
     def __call__(self, support: "Stance") -> FloatArray:
@@ -613,7 +619,7 @@ class SupportPolygons:
         if polygon is None:
             patches = [contact_patch(c.position, c.rotation, self.robot.end_effectors[c.end_effector].size,
                                      self.surfaces[c.surface].friction) for c in support]
-            polygon = static_equilibrium_polygon(patches, self.robot.mass)
+            polygon = static_equilibrium_polygon(patches, self.robot.mass, edges=self.edges)
             if len(self._cache) >= self.capacity:
                 self._cache.clear()
             self._cache[key] = polygon
