@@ -36,7 +36,6 @@ import contextlib
 import json
 import os
 import platform
-import pstats
 import shutil
 import statistics
 import subprocess
@@ -48,8 +47,12 @@ from pathlib import Path
 from typing import Any, Iterator
 
 ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT / "benchmarks") not in sys.path:
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+from bench_search_plans import costs, describe, is_prefix, same_cost  # noqa: E402
+from bench_search_profile import profile_markdown, stage_shares  # noqa: E402
+
 SCENES = ("rubble_corridor", "two_corridor", "rubble_field")
-PLAN_TOLERANCE = 1e-9  # positions (m) and quaternion components; beyond it two plans differ
 
 #: run in each subprocess: the revision's own CLI, optionally under cProfile, then which files it imported
 DRIVER = r"""
@@ -153,73 +156,6 @@ def plan(revision: Revision, scene: str, seed: int, time_limit: float, workdir: 
     document = json.loads(out.read_text())
     return {"revision": revision.label, "scene": scene, "seed": seed, "wall_s": wall, "document": document,
             "clamber_file": modules["clamber"], "search_cpu_s": record["search_cpu_s"]}
-
-
-# --- comparing plans ----------------------------------------------------------------------------------
-
-def _contacts(stance: dict[str, Any]) -> dict[str, dict[str, Any]]:
-    return stance.get("contacts", stance)
-
-
-def plan_difference(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> tuple[str, float]:
-    """Compare two plans' stances: ``("identical"|"equal"|"different", max |Δ|)`` with a reason.
-
-    Positions and quaternions are compared component-wise; ``q`` and ``−q`` are the same rotation.
-    ``equal`` means within :data:`PLAN_TOLERANCE` but not bit-identical; ``different`` carries the
-    first structural difference or the largest numeric one in the returned text.
-    """
-    if a == b:
-        return "identical", 0.0
-    if len(a) != len(b):
-        return f"different: {len(a)} vs {len(b)} stances", float("inf")
-    worst = 0.0
-    for i, (sa, sb) in enumerate(zip(a, b)):
-        ca, cb = _contacts(sa), _contacts(sb)
-        if sorted(ca) != sorted(cb):
-            return f"different: stance {i} has {sorted(ca)} vs {sorted(cb)}", float("inf")
-        for ee in ca:
-            if ca[ee]["surface"] != cb[ee]["surface"]:
-                return (f"different: stance {i} {ee} on surface {ca[ee]['surface']} vs {cb[ee]['surface']}",
-                        float("inf"))
-            dp = max(abs(x - y) for x, y in zip(ca[ee]["position"], cb[ee]["position"]))
-            qa, qb = ca[ee]["quaternion"], cb[ee]["quaternion"]
-            dq = min(max(abs(x - y) for x, y in zip(qa, qb)), max(abs(x + y) for x, y in zip(qa, qb)))
-            worst = max(worst, dp, dq)
-    if worst <= PLAN_TOLERANCE:
-        return "equal", worst
-    return f"different: max |Δ| {worst:.3g} in the contact poses", worst
-
-
-def same_cost(a: float | None, b: float | None) -> bool:
-    if a is None or b is None:
-        return a is b
-    return abs(a - b) <= 1e-9 * max(1.0, abs(a))
-
-
-def describe(kind: str, da: dict[str, Any], db: dict[str, Any]) -> str:
-    """One verdict line for the two revisions' (first or final) plans ``da`` (baseline), ``db``."""
-    if da["status"] != db["status"]:
-        return f"{kind}: status {da['status']} vs {db['status']}"
-    if da["status"] != "success":
-        return f"{kind}: both {da['status']}"
-    verdict, _ = plan_difference(da["stances"], db["stances"])
-    ca, cb = plan_cost(da), plan_cost(db)
-    cost = f"cost {ca:.6f}" if same_cost(ca, cb) else f"cost {ca:.6f} vs {cb:.6f}"
-    if verdict in ("identical", "equal") and same_cost(ca, cb):
-        return f"{kind}: same plan ({verdict}, {len(da['stances'])} stances, {cost})"
-    return f"{kind}: {verdict}; {cost}"
-
-
-def plan_cost(document: dict[str, Any]) -> float | None:
-    return document["solutions"][-1]["cost"] if document.get("solutions") else None
-
-
-def costs(document: dict[str, Any]) -> list[float]:
-    return [s["cost"] for s in document.get("solutions", [])]
-
-
-def is_prefix(short: list[float], long: list[float]) -> bool:
-    return len(short) <= len(long) and all(same_cost(a, b) for a, b in zip(short, long))
 
 
 def validation_failures(runs: list[dict[str, Any]]) -> list[str]:
@@ -352,78 +288,6 @@ def medians(side: dict[str, list[dict[str, Any]]], pairs: list[tuple[dict, dict]
     return out
 
 
-# --- profiling one expansion --------------------------------------------------------------------------
-
-CHECK_LABELS = {"_footprint": "footprint check", "_reach": "reach check", "_collision": "collision check",
-                "_balance": "balance check"}
-
-
-def _named(stats: dict, name: str, path_end: str) -> list[tuple]:
-    return [k for k in stats if k[2] == name and k[0].replace(os.sep, "/").endswith(path_end)]
-
-
-def _callees(stats: dict, callers: list[tuple]) -> dict[str, float]:
-    """Cumulative seconds of every function when called from one of ``callers``, by function name."""
-    out: dict[str, float] = {}
-    for key, (_, _, _, _, by_caller) in stats.items():
-        for caller in callers:
-            if caller in by_caller:
-                out[key[2]] = out.get(key[2], 0.0) + by_caller[caller][3]
-    return out
-
-
-def stage_shares(profile: Path, expansions: int, root: Path) -> dict[str, Any]:
-    """Split the profiled search into the stages of an expansion, in ms per expansion.
-
-    The search (``SearchAlgorithm.search``) calls ``ContactGraph.expand`` — candidate generation
-    (``TransitionModel.candidates``), the checkers (``reject``: each quasi-static test in turn), the edge
-    cost (``EdgeCost.terms``) — and ``ContactGraph.heuristic``; everything else of the search (frontier,
-    keys, goal test, edge records) is its overhead.
-    """
-    stats = pstats.Stats(str(profile)).stats  # type: ignore[attr-defined]
-    search = sum(stats[k][3] for k in _named(stats, "search", "clamber/search/base.py"))
-    expand = _callees(stats, _named(stats, "expand", "clamber/builtin/pfs.py"))
-    rejects = [k for k in stats if k[2] == "reject" and any(c[2] == "feasible" for c in stats[k][4])]
-    checks = _callees(stats, rejects)
-    reject_total = sum(stats[k][3] for k in rejects)
-    stages = {"candidate generation": expand.get("candidates", 0.0)}
-    for name, seconds in sorted(checks.items(), key=lambda kv: -kv[1]):
-        if seconds > 0.01 * reject_total:
-            stages[CHECK_LABELS.get(name, f"check: {name}")] = seconds
-    stages["checks: other"] = reject_total - sum(v for k, v in stages.items() if k != "candidate generation")
-    stages["edge cost"] = expand.get("terms", 0.0)
-    stages["heuristic"] = sum(stats[k][3] for k in _named(stats, "heuristic", "clamber/builtin/pfs.py"))
-    stages["search overhead"] = search - sum(stages.values())
-    reached = _reached(stats, _named(stats, "search", "clamber/search/base.py"))
-    top = sorted(reached, key=lambda k: -stats[k][2])[:12]
-    return {"expansions": expansions, "search_ms_per_expansion": 1e3 * search / expansions,
-            "stages_ms": {k: 1e3 * v / expansions for k, v in stages.items()},
-            "top": [(f"{_short(k[0], root)}:{k[1]}({k[2]})", 1e3 * stats[k][2] / expansions, stats[k][1])
-                    for k in top]}
-
-
-def _reached(stats: dict, roots: list[tuple]) -> set[tuple]:
-    """The functions called, directly or not, from ``roots`` (the search): imports and set-up left out."""
-    callees: dict[tuple, list[tuple]] = {}
-    for key, value in stats.items():
-        for caller in value[4]:
-            callees.setdefault(caller, []).append(key)
-    seen, todo = set(roots), list(roots)
-    while todo:
-        for callee in callees.get(todo.pop(), []):
-            if callee not in seen:
-                seen.add(callee)
-                todo.append(callee)
-    return seen
-
-
-def _short(path: str, root: Path) -> str:
-    if path.startswith(str(root)):
-        return path[len(str(root)) + 1:]
-    parts = Path(path).parts
-    return "/".join(parts[parts.index("site-packages") + 1:]) if "site-packages" in parts else path
-
-
 def profile_pair(pair: tuple[Revision, Revision], scene: str, seed: int, expansions: int,
                  workdir: Path) -> dict[str, Any]:
     out = {}
@@ -489,24 +353,6 @@ def markdown(bench: dict[str, Any], rows: list[dict[str, Any]], scenes: list[dic
     return "\n".join(lines) + "\n"
 
 
-def profile_markdown(profile: dict[str, Any]) -> list[str]:
-    base, cur = profile["baseline"], profile["current"]
-    lines = ["", f"Profile (cProfile) of {base['expansions']} expansions on {profile['scene']} seed "
-             f"{profile['seed']}: search {base['search_ms_per_expansion']:.2f} ms per expansion (baseline), "
-             f"{cur['search_ms_per_expansion']:.2f} ms (current), profiler overhead included.", "",
-             "| stage | baseline ms/exp | share | current ms/exp | share |", "|---|---:|---:|---:|---:|"]
-    for stage in dict.fromkeys([*base["stages_ms"], *cur["stages_ms"]]):
-        cells = []
-        for side in (base, cur):
-            ms = side["stages_ms"].get(stage)
-            cells += ["–", "–"] if ms is None else [f"{ms:.3f}", f"{100 * ms / side['search_ms_per_expansion']:.0f} %"]
-        lines.append(f"| {stage} | " + " | ".join(cells) + " |")
-    for label, side in (("baseline", base), ("current", cur)):
-        lines += ["", f"Top functions by own time ({label}, ms per expansion, calls):", ""]
-        lines += [f"- `{name}` {ms:.3f} ms, {calls} calls" for name, ms, calls in side["top"]]
-    return lines
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--baseline", required=True, help="git revision to compare against (e.g. 25e0e3b)")
@@ -539,7 +385,8 @@ def main(argv: list[str] | None = None) -> int:
                    else checkout_revision())
         workdir = Path(stack.enter_context(tempfile.TemporaryDirectory(prefix="clamber-bench-runs-")))
         pair = (baseline, current)
-        bench.update(baseline=baseline.name, current=current.name)
+        bench.update(baseline=baseline.name, current=current.name,
+                     trees={"baseline": str(baseline.root), "current": str(current.root)})
         runs, firsts, profile = [], [], None
         if args.profile:
             profile = dict(profile_pair(pair, scenes[0], seeds[0], args.profile, workdir),
