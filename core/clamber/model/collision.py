@@ -1,9 +1,20 @@
-"""Collision queries against the environment with python-fcl.
+"""Collision queries against the environment with python-fcl, batched behind a NumPy separating-axis filter.
 
 Each surface becomes a thin convex prism (the polygon extruded ``thickness``
 below its plane, on the non-contact side); each obstacle an oriented box. A
 query box collides when it overlaps any of them except the ignored surfaces
 (an end effector resting on its own surface).
+
+The fcl objects of the environment are built once per problem
+(:class:`CollisionWorld`), and one query box per size is reused, its transform
+updated. A batch of query boxes is first tested in NumPy against every object:
+a pair is *separated* when their axis-aligned boxes are apart, or when all
+corners of the query lie beyond one face plane of the object, or all vertices
+of the object beyond one face of the query (separating-axis theorem restricted
+to face normals: each is a sufficient condition). Only the pairs that none of
+these separates by more than :data:`SEPARATION_MARGIN` go to fcl's boolean
+narrow phase (contact generation off), so the verdict is fcl's for every pair
+that could touch.
 """
 from __future__ import annotations
 
@@ -16,13 +27,21 @@ from clamber.model.geometry import FloatArray
 from clamber.model.types import Environment, Surface
 
 SURFACE_THICKNESS = 0.02
+SEPARATION_MARGIN = 1e-4
+"""m: pairs the NumPy filter separates by less than this are left to fcl (well above fcl's GJK tolerance)."""
+
+_BOX_SIGNS = np.array([[sx, sy, sz] for sx in (-1.0, 1.0) for sy in (-1.0, 1.0) for sz in (-1.0, 1.0)])
+_FAR = 1e300
+
+
+def _prism_vertices(surface: Surface, thickness: float) -> FloatArray:
+    top = surface.vertices
+    return np.vstack([top, top - surface.normal * thickness])
 
 
 def _prism(surface: Surface, thickness: float) -> fcl.Convex:
-    top = surface.vertices
-    bottom = top - surface.normal * thickness
-    vertices = np.vstack([top, bottom])
-    n = len(top)
+    vertices = _prism_vertices(surface, thickness)
+    n = len(surface.vertices)
     faces = [n, *range(n - 1, -1, -1)]  # top face, outward normal = surface normal
     faces += [n, *range(n, 2 * n)]
     for i in range(n):
@@ -31,41 +50,144 @@ def _prism(surface: Surface, thickness: float) -> fcl.Convex:
     return fcl.Convex(vertices, n + 2, np.array(faces, dtype=np.int32))
 
 
+def _prism_planes(surface: Surface, thickness: float) -> FloatArray:
+    """Outward face planes ``(normal, offset)`` (k×4) of a surface prism: ``normal·x <= offset`` inside."""
+    top, normal = surface.vertices, surface.normal
+    edges = np.roll(top, -1, axis=0) - top
+    sides = np.cross(edges, normal)
+    sides /= np.linalg.norm(sides, axis=1, keepdims=True)
+    normals = np.vstack([normal, -normal, sides])
+    offsets = np.concatenate([[normal @ top[0], -normal @ (top[0] - normal * thickness)],
+                              np.einsum("ij,ij->i", sides, top)])
+    return np.column_stack([normals, offsets])
+
+
+def box_corners(sizes: FloatArray, rotations: FloatArray, centers: FloatArray) -> FloatArray:
+    """Corners (n×8×3, m) of boxes of full ``sizes`` (n×3) at ``rotations`` (n×3×3), ``centers`` (n×3)."""
+    local = _BOX_SIGNS[None] * (0.5 * sizes)[:, None, :]
+    return centers[:, None, :] + local @ np.transpose(rotations, (0, 2, 1))
+
+
+def _box_planes(size: FloatArray, rotation: FloatArray, center: FloatArray) -> FloatArray:
+    axes = rotation.T
+    half = 0.5 * np.asarray(size, dtype=float)
+    normals = np.vstack([axes, -axes])
+    offsets = np.concatenate([axes @ center + half, -(axes @ center) + half])
+    return np.column_stack([normals, offsets])
+
+
+def _beyond_query_faces(vertices: FloatArray, rotations: FloatArray, centers: FloatArray, half: FloatArray,
+                        margin: float) -> np.ndarray:
+    """Whether all ``vertices`` (p×v×3) of each pair lie beyond one face of its query box (p, bool)."""
+    projected = np.einsum("pvj,pjk->pvk", vertices - centers[:, None, :], rotations)   # query-frame coordinates
+    return ((projected.min(axis=1) > half + margin) | (projected.max(axis=1) < -half - margin)).any(axis=1)
+
+
 class CollisionWorld:
-    """The environment's surfaces and obstacles as fcl objects, with a broad phase."""
+    """The environment's surfaces and obstacles as fcl objects, with a NumPy broad phase (see the module)."""
 
     def __init__(self, environment: Environment, thickness: float = SURFACE_THICKNESS) -> None:
         self.objects: list[fcl.CollisionObject] = []
-        self._geometries: list[object] = []
-        self._geometry_owner: dict[int, int] = {}
-        shapes = [(_prism(s, thickness), fcl.Transform(), s.index) for s in environment.surfaces]
-        shapes += [(fcl.Box(*b.size), fcl.Transform(b.rotation, b.center), -1) for b in environment.obstacles]
-        for geometry, transform, owner in shapes:
-            self._geometries.append(geometry)
-            self._geometry_owner[id(geometry)] = owner
-            self.objects.append(fcl.CollisionObject(geometry, transform))
-        self.manager = fcl.DynamicAABBTreeCollisionManager()
-        self.manager.registerObjects(self.objects)
-        self.manager.setup()
+        self._geometries: list[object] = []     # fcl keeps no reference to the python geometry
+        vertices, planes, owners = [], [], []
+        for s in environment.surfaces:
+            self._geometries.append(_prism(s, thickness))
+            self.objects.append(fcl.CollisionObject(self._geometries[-1], fcl.Transform()))
+            vertices.append(_prism_vertices(s, thickness))
+            planes.append(_prism_planes(s, thickness))
+            owners.append(s.index)
+        for b in environment.obstacles:
+            size, rotation, center = np.asarray(b.size, dtype=float), b.rotation, np.asarray(b.center, dtype=float)
+            self._geometries.append(fcl.Box(*size))
+            self.objects.append(fcl.CollisionObject(self._geometries[-1], fcl.Transform(rotation, center)))
+            vertices.append(box_corners(size[None], rotation[None], center[None])[0])
+            planes.append(_box_planes(size, rotation, center))
+            owners.append(-1)
+        count = len(self.objects)
+        most_vertices = max((len(v) for v in vertices), default=1)
+        most_planes = max((len(p) for p in planes), default=1)
+        self.owners = np.array(owners, dtype=np.int64)
+        self.vertices = np.zeros((count, most_vertices, 3))
+        self.planes = np.zeros((count, most_planes, 4))
+        self.planes[:, :, 3] = _FAR          # padding planes separate nothing
+        for j, (v, p) in enumerate(zip(vertices, planes)):
+            self.vertices[j] = v[0]            # padding repeats a vertex: extremes unchanged
+            self.vertices[j, :len(v)] = v
+            self.planes[j, :len(p)] = p
+        self.lower = np.array([v.min(axis=0) for v in vertices]).reshape(count, 3)
+        self.upper = np.array([v.max(axis=0) for v in vertices]).reshape(count, 3)
+        self._queries: dict[tuple[float, ...], fcl.CollisionObject] = {}
+        self.narrow_phase_calls = 0
 
-    def colliding(self, size: FloatArray, rotation: FloatArray, center: FloatArray) -> set[int]:
-        """Indices of surfaces (−1 for obstacles) that a box of ``size`` (m) at the pose overlaps."""
-        query = fcl.CollisionObject(fcl.Box(*size), fcl.Transform(rotation, center))
-        request = fcl.CollisionRequest(num_max_contacts=len(self.objects), enable_contact=True)
-        data = fcl.CollisionData(request, fcl.CollisionResult())
-        self.manager.collide(query, data, fcl.defaultCollisionCallback)
-        hit: set[int] = set()
-        for contact in data.result.contacts:
-            for geometry in (contact.o1, contact.o2):
-                owner = self._geometry_owner.get(id(geometry))
-                if owner is not None:
-                    hit.add(owner)
-        return hit
+    def _query(self, size: FloatArray) -> fcl.CollisionObject:
+        """The reusable fcl query box of ``size`` (m)."""
+        key = tuple(float(v) for v in size)
+        query = self._queries.get(key)
+        if query is None:
+            query = self._queries[key] = fcl.CollisionObject(fcl.Box(*key), fcl.Transform())
+        return query
+
+    def boxes_collide(self, sizes: FloatArray, rotations: FloatArray, centers: FloatArray,
+                      ignore: FloatArray | None = None) -> np.ndarray:
+        """Whether each box overlaps any surface or obstacle other than its ignored surface.
+
+        Parameters
+        ----------
+        sizes, rotations, centers
+            Full sizes (n×3, m), ``R_world_box`` (n×3×3) and centres (n×3, m).
+        ignore
+            Surface index per box (n,) that it may touch (its own surface); −1 or None for none.
+
+        Returns
+        -------
+        ndarray (n,) of bool
+        """
+        centers = np.asarray(centers, dtype=float).reshape(-1, 3)
+        allowed = None if ignore is None else \
+            self.owners[None, :] != np.asarray(ignore, dtype=np.int64).reshape(-1, 1)
+        return self._collide(sizes, rotations, centers, allowed)
 
     def box_collides(self, size: FloatArray, rotation: FloatArray, center: FloatArray,
                      ignore: Iterable[int] = ()) -> bool:
-        """Whether the box overlaps any surface or obstacle outside ``ignore``."""
-        return bool(self.colliding(size, rotation, center) - set(ignore))
+        """Whether one box overlaps any surface or obstacle outside ``ignore``."""
+        allowed = ~np.isin(self.owners, list(ignore))[None, :]
+        return bool(self._collide(size, rotation, center, allowed)[0])
+
+    def _collide(self, sizes: FloatArray, rotations: FloatArray, centers: FloatArray,
+                 allowed: np.ndarray | None) -> np.ndarray:
+        """:meth:`boxes_collide` with ``allowed`` (n×objects or 1×objects, bool) the objects each box is tested on."""
+        sizes = np.asarray(sizes, dtype=float).reshape(-1, 3)
+        rotations = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+        centers = np.asarray(centers, dtype=float).reshape(-1, 3)
+        hit = np.zeros(len(sizes), dtype=bool)
+        if len(sizes) == 0 or not self.objects:
+            return hit
+        corners = box_corners(sizes, rotations, centers)
+        margin = SEPARATION_MARGIN
+        near = ((corners.min(axis=1)[:, None, :] <= self.upper[None] + margin)
+                & (corners.max(axis=1)[:, None, :] >= self.lower[None] - margin)).all(axis=2)
+        if allowed is not None:
+            near &= allowed
+        rows, cols = np.nonzero(near)
+        if len(rows) == 0:
+            return hit
+        planes = self.planes[cols]                                          # (p, f, 4)
+        reach = np.einsum("pcj,pfj->pfc", corners[rows], planes[:, :, :3]).min(axis=2) - planes[:, :, 3]
+        open_pairs = ~(reach > margin).any(axis=1)
+        rows, cols = rows[open_pairs], cols[open_pairs]
+        if len(rows):
+            open_pairs = ~_beyond_query_faces(self.vertices[cols], rotations[rows], centers[rows],
+                                              0.5 * sizes[rows], margin)
+            rows, cols = rows[open_pairs], cols[open_pairs]
+        request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
+        for i, j in zip(rows.tolist(), cols.tolist()):
+            if hit[i]:
+                continue
+            query = self._query(sizes[i])
+            query.setTransform(fcl.Transform(rotations[i], centers[i]))
+            self.narrow_phase_calls += 1
+            hit[i] = fcl.collide(query, self.objects[j], request, fcl.CollisionResult()) > 0
+        return hit
 
 
 def link_box_pose(position: FloatArray, rotation: FloatArray, link_box: tuple[float, float, float],
@@ -75,13 +197,43 @@ def link_box_pose(position: FloatArray, rotation: FloatArray, link_box: tuple[fl
     The box covers the footprint and spans from ``clearance`` above the contact
     to the link height (so resting on a coplanar neighbour is no collision);
     :func:`clamber.validate.link_collisions` uses the same convention.
+    ``position`` (…×3) and ``rotation`` (…×3×3) may be batches.
     """
     height = max(link_box[2] - clearance, 1e-4)
-    center = np.asarray(position) + rotation[:, 2] * (clearance + height / 2.0)
+    rotation = np.asarray(rotation, dtype=float)
+    center = np.asarray(position) + rotation[..., :, 2] * (clearance + height / 2.0)
     return np.array([link_box[0], link_box[1], height]), center
 
 
-def boxes_overlap(a: tuple[FloatArray, FloatArray, FloatArray], b: tuple[FloatArray, FloatArray, FloatArray]) -> bool:
-    """Whether two boxes given as ``(size, rotation, centre)`` overlap."""
-    objects = [fcl.CollisionObject(fcl.Box(*size), fcl.Transform(rotation, center)) for size, rotation, center in (a, b)]
-    return fcl.collide(objects[0], objects[1], fcl.CollisionRequest(), fcl.CollisionResult()) > 0
+def boxes_overlap(sizes_a: FloatArray, rotations_a: FloatArray, centers_a: FloatArray,
+                  sizes_b: FloatArray, rotations_b: FloatArray, centers_b: FloatArray,
+                  queries: dict | None = None) -> np.ndarray:
+    """Whether box ``a[i]`` overlaps box ``b[i]``, for n pairs of boxes (full sizes n×3, rotations n×3×3, centres n×3).
+
+    Pairs that one of the six face axes separates by more than :data:`SEPARATION_MARGIN`
+    are apart; the others are decided by fcl (boolean query), with reusable fcl
+    boxes kept in ``queries`` (a dict the caller holds across calls) when given.
+    """
+    sizes_a, sizes_b = (np.asarray(s, dtype=float).reshape(-1, 3) for s in (sizes_a, sizes_b))
+    rotations_a, rotations_b = (np.asarray(r, dtype=float).reshape(-1, 3, 3) for r in (rotations_a, rotations_b))
+    centers_a, centers_b = (np.asarray(c, dtype=float).reshape(-1, 3) for c in (centers_a, centers_b))
+    overlap = np.zeros(len(sizes_a), dtype=bool)
+    if len(overlap) == 0:
+        return overlap
+    corners_a = box_corners(sizes_a, rotations_a, centers_a)
+    corners_b = box_corners(sizes_b, rotations_b, centers_b)
+    apart = (_beyond_query_faces(corners_b, rotations_a, centers_a, 0.5 * sizes_a, SEPARATION_MARGIN)
+             | _beyond_query_faces(corners_a, rotations_b, centers_b, 0.5 * sizes_b, SEPARATION_MARGIN))
+    queries = {} if queries is None else queries
+    request = fcl.CollisionRequest()
+    for i in np.flatnonzero(~apart).tolist():
+        objects = []
+        for slot, (size, rotation, center) in enumerate(((sizes_a[i], rotations_a[i], centers_a[i]),
+                                                         (sizes_b[i], rotations_b[i], centers_b[i]))):
+            key = (slot, *(float(v) for v in size))
+            if key not in queries:
+                queries[key] = fcl.CollisionObject(fcl.Box(*key[1:]), fcl.Transform())
+            queries[key].setTransform(fcl.Transform(rotation, center))
+            objects.append(queries[key])
+        overlap[i] = fcl.collide(objects[0], objects[1], request, fcl.CollisionResult()) > 0
+    return overlap
