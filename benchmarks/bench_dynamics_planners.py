@@ -35,17 +35,25 @@ Per run (``planners``):
   including the kept one (``stats.dynamics_optimization``); for the baseline
   the search time of its final solution plus the optimization of that
   sequence. ``None`` when no sequence is dynamically feasible;
+* ``first_feasible_s`` (``pfs_dynamic``) — when the planner knew its first
+  dynamically feasible contact sequence: it certifies each anytime solution
+  as soon as it is found, one convex solve each (search paused meanwhile),
+  which decides feasibility exactly and gives a feasible trajectory
+  (``planner.certify_found``, ``stats.first_feasible``; the analogue of
+  Fig. 6.8, whose 0.098 s is the seed's search time to a sequence the
+  networks predict feasible);
 * ``feasible_online_s`` — time to the *first* dynamically feasible sequence
-  had each anytime solution been optimized as soon as found (search paused
-  meanwhile): ``min_j {time_s(j) + Σ_{i ≤ j} opt_s(i)}`` over the feasible
-  ``j``, from this script's optimizations (the analogue of Fig. 6.8);
+  had each anytime solution been *fully* optimized (the whole SCP) as soon as
+  found (search paused meanwhile): ``min_j {time_s(j) + Σ_{i ≤ j} opt_s(i)}``
+  over the feasible ``j``, from this script's optimizations;
 * ``as_run_s`` — what the implementation really took: the search time
   (``stats.planning_time_s``, the whole time limit unless the search space
   was exhausted) plus all dynamics optimization after it;
 * ``objective`` — whole-sequence dynamics objective of the plan (the
   ``dynamics`` block for ``pfs_dynamic``; the optimized final sequence for the
   baseline); ``predicted`` — Σ over its transitions of the network's
-  predicted objective (``cost.terms.dynamics / w_dyn``);
+  predicted objective (the typed ``dynamics_prediction`` extension of its
+  states, the plan's ``dynamics_prediction`` block);
 * ``motion`` (rubble scenes) — :mod:`clamber_dynamics.trajectory_metrics` of
   that trajectory: mean/max of ‖l‖ (kg m/s), ‖l̇‖ (N), ‖k‖ (kg m²/s), ‖k̇‖
   (N m) over the samples/steps, mean/min CoP clearance (m) to the footprint
@@ -69,6 +77,7 @@ plan's own for ``feasible_kept_s``), on whatever else the machine is running.
 Prints one JSON object on stdout, progress on stderr. Usage::
 
     .venv/bin/python benchmarks/bench_dynamics_planners.py [--seeds 2] [--time-limit 30] [--markdown PATH]
+        [--scenes rubble_field ...]
 """
 from __future__ import annotations
 
@@ -88,6 +97,7 @@ import numpy as np
 from clamber.formats.plan import stance_from_document
 from clamber.model.robot import load_robot
 from clamber.model.types import HANDS, ActionType, Stance
+from clamber_dynamics.planner import EDGE_DYNAMICS
 
 DYNAMIC, BASELINE = "ch6_dynamic", "ch6_quasistatic_baseline"
 RUBBLE = ("rubble_field", "rubble_corridor")
@@ -98,14 +108,14 @@ def log(message: str) -> None:
     print(f"bench_dynamics: {message}", file=sys.stderr, flush=True)
 
 
-def cases(seeds: int) -> list[tuple[str, int, tuple[str, ...], list[str]]]:
-    """(scene, seed, experiments, extra overrides) of every case."""
+def cases(seeds: int, scenes: Sequence[str] | None = None) -> list[tuple[str, int, tuple[str, ...], list[str]]]:
+    """(scene, seed, experiments, extra overrides) of every case (of ``scenes`` only, when given)."""
     out = [("steep_slope", 0, (DYNAMIC, BASELINE), []), ("slope_25", 0, (DYNAMIC, BASELINE), []),
            ("wide_gap", 0, ("ch6_dynamic_wide_gap", "ch6_quasistatic_wide_gap"), []),
            ("wide_gap", 0, ("ch6_quasistatic_wide_gap",), ["transition=contact_projection"])]
     for scene in RUBBLE:
         out += [(scene, s, (DYNAMIC, BASELINE), []) for s in range(seeds)]
-    return out
+    return [case for case in out if not scenes or case[0] in scenes]
 
 
 @contextlib.contextmanager
@@ -182,7 +192,13 @@ def chosen_indices(n: int, cap: int, feasible_prefix: int) -> list[int]:
     return sorted(set(range(min(feasible_prefix + 1, n))) | {int(i) for i in spread})
 
 
-def optimize_solutions(solutions: Sequence[Any], optimizer: Optimizer, w_dyn: float | None,
+def predicted_objective(states: Sequence[Any]) -> float | None:
+    """Σ of the predicted objectives of the edges into ``states[1:]`` (``None`` where one has no prediction)."""
+    predictions = [state.get(EDGE_DYNAMICS) for state in states[1:]]
+    return None if any(p is None for p in predictions) else float(sum(p.objective for p in predictions))
+
+
+def optimize_solutions(solutions: Sequence[Any], optimizer: Optimizer, dynamic: bool,
                        cap: int) -> list[dict[str, Any]]:
     """One record per optimized anytime solution, in the order found."""
     records: dict[int, dict[str, Any]] = {}
@@ -190,9 +206,7 @@ def optimize_solutions(solutions: Sequence[Any], optimizer: Optimizer, w_dyn: fl
     def record(i: int) -> dict[str, Any]:
         stances, actions = sequence_of(solutions[i])
         result, seconds, cached = optimizer(stances, actions)
-        predicted = None
-        if w_dyn:
-            predicted = sum(e.info.cost_terms.get("dynamics", 0.0) for e in solutions[i].edges) / w_dyn
+        predicted = predicted_objective(solutions[i].states) if dynamic else None
         return {"index": i, "time_s": solutions[i].time_s, "cost": solutions[i].cost, "transitions": len(actions),
                 "status": result.status, "feasible": result.feasible, "opt_s": 0.0 if cached else seconds,
                 "objective": result.objective if result.feasible else None, "predicted": predicted,
@@ -228,9 +242,11 @@ def palm_counts(doc: dict[str, Any]) -> tuple[int, int]:
 
 
 def base_row(scene: str, seed: int, experiment: str, extra: Sequence[str], doc: dict[str, Any],
-             wall: float, w_dyn: float | None) -> dict[str, Any]:
+             wall: float) -> dict[str, Any]:
     palms, hand_transitions = palm_counts(doc)
     validation = doc["stats"].get("validation")
+    block = doc.get(EDGE_DYNAMICS.name)
+    first = doc["stats"].get("first_feasible")
     return {"scene": scene, "seed": seed, "experiment": experiment, "overrides": list(extra),
             "status": doc["status"], "message": doc["message"], "balance": doc["balance"],
             "validation_ok": validation == "passed", "validation": validation,
@@ -239,8 +255,9 @@ def base_row(scene: str, seed: int, experiment: str, extra: Sequence[str], doc: 
             "rejections": doc["stats"].get("rejections"),
             "planning_time_s": doc["stats"].get("planning_time_s"),
             "first_solution_s": doc["solutions"][0]["time_s"] if doc["solutions"] else None,
-            "predicted": (sum(t["cost"]["terms"].get("dynamics", 0.0) for t in doc["transitions"]) / w_dyn
-                          if w_dyn and doc["transitions"] else None)}
+            "first_feasible_s": first["time_s"] if first else None,
+            "predicted": (float(sum(block["objective"])) if block and doc["transitions"]
+                          and None not in block["objective"] else None)}
 
 
 def dynamic_timing(doc: dict[str, Any], solutions: Sequence[Any]) -> dict[str, Any]:
@@ -286,12 +303,11 @@ def bench_run(scene: str, seed: int, experiment: str, extra: Sequence[str], args
     started = time.perf_counter()
     doc, planner, cfg = run_once(scene, seed, experiment, extra, args.time_limit, tmp)
     dynamic = str(cfg.planner.name) == "pfs_dynamic"
-    w_dyn = float(cfg.edge_cost.dynamics.w_dyn) if dynamic else None
-    row = base_row(scene, seed, experiment, extra, doc, time.perf_counter() - started, w_dyn)
+    row = base_row(scene, seed, experiment, extra, doc, time.perf_counter() - started)
     search = planner.search_result
     solutions = list(search.solutions) if search is not None else []
     optimizer = Optimizer(robot, planner.context.environment)
-    records = optimize_solutions(solutions, optimizer, w_dyn, args.max_sequences)
+    records = optimize_solutions(solutions, optimizer, dynamic, args.max_sequences)
     if dynamic:
         row.update(dynamic_timing(doc, solutions))
         result = None
@@ -309,7 +325,9 @@ def bench_planners(args: argparse.Namespace) -> list[dict[str, Any]]:
     robot = load_robot("talos")
     rows = []
     with TemporaryDirectory() as tmp:
-        for scene, seed, experiments, extra in cases(args.seeds):
+        log("warm-up (imports, model loading; not measured): ch6_dynamic on flat")
+        run_once("flat", 0, DYNAMIC, ["search.stop_at_first=true"], 10.0, Path(tmp))
+        for scene, seed, experiments, extra in cases(args.seeds, args.scenes):
             for experiment in experiments:
                 log(f"{experiment} on {scene} seed {seed} {' '.join(extra)}")
                 row = bench_run(scene, seed, experiment, extra, args, robot, Path(tmp))
@@ -418,13 +436,14 @@ def _short(experiment: str, overrides: Sequence[str]) -> str:
 
 def runs_table(rows: Sequence[dict[str, Any]]) -> list[str]:
     lines = ["| scene | seed | planner | status | valid | trans. | palms | anytime (optimized, feasible) | "
-             "first sol. (s) | feasible kept (s) | feasible online (s) | as run (s) | objective | Σ predicted |",
-             "|" + "---|" * 14]
+             "first sol. (s) | first feasible (s) | feasible kept (s) | feasible online (s) | as run (s) | "
+             "objective | Σ predicted |", "|" + "---|" * 15]
     for r in rows:
         feasible = sum(a["feasible"] for a in r["anytime"])
         lines.append(f"| {r['scene']} | {r['seed']} | {_short(r['experiment'], r['overrides'])} | {r['status']} | "
                      f"{_f(r['validation_ok'])} | {r['transitions']} | {r['palm_contacts']} | "
                      f"{r['anytime_found']} ({len(r['anytime'])}, {feasible}) | {_f(r['first_solution_s'])} | "
+                     f"{_f(r['first_feasible_s'])} | "
                      f"{_f(r.get('feasible_kept_s'))} | {_f(r.get('feasible_online_s'))} | "
                      f"{_f(r.get('as_run_s'))} | {_f(r.get('objective'), 0)} | {_f(r.get('predicted'), 0)} |")
     return lines
@@ -475,6 +494,18 @@ def markdown(report: dict[str, Any]) -> str:
     return "\n".join(parts)
 
 
+def first_feasible(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Per scene, the ``pfs_dynamic`` runs' medians of ``first_feasible_s`` and ``feasible_online_s``."""
+    out: dict[str, Any] = {}
+    for scene in sorted({r["scene"] for r in rows}):
+        runs = [r for r in rows if r["scene"] == scene and r["experiment"] == DYNAMIC and not r["overrides"]]
+        if runs:
+            out[scene] = {key: (float(np.median([r[key] for r in runs])) if all(r[key] is not None for r in runs)
+                                else None) for key in ("first_solution_s", "first_feasible_s", "feasible_online_s")}
+            out[scene]["seeds"] = [r["seed"] for r in runs]
+    return out
+
+
 def _public(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Rows for the JSON: sequence keys (process-specific hashes) dropped."""
     return [{**r, "anytime": [{k: v for k, v in a.items() if k != "key"} for a in r["anytime"]]} for r in rows]
@@ -486,6 +517,7 @@ def main() -> int:
     parser.add_argument("--time-limit", type=float, default=30.0, help="planner time limit (s)")
     parser.add_argument("--max-sequences", type=int, default=40,
                         help="anytime solutions optimized per run (evenly spread; 0: all)")
+    parser.add_argument("--scenes", nargs="*", default=None, help="only the cases on these scenes")
     parser.add_argument("--markdown", type=Path, default=None, help="also write the tables to this file")
     args = parser.parse_args()
     started = time.perf_counter()
@@ -494,7 +526,8 @@ def main() -> int:
         "machine": {"python": platform.python_version(), "processor": platform.processor(),
                     "machine": platform.machine()},
         "arguments": {"seeds": args.seeds, "time_limit": args.time_limit, "max_sequences": args.max_sequences},
-        "fig_6_9": fig_6_9(rows), "fig_6_11": fig_6_11(rows), "planners": _public(rows),
+        "first_feasible": first_feasible(rows), "fig_6_9": fig_6_9(rows), "fig_6_11": fig_6_11(rows),
+        "planners": _public(rows),
         "total_s": time.perf_counter() - started}
     if args.markdown is not None:
         args.markdown.write_text(markdown(report))

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, replace
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -43,7 +43,7 @@ from clamber.interfaces import (
 )
 from clamber.interfaces.options import option
 from clamber.model.extensions import COM_STATE, CentroidalState, StateExtension
-from clamber.model.types import State, Transition
+from clamber.model.types import ActionType, Stance, State, Transition
 from clamber.physics.centroidal import DynamicsResult, OptimizerSettings, dynamics_document
 
 from clamber_dynamics.model import LearnedDynamics
@@ -182,12 +182,22 @@ class PfsDynamicConfig(PfsConfig):
         optimizations stop at ``time_limit`` (the clock of the command), so the
         limit holds for the whole plan. A search that ends earlier leaves the
         optimization all the time left.
+    certify_found
+        Certify each anytime solution's whole sequence as soon as it is found
+        (the search paused meanwhile), until one is dynamically feasible: one
+        convex solve each, which decides feasibility exactly (the only
+        non-convex term of §6.3 defines ``k`` and constrains nothing, see
+        :mod:`clamber.physics.centroidal`). Records when the first dynamically
+        feasible contact sequence was known (``stats.first_feasible``, the
+        Fig. 6.8 time); the plan is still the result of the full optimization
+        after the search.
     """
 
     name: str = "pfs_dynamic"
     optimize: bool = True
     max_sequences: int = 0
     optimize_share: float = 0.1
+    certify_found: bool = True
 
 
 class PfsDynamic(Pfs):
@@ -218,7 +228,14 @@ class PfsDynamic(Pfs):
         clock = time.monotonic() if limits.started is None else limits.started
         deadline = clock + limits.time_limit
         share = config.optimize_share if config.optimize else 0.0
-        outcome = super().plan(replace(limits, started=clock, time_limit=(1.0 - share) * limits.time_limit))
+        searched = replace(limits, started=clock, time_limit=(1.0 - share) * limits.time_limit)
+        first: dict[str, Any] = {}
+        certified: list[DynamicsResult] = []
+        if config.certify_found:
+            searched = replace(searched, on_solution=self._certifier(limits, clock, deadline, first, certified))
+        outcome = super().plan(searched)
+        if first:
+            outcome.stats["first_feasible"] = first
         result = self.search_result
         result_solutions = list(result.solutions) if result is not None else []
         if outcome.status != "success" or not result_solutions:
@@ -229,10 +246,41 @@ class PfsDynamic(Pfs):
             outcome.status, outcome.message = "no_plan", "pfs_dynamic.optimize=false: dynamics not verified"
             outcome.steps = with_com_states(outcome.steps, [None] * len(outcome.stances))
             return outcome
-        return self.certify(outcome, result_solutions, limits, deadline)
+        fallback = (first["solution"], certified[0]) if certified else None
+        return self.certify(outcome, result_solutions, limits, deadline, fallback)
+
+    def _certifier(self, limits: SearchLimits, clock: float, deadline: float, first: dict[str, Any],
+                   certified: list[DynamicsResult]) -> Callable[[Solution], None]:
+        """The search's ``on_solution``: one convex solve of each solution found until one is feasible.
+
+        ``first`` gets, for that one, ``solution`` (its index), ``time_s`` (seconds from ``clock`` until
+        its feasibility was known), ``search_s`` (when the search found it), ``certify_s`` (the solves of
+        the solutions found until then) and ``attempts``; ``certified`` gets its result.
+        """
+        settings = replace(self.settings, max_iterations=1)
+        robot, environment = self.context.robot, self.context.environment
+        count, spent = [0], [0.0]
+        chained = limits.on_solution
+
+        def certify(solution: Solution) -> None:
+            if chained is not None:
+                chained(solution)
+            count[0] += 1
+            if first or time.monotonic() >= deadline:
+                return
+            stances, actions = _sequence(solution)
+            started = time.perf_counter()
+            result = sequence_problem(stances, actions, robot, settings, environment).solve(deadline)
+            spent[0] += time.perf_counter() - started
+            if result.feasible:
+                certified.append(result)
+                first.update(solution=count[0] - 1, time_s=time.monotonic() - clock, search_s=solution.time_s,
+                             certify_s=spent[0], attempts=count[0])
+
+        return certify
 
     def certify(self, outcome: PlanOutcome, solutions: Sequence[Solution], limits: SearchLimits,
-                deadline: float) -> PlanOutcome:
+                deadline: float, fallback: tuple[int, DynamicsResult] | None = None) -> PlanOutcome:
         """Optimize the whole sequence of each anytime solution, latest first, until one is feasible (§6.7).
 
         Parameters
@@ -243,6 +291,10 @@ class PfsDynamic(Pfs):
             The anytime solutions, first to last; at most ``max_sequences`` of the latest are tried.
         limits, deadline
             The command's stop event, and the clock time (``time.monotonic``) every solve ends by.
+        fallback
+            ``(index, result)``: a solution certified feasible during the search (one convex solve,
+            ``certify_found``); when the time runs out before any full optimization succeeds, it is the
+            plan, with that trajectory.
 
         Returns
         -------
@@ -261,9 +313,7 @@ class PfsDynamic(Pfs):
         for index, solution in zip(range(len(solutions) - 1, -1, -1), candidates):
             if time.monotonic() >= deadline or limits.stop.is_set():
                 break
-            stances = [s.stance for s in solution.states]
-            actions = [(e.info.transition.action.end_effector, e.info.transition.action.type)
-                       for e in solution.edges]
+            stances, actions = _sequence(solution)
             started = time.perf_counter()
             result = sequence_problem(stances, actions, robot, self.settings, environment).solve(deadline)
             predictions = [s.get(EDGE_DYNAMICS) for s in solution.states[1:]]
@@ -272,28 +322,50 @@ class PfsDynamic(Pfs):
                              "objective": result.objective if result.feasible else None,
                              "predicted_objective": predicted, "transitions": len(actions)})
             if result.feasible:
-                outcome.stances = stances
-                outcome.steps = with_optimized_com([edge.info for edge in solution.edges], result)
-                outcome.balance = "dynamic"
-                outcome.extra = {**outcome.extra, "dynamics": dynamics_document(result)}
-                outcome.stats["dynamics_optimization"] = attempts
-                outcome.stats["dynamics_optimization_time_s"] = sum(a["time_s"] for a in attempts)
-                if index != len(solutions) - 1:
-                    outcome.solutions = outcome.solutions[:index + 1]
-                    outcome.message = (f"{outcome.message}; solution {index + 1} of {len(solutions)} is the "
-                                       f"latest whose whole sequence is dynamically feasible").lstrip("; ")
-                return outcome
+                message = "" if index == len(solutions) - 1 else (
+                    f"solution {index + 1} of {len(solutions)} is the latest whose whole sequence is dynamically "
+                    f"feasible")
+                return _dynamic_plan(outcome, solutions, index, result, attempts, message)
         outcome.stats["dynamics_optimization"] = attempts
         outcome.stats["dynamics_optimization_time_s"] = sum(a["time_s"] for a in attempts)
         ran_out = limits.stop.is_set() or time.monotonic() >= deadline
         if ran_out and (len(attempts) < len(candidates) or attempts[-1]["status"] == "time_limit"):
             cause = "interrupted" if limits.stop.is_set() else f"time limit of {limits.time_limit:g} s reached"
+            if fallback is not None:
+                index, result = fallback
+                return _dynamic_plan(outcome, solutions, index, result, attempts,
+                                     f"{cause} during the whole-sequence dynamics optimization; solution {index + 1} "
+                                     f"of {len(solutions)}, certified when found, keeps its first convex solve's "
+                                     f"trajectory")
             message = (f"{cause} during the whole-sequence dynamics optimization: {len(attempts)} of "
                        f"{len(candidates)} contact sequences optimized, none confirmed dynamically feasible")
         else:
             message = (f"none of the {len(attempts)} contact sequences found is dynamically feasible "
                        f"(whole-sequence optimization)")
         return PlanOutcome("no_plan", message, [self.graph.start.stance], [], outcome.solutions, outcome.stats)
+
+
+def _dynamic_plan(outcome: PlanOutcome, solutions: Sequence[Solution], index: int, result: DynamicsResult,
+                  attempts: list[dict[str, Any]], message: str) -> PlanOutcome:
+    """``outcome`` as the ``dynamic`` plan of solution ``index`` with the feasible trajectory ``result``."""
+    solution = solutions[index]
+    outcome.stances = [s.stance for s in solution.states]
+    outcome.steps = with_optimized_com([edge.info for edge in solution.edges], result)
+    outcome.balance = "dynamic"
+    outcome.extra = {**outcome.extra, "dynamics": dynamics_document(result)}
+    outcome.stats["dynamics_optimization"] = attempts
+    outcome.stats["dynamics_optimization_time_s"] = sum(a["time_s"] for a in attempts)
+    if index != len(solutions) - 1:
+        outcome.solutions = outcome.solutions[:index + 1]
+    if message:
+        outcome.message = f"{outcome.message}; {message}".lstrip("; ")
+    return outcome
+
+
+def _sequence(solution: Solution) -> tuple[list[Stance], list[tuple[str, ActionType]]]:
+    """The stances and ``(end effector, action type)`` moves of an anytime solution."""
+    return ([s.stance for s in solution.states],
+            [(e.info.transition.action.end_effector, e.info.transition.action.type) for e in solution.edges])
 
 
 def with_com_states(steps: list[PlanStep], com_states: Sequence[CentroidalState | None]) -> list[PlanStep]:
@@ -306,7 +378,7 @@ def with_com_states(steps: list[PlanStep], com_states: Sequence[CentroidalState 
         values = {e: v for e, v in state.values.items() if e is not COM_STATE}
         states.append(State(state.stance, state.last_moved, values if com_state is None
                             else {**values, COM_STATE: com_state}))
-    return [PlanStep(replace(step.transition, parent=states[k], child=states[k + 1]), step.cost_terms)
+    return [PlanStep(Transition(states[k], step.transition.action, states[k + 1]), step.cost_terms)
             for k, step in enumerate(steps)]
 
 

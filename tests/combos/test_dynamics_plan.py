@@ -51,6 +51,12 @@ def test_dynamic_plan_on_flat_ground_validates(tmp_path) -> None:  # type: ignor
     assert all(len(s["com"]) == 3 and len(s["com_velocity"]) == 3 for s in doc["stances"])
     assert np.allclose(doc["stances"][0]["com_velocity"], 0.0, atol=1e-6)
     assert doc["dynamics"]["stance"][-1] == len(doc["stances"]) - 1
+    # certified when found (one convex solve), before the search ended; the full optimization agrees
+    first = doc["stats"]["first_feasible"]
+    assert first["solution"] == 0 and first["attempts"] == 1 and doc["stats"]["dynamics_optimization"][-1]["solution"] == 0
+    assert 0.0 < first["certify_s"] and first["search_s"] == doc["solutions"][0]["time_s"]
+    assert first["search_s"] + first["certify_s"] <= first["time_s"] <= doc["stats"]["planning_time_s"] + 0.05
+    assert sum(doc["dynamics_prediction"]["objective"]) > 0.0
 
 
 def test_states_carry_the_predicted_com() -> None:
@@ -140,6 +146,46 @@ def test_the_latest_infeasible_sequence_falls_back_to_an_earlier_one() -> None:
     alone = certify([b])
     assert alone.status == "no_plan" and alone.stances == [environment.start]
     assert alone.message == "none of the 1 contact sequences found is dynamically feasible (whole-sequence optimization)"
+
+
+def test_a_sequence_certified_when_found_is_the_plan_when_the_optimization_runs_out_of_time() -> None:
+    """certify_found: with no time left after the search, the certified solution keeps its one-solve trajectory."""
+    import time
+    from dataclasses import replace
+
+    from clamber.app.compose import build_planner, robot_of
+    from clamber.formats.plan import plan_document
+    from clamber.interfaces import PlanOutcome, SearchLimits
+    from clamber_dynamics.planner import _sequence
+    from clamber_dynamics.sequence import sequence_problem
+
+    from clamber.formats.environment import environment_from_document
+    from clamber.scenes import scene_document
+
+    document = scene_document("flat")
+    document["goal"] = {"position": [0.35, 0.0, 0.0], "radius": 0.25}
+    environment = environment_from_document(document)
+    cfg, registry = compose(["experiment=ch6_dynamic"])
+    planner = build_planner(cfg, registry, environment, robot_of(cfg))
+    a = _walk(planner, [("left_foot", 0.3, 0.1), ("right_foot", 0.3, -0.1)])
+    assert environment.reached_goal(a.states[-1].stance)
+    one_solve = replace(planner.settings, max_iterations=1)
+    certified = sequence_problem(*_sequence(a), planner.context.robot, one_solve, environment).solve()
+    assert certified.feasible and certified.iterations == 1 and certified.status == "iteration_limit"
+
+    def outcome():  # type: ignore[no-untyped-def]
+        return PlanOutcome("success", "", [s.stance for s in a.states], [e.info for e in a.edges],
+                           [{"time_s": 0.0, "cost": a.cost}], {})
+
+    spent = time.monotonic() - 1.0                                   # the deadline has passed
+    kept = planner.certify(outcome(), [a], SearchLimits(time_limit=1.0), spent, (0, certified))
+    assert kept.status == "success" and kept.balance == "dynamic" and kept.stats["dynamics_optimization"] == []
+    assert "solution 1 of 1, certified when found, keeps its first convex solve's trajectory" in kept.message
+    assert kept.extra["dynamics"]["objective"] == pytest.approx(certified.objective)
+    plan = plan_document(kept, environment, planner.context.robot, {})
+    assert validate_plan(json.loads(json.dumps(plan)), environment).ok
+    lost = planner.certify(outcome(), [a], SearchLimits(time_limit=1.0), spent)
+    assert lost.status == "no_plan" and "none confirmed dynamically feasible" in lost.message
 
 
 def test_the_time_limit_covers_the_dynamics_optimization(tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
