@@ -243,30 +243,22 @@ class ContactProjection(TransitionModel):
 def frames_from_normals_and_headings(normals: np.ndarray, cosines: np.ndarray, sines: np.ndarray) -> np.ndarray:
     """Contact frames (m, 3, 3): z = each normal, x as close as possible to each heading.
 
-    The vectorised :func:`clamber.model.geometry.frame_from_normal_and_heading`
-    (the same arithmetic, row by row), for headings given by their cosines and
-    sines: x is ``(cos, sin, 0)`` projected onto the plane orthogonal to the
-    normal, falling back to world +Z projected where that is degenerate, and
-    y = z × x.
+    The vectorised :func:`clamber.model.geometry.frame_from_normal_and_heading`,
+    for headings given by their cosines and sines: x is ``(cos, sin, 0)``
+    projected onto the plane orthogonal to the (normalised) normal, falling
+    back to world +Z projected where that is degenerate, and y = z × x.
     """
-    nx, ny, nz = normals[:, 0], normals[:, 1], normals[:, 2]
-    scale = np.sqrt(nx * nx + ny * ny + nz * nz)
-    nx, ny, nz = nx / scale, ny / scale, nz / scale
-    along = cosines * nx + sines * ny
-    x0, x1, x2 = cosines - nx * along, sines - ny * along, -nz * along
-    length = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    n = normals / np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
+    along = cosines * n[:, 0] + sines * n[:, 1]
+    x = np.column_stack([cosines, sines, np.zeros(len(n))]) - n * along[:, None]
+    length = np.sqrt(np.einsum("ij,ij->i", x, x))
     flat = length < 1e-6
     if flat.any():
-        x0 = np.where(flat, -nx * nz, x0)
-        x1 = np.where(flat, -ny * nz, x1)
-        x2 = np.where(flat, 1.0 - nz * nz, x2)
-        length = np.where(flat, np.sqrt(x0 * x0 + x1 * x1 + x2 * x2), length)
-    x0, x1, x2 = x0 / length, x1 / length, x2 / length
-    frames = np.empty((len(normals), 3, 3))
-    frames[:, 0, 0], frames[:, 1, 0], frames[:, 2, 0] = x0, x1, x2
-    frames[:, 0, 1], frames[:, 1, 1], frames[:, 2, 1] = ny * x2 - nz * x1, nz * x0 - nx * x2, nx * x1 - ny * x0
-    frames[:, 0, 2], frames[:, 1, 2], frames[:, 2, 2] = nx, ny, nz
-    return frames
+        x[flat] = np.array([0.0, 0.0, 1.0]) - n[flat] * n[flat, 2:3]
+        length[flat] = np.sqrt(np.einsum("ij,ij->i", x[flat], x[flat]))
+    x /= length[:, None]
+    y = n[:, [1, 2, 0]] * x[:, [2, 0, 1]] - n[:, [2, 0, 1]] * x[:, [1, 2, 0]]
+    return np.stack([x, y, n], axis=2)
 
 
 def snap_inside(index, surfaces: np.ndarray, positions: np.ndarray, rotations: np.ndarray,  # type: ignore[no-untyped-def]
@@ -284,31 +276,36 @@ def snap_inside(index, surfaces: np.ndarray, positions: np.ndarray, rotations: n
     -------
     The snapped positions (m, 3), a new array.
     """
-    a, b = index.local_a[surfaces], index.local_b[surfaces]                      # (m, w, 2), (m, w)
-    surface_rotations = index.rotations[surfaces]
+    surface_axes = index.rotations_xy[surfaces]                                  # (m, 3, 2)
     world = positions[:, None, :] + corners @ rotations.transpose(0, 2, 1)
-    local = ((world - index.origins[surfaces][:, None, :]) @ surface_rotations)[:, :, :2]
-    width = a.shape[1]
-    shift = np.zeros((len(positions), 2))
-    active = np.arange(len(positions))
-    fits = np.zeros(len(positions), dtype=bool)
-    for _ in range(iterations):
-        if not len(active):
-            break
-        slack = ((local[active] + shift[active, None, :]) @ a[active].transpose(0, 2, 1)
-                 - b[active, None, :]).reshape(len(active), -1)
-        worst = np.argmax(slack, axis=1)
-        violation = slack[np.arange(len(active)), worst]
-        inside = violation <= 0.0
-        fits[active[inside]] = True
-        active, worst, violation = active[~inside], worst[~inside], violation[~inside]
-        shift[active] -= a[active, worst % width] * (violation + 1e-4)[:, None]
-        active = active[np.hypot(shift[active, 0], shift[active, 1]) <= snap_max]
-    else:
-        if len(active):
-            slack = (local[active] + shift[active, None, :]) @ a[active].transpose(0, 2, 1) - b[active, None, :]
-            fits[active[np.max(slack.reshape(len(active), -1), axis=1) <= 0.0]] = True
-    moved = fits & shift.any(axis=1)
+    local = (world - index.origins[surfaces][:, None, :]) @ surface_axes
+    # slack of each corner past each edge (m, corners × edges), before any shift
+    slack = (local @ index.local_at[surfaces] - index.local_b[surfaces][:, None, :]).reshape(len(positions), -1)
     out = positions.copy()
-    out[moved] += np.einsum("mij,mj->mi", surface_rotations[moved][:, :, :2], shift[moved])
+    rows = np.flatnonzero(np.max(slack, axis=1) > 0.0)   # the footprints that stick out
+    if not len(rows):
+        return out
+    a, slack = index.local_a[surfaces[rows]], slack[rows]
+    width = a.shape[1]
+    corners_count = local.shape[1]
+    shift = np.zeros((len(rows), 2))
+    active = np.ones(len(rows), dtype=bool)    # still being slid
+    fits = np.zeros(len(rows), dtype=bool)
+    order = np.arange(len(rows))
+    for _ in range(iterations):
+        # a shift moves every corner alike: corner slack + shift · edge normal
+        moved = slack + np.tile((a @ shift[:, :, None])[:, :, 0], corners_count)
+        worst = np.argmax(moved, axis=1)
+        violation = moved[order, worst]
+        fits |= active & (violation <= 0.0)
+        active &= violation > 0.0
+        if not active.any():
+            break
+        shift[active] -= a[active, worst[active] % width] * (violation[active] + 1e-4)[:, None]
+        active &= np.hypot(shift[:, 0], shift[:, 1]) <= snap_max
+    else:
+        moved = slack + np.tile((a @ shift[:, :, None])[:, :, 0], corners_count)
+        fits |= active & (np.max(moved, axis=1) <= 0.0)
+    snapped = rows[fits]
+    out[snapped] += (surface_axes[snapped] @ shift[fits][:, :, None])[:, :, 0]
     return out

@@ -19,6 +19,7 @@ from clamber.model.types import Surface
 
 VERTICAL_EPS = 1e-6
 MAX_CELLS_PER_SURFACE = 4096   # a larger surface is kept in a list every query checks, not in the grid
+NEAR_CACHE_SIZE = 65536        # cell ranges whose surface lists are kept (the cache is emptied when full)
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,8 @@ class SurfaceIndex:
                 continue
             for key in self._cell_range(lo, hi):
                 self._cells[key].append(s.index)
+        self._near: dict[tuple[int, int, int, int], np.ndarray] = {}   # cell bounds -> near_indices
+        self._masks: dict[tuple[object, ...], np.ndarray] = {}          # query filter -> eligible surfaces
         self._prepare_batches()
 
     def _prepare_batches(self) -> None:
@@ -76,6 +79,10 @@ class SurfaceIndex:
             a, b = s.halfplanes
             self.local_a[s.index, :len(b)] = a
             self.local_b[s.index, :len(b)] = b
+        # contiguous operands for the stacked matrix products of the batched queries
+        self._offsets = np.einsum("ij,ij->i", self.origins, self.normals)        # o_s · n_s
+        self.rotations_xy = np.ascontiguousarray(self.rotations[:, :, :2])     # world -> surface x, y
+        self.local_at = np.ascontiguousarray(self.local_a.transpose(0, 2, 1))  # (n, 2, width)
         self._plane = np.full((n, 3), np.nan)
         self._xy_a = np.zeros((n, width, 2))
         self._xy_b = np.full((n, width), np.inf)
@@ -113,14 +120,19 @@ class SurfaceIndex:
         heights = np.full(len(xy), -np.inf)
         if not len(xy):
             return found, heights
-        candidates = [s.index for s in self.near(xy.min(axis=0), xy.max(axis=0))
-                      if s.kind in kinds and self._tilt[s.index] <= max_tilt and not np.isnan(self._plane[s.index, 0])]
-        if not candidates:
+        kinds = tuple(kinds)
+        mask = self._masks.get(("down", kinds, max_tilt))
+        if mask is None:
+            kind_ok = np.isin(self._kind, kinds) if len(self._kind) else np.zeros(0, dtype=bool)
+            mask = self._masks["down", kinds, max_tilt] = kind_ok & (self._tilt <= max_tilt) & \
+                ~np.isnan(self._plane[:, 0])
+        idx = self.near_indices(xy.min(axis=0), xy.max(axis=0))
+        idx = idx[mask[idx]]
+        if not len(idx):
             return found, np.full(len(xy), np.nan)
-        idx = np.array(candidates)
         plane = self._plane[idx]
         z = xy[:, 0:1] * plane[:, 0] + xy[:, 1:2] * plane[:, 1] + plane[:, 2]
-        slack = np.einsum("pd,skd->psk", xy, self._xy_a[idx]) - self._xy_b[idx][None]
+        slack = (xy @ self._xy_a[idx].reshape(-1, 2).T).reshape(len(xy), len(idx), -1) - self._xy_b[idx][None]
         reference = np.asarray(z_reference, dtype=float).reshape(-1, 1)
         inside = np.all(slack <= 1e-9, axis=2) & (np.abs(z - reference) <= window)
         masked = np.where(inside, z, -np.inf)
@@ -145,17 +157,27 @@ class SurfaceIndex:
 
     def near(self, lo: FloatArray, hi: FloatArray) -> list[Surface]:
         """Surfaces whose XY bounding box may meet the XY box ``[lo, hi]``."""
-        lo, hi = np.asarray(lo), np.asarray(hi)
-        found: set[int] = set(self._large)
+        return [self.surfaces[i] for i in self.near_indices(lo, hi).tolist()]
+
+    def near_indices(self, lo: FloatArray, hi: FloatArray) -> np.ndarray:
+        """Indices (sorted) of the surfaces of :meth:`near`, computed once per range of grid cells."""
+        bounds = self._cell_bounds(lo, hi)
+        found = self._near.get(bounds)
+        if found is not None:
+            return found
+        members: set[int] = set(self._large)
+        i0, j0, i1, j1 = bounds
         if self._cell_count(lo, hi) <= len(self._cells):
             for key in self._cell_range(lo, hi):
-                found.update(self._cells.get(key, ()))
+                members.update(self._cells.get(key, ()))
         else:  # a query box larger than the occupied grid: walk the occupied cells instead
-            i0, j0, i1, j1 = self._cell_bounds(lo, hi)
-            for (i, j), members in self._cells.items():
+            for (i, j), inside in self._cells.items():
                 if i0 <= i <= i1 and j0 <= j <= j1:
-                    found.update(members)
-        return [self.surfaces[i] for i in sorted(found)]
+                    members.update(inside)
+        if len(self._near) >= NEAR_CACHE_SIZE:
+            self._near.clear()
+        found = self._near[bounds] = np.array(sorted(members), dtype=np.intp)
+        return found
 
     def project_down(self, x: float, y: float, kinds: tuple[str, ...] = ("ground", "any"),
                      max_tilt: float = math.pi / 2 - 1e-3) -> list[Hit]:
@@ -221,21 +243,26 @@ class SurfaceIndex:
         ends = origins + directions * max_distance
         lo = np.minimum(origins, ends)[:, :2].min(axis=0)
         hi = np.maximum(origins, ends)[:, :2].max(axis=0)
-        near = [s.index for s in self.near(lo, hi) if s.kind in kinds]
-        if not near:
+        kinds = tuple(kinds)
+        mask = self._masks.get(("ray", kinds))
+        if mask is None:
+            mask = self._masks["ray", kinds] = np.isin(self._kind, kinds) if len(self._kind) else \
+                np.zeros(0, dtype=bool)
+        idx = self.near_indices(lo, hi)
+        idx = idx[mask[idx]]
+        if not len(idx):
             return found, points, distances
-        idx = np.array(near)
         normals, surface_origins = self.normals[idx], self.origins[idx]
         facing = directions @ normals.T                                              # (r, k)
-        reach = np.einsum("rkd,kd->rk", surface_origins[None] - origins[:, None], normals)
+        reach = self._offsets[idx] - origins @ normals.T                            # (o_s - o_r) · n_s
         with np.errstate(divide="ignore", invalid="ignore"):
             t = reach / facing
         valid = (facing < -1e-9) & (t >= 0.0) & (t <= max_distance)
         t = np.where(valid, t, 0.0)
         hits = origins[:, None] + t[..., None] * directions[:, None]                 # (r, k, 3)
-        local = np.einsum("rkd,kde->rke", hits - surface_origins[None], self.rotations[idx])[..., :2]
-        slack = np.einsum("rke,kwe->rkw", local, self.local_a[idx]) - self.local_b[idx][None]
-        t = np.where(valid & (np.max(slack, axis=2) <= 0.0), t, np.inf)
+        local = (hits - surface_origins[None]).transpose(1, 0, 2) @ self.rotations_xy[idx]   # (k, r, 2)
+        slack = local @ self.local_at[idx] - self.local_b[idx][:, None, :]                    # (k, r, w)
+        t = np.where(valid & (np.max(slack, axis=2).T <= 0.0), t, np.inf)
         best = np.argmin(t, axis=1)
         rows = np.arange(rays)
         hit = np.isfinite(t[rows, best])

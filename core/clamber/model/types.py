@@ -154,28 +154,21 @@ class Goal:
     radius: float
 
 
-class _Immutable:
-    """Base of the search value types: attributes are set once, by the constructor.
+class _Slotted:
+    """Base of the search value types: plain ``__slots__`` classes, immutable by contract.
 
-    Plain ``__slots__`` classes rather than frozen dataclasses: the transition
-    model builds some hundred contacts, stances and states per expansion, and a
-    frozen dataclass pays for ``__setattr__`` checks, a ``__dict__`` and a
-    ``__post_init__`` on each (issue 10).
+    The constructor sets every attribute; nothing else assigns to them except
+    the caches a type fills on first use (a key, a yaw, a heading). They are
+    not frozen dataclasses because the transition model builds some hundred
+    contacts, stances, states and transitions per expansion, and a frozen
+    dataclass (or any ``__setattr__`` guard) costs about twice as much per
+    object as plain slot assignments (issue 10).
     """
 
     __slots__ = ()
 
-    def __setattr__(self, name: str, value: Any) -> None:
-        raise AttributeError(f"{type(self).__name__} is immutable: cannot set {name!r}")
 
-    def __delattr__(self, name: str) -> None:
-        raise AttributeError(f"{type(self).__name__} is immutable: cannot delete {name!r}")
-
-
-_set = object.__setattr__
-
-
-class Contact(_Immutable):
+class Contact(_Slotted):
     """One end effector in contact: pose ``T_world_contact`` and the surface it lies on.
 
     Parameters
@@ -193,12 +186,12 @@ class Contact(_Immutable):
 
     def __init__(self, end_effector: str, position: FloatArray, rotation: FloatArray, surface: int,
                  identity: tuple[int, ...] | None = None) -> None:
-        _set(self, "end_effector", end_effector)
-        _set(self, "position", position)
-        _set(self, "rotation", rotation)
-        _set(self, "surface", surface)
-        _set(self, "_identity", identity)
-        _set(self, "_yaw", None)
+        self.end_effector = end_effector
+        self.position = position
+        self.rotation = rotation
+        self.surface = surface
+        self._identity = identity
+        self._yaw = None
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (Contact, (self.end_effector, self.position, self.rotation, self.surface))
@@ -224,7 +217,7 @@ class Contact(_Immutable):
     def yaw(self) -> float:
         """Rotation about world Z (rad) of the contact's x axis (θ in Eq. 3.1), computed once."""
         if self._yaw is None:
-            _set(self, "_yaw", yaw_of(self.rotation))
+            self._yaw = yaw_of(self.rotation)
         return self._yaw  # type: ignore[return-value]
 
     def key(self, resolution: float = 1e-3) -> tuple[int, ...]:
@@ -237,7 +230,7 @@ class Contact(_Immutable):
     def identity(self) -> tuple[int, ...]:
         """:meth:`key` at 1 mm / 1 mrad, computed once."""
         if self._identity is None:
-            _set(self, "_identity", contact_keys(self.surface, self.position, self.rotation, 1e-3))
+            self._identity = contact_keys(self.surface, self.position, self.rotation, 1e-3)
         return self._identity  # type: ignore[return-value]
 
 
@@ -261,7 +254,7 @@ def contact_keys(surfaces: Any, positions: FloatArray, rotations: FloatArray,
     return [(s, *row) for s, row in zip(np.asarray(surfaces).tolist(), rows)]
 
 
-class Stance(_Immutable):
+class Stance(_Slotted):
     """The set of end effectors in contact; always holds both feet (SPEC §2).
 
     ``contacts`` is ordered as :data:`END_EFFECTORS`. The key, the feet
@@ -271,19 +264,19 @@ class Stance(_Immutable):
     __slots__ = ("contacts", "_key", "_midpoint", "_heading")
 
     def __init__(self, contacts: Mapping[str, Contact]) -> None:
-        _set(self, "contacts", {ee: contacts[ee] for ee in END_EFFECTORS if ee in contacts})
-        _set(self, "_key", None)
-        _set(self, "_midpoint", None)
-        _set(self, "_heading", None)
+        self.contacts = {ee: contacts[ee] for ee in END_EFFECTORS if ee in contacts}
+        self._key = None
+        self._midpoint = None
+        self._heading = None
 
     @classmethod
     def _ordered(cls, contacts: dict[str, Contact]) -> "Stance":
         """A stance of ``contacts`` already in :data:`END_EFFECTORS` order (no copy, no reordering)."""
         stance = object.__new__(cls)
-        _set(stance, "contacts", contacts)
-        _set(stance, "_key", None)
-        _set(stance, "_midpoint", None)
-        _set(stance, "_heading", None)
+        stance.contacts = contacts
+        stance._key = None
+        stance._midpoint = None
+        stance._heading = None
         return stance
 
     def __reduce__(self) -> tuple[Any, ...]:
@@ -312,7 +305,7 @@ class Stance(_Immutable):
         if resolution != 1e-3:
             return tuple((ee, c.key(resolution)) for ee, c in self.contacts.items())
         if self._key is None:
-            _set(self, "_key", tuple((ee, c.identity) for ee, c in self.contacts.items()))
+            self._key = tuple((ee, c.identity) for ee, c in self.contacts.items())
         return self._key  # type: ignore[return-value]
 
     def replace(self, contact: Contact) -> "Stance":
@@ -331,7 +324,7 @@ class Stance(_Immutable):
         if self._midpoint is None:
             mid = 0.5 * (self.contacts[LEFT_FOOT].position + self.contacts[RIGHT_FOOT].position)
             mid.flags.writeable = False
-            _set(self, "_midpoint", mid)
+            self._midpoint = mid
         return self._midpoint  # type: ignore[return-value]
 
     @property
@@ -339,7 +332,7 @@ class Stance(_Immutable):
         """Robot orientation (rad): the circular mean of the feet yaws (d_θ of Eq. 3.2)."""
         if self._heading is None:
             a, b = self.contacts[LEFT_FOOT].yaw, self.contacts[RIGHT_FOOT].yaw
-            _set(self, "_heading", math.atan2(math.sin(a) + math.sin(b), math.cos(a) + math.cos(b)))
+            self._heading = math.atan2(math.sin(a) + math.sin(b), math.cos(a) + math.cos(b))
         return self._heading  # type: ignore[return-value]
 
     def torso_pose(self, z_offset: float) -> FloatArray:
@@ -356,7 +349,7 @@ class Action:
     type: ActionType
 
 
-class State(_Immutable):
+class State(_Slotted):
     """A search state: a stance, the last moved end effector, and the typed values strategies attached.
 
     ``last_moved`` enforces Ch. III §3.2: the same end effector never moves twice
@@ -373,16 +366,16 @@ class State(_Immutable):
 
     def __init__(self, stance: Stance, last_moved: str | None = None,
                  values: Mapping["StateExtension[Any]", Any] | None = None) -> None:
-        _set(self, "stance", stance)
-        _set(self, "last_moved", last_moved)
+        self.stance = stance
+        self.last_moved = last_moved
         if values:
             values = dict(values)
             for extension, value in values.items():
                 _check_value(extension, value)
-            _set(self, "values", values)
+            self.values = values
         else:
-            _set(self, "values", {})
-        _set(self, "_key", None)
+            self.values = {}
+        self._key = None
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (State, (self.stance, self.last_moved, self.values))
@@ -420,7 +413,7 @@ class State(_Immutable):
             keyed = [(e.name, e.key(v)) for e, v in self.values.items() if e.in_key]  # type: ignore[misc]
             key = (self.stance.key(), self.last_moved, *sorted(keyed)) if keyed else \
                 (self.stance.key(), self.last_moved)
-            _set(self, "_key", key)
+            self._key = key
         return self._key  # type: ignore[return-value]
 
 
@@ -430,7 +423,7 @@ def _check_value(extension: "StateExtension[Any]", value: Any) -> None:
                         f"got {type(value).__name__}")
 
 
-class Transition(_Immutable):
+class Transition(_Slotted):
     """A candidate edge ``parent → child`` produced by a transition model.
 
     ``support`` may be given when the caller has it (the transition model
@@ -441,10 +434,10 @@ class Transition(_Immutable):
     __slots__ = ("parent", "action", "child", "_support")
 
     def __init__(self, parent: State, action: Action, child: State, support: Stance | None = None) -> None:
-        _set(self, "parent", parent)
-        _set(self, "action", action)
-        _set(self, "child", child)
-        _set(self, "_support", support)
+        self.parent = parent
+        self.action = action
+        self.child = child
+        self._support = support
 
     def __reduce__(self) -> tuple[Any, ...]:
         return (Transition, (self.parent, self.action, self.child))
@@ -462,7 +455,7 @@ class Transition(_Immutable):
     def support(self) -> Stance:
         """Contacts held during the transition: the parent stance minus the moving end effector."""
         if self._support is None:
-            _set(self, "_support", self.parent.stance.without(self.action.end_effector))
+            self._support = self.parent.stance.without(self.action.end_effector)
         return self._support  # type: ignore[return-value]
 
 
