@@ -280,7 +280,8 @@ def snap_inside(index, surfaces: np.ndarray, positions: np.ndarray, rotations: n
     world = positions[:, None, :] + corners @ rotations.transpose(0, 2, 1)
     local = (world - index.origins[surfaces][:, None, :]) @ surface_axes
     # slack of each corner past each edge (m, corners × edges), before any shift
-    slack = (local @ index.local_at[surfaces] - index.local_b[surfaces][:, None, :]).reshape(len(positions), -1)
+    slack = (local @ index.local_at[surfaces] - index.local_b[surfaces][:, None, :])
+    slack = slack.reshape(len(positions), slack.shape[1] * slack.shape[2])
     out = positions.copy()
     rows = np.flatnonzero(np.max(slack, axis=1) > 0.0)   # the footprints that stick out
     if not len(rows):
