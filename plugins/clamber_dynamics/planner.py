@@ -154,14 +154,28 @@ class DynamicsCost(EdgeCost):
             if self._model is None:
                 self._model = LearnedDynamics(self.context.robot, config.models)
             _predict_into(self._model, missing)
-        d = np.array([np.linalg.norm(_mean_xy(t.child) - _mean_xy(t.parent)) for t in transitions])
+        parents: dict[int, tuple[float, float]] = {}
+        moved = np.empty((len(transitions), 2))
+        for i, t in enumerate(transitions):
+            start = parents.get(id(t.parent))
+            if start is None:
+                start = parents[id(t.parent)] = _mean_xy(t.parent.stance)
+            end = _mean_xy(t.child.stance)
+            moved[i] = end[0] - start[0], end[1] - start[1]
+        d = np.sqrt(np.einsum("ij,ij->i", moved, moved))
         d_dyn = np.array([t.child.get(EDGE_DYNAMICS).objective for t in transitions])  # type: ignore[union-attr]
         return {"distance": config.w_xy * d, "step": np.full(len(transitions), config.w_step),
                 "dynamics": config.w_dyn * np.maximum(d_dyn, 0.0)}
 
 
-def _mean_xy(state: State) -> np.ndarray:
-    return np.mean([c.position[:2] for c in state.stance], axis=0)
+def _mean_xy(stance: Stance) -> tuple[float, float]:
+    """Mean XY position of a stance's contacts (summed in stance order, as ``np.mean`` over them)."""
+    x = y = 0.0
+    for contact in stance:
+        position = contact.position
+        x += float(position[0])
+        y += float(position[1])
+    return x / len(stance), y / len(stance)
 
 
 @dataclass
@@ -190,7 +204,7 @@ class PfsDynamicConfig(PfsConfig):
         :mod:`clamber.physics.centroidal`). Records when the first dynamically
         feasible contact sequence was known (``stats.first_feasible``, the
         Fig. 6.8 time); the plan is still the result of the full optimization
-        after the search.
+        after the search. Only with ``optimize``.
     """
 
     name: str = "pfs_dynamic"
@@ -231,7 +245,7 @@ class PfsDynamic(Pfs):
         searched = replace(limits, started=clock, time_limit=(1.0 - share) * limits.time_limit)
         first: dict[str, Any] = {}
         certified: list[DynamicsResult] = []
-        if config.certify_found:
+        if config.certify_found and config.optimize:
             searched = replace(searched, on_solution=self._certifier(limits, clock, deadline, first, certified))
         outcome = super().plan(searched)
         if first:

@@ -177,3 +177,29 @@ def test_phases_api_and_settings() -> None:
     assert result.feasible and result.labels == [7, 7, 7]
     with pytest.raises(ValueError):
         optimize([], M, com, np.zeros(3), com)
+
+
+def test_scp_iterations_reuse_their_clarabel_solver_with_the_same_result(monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """One solver per sparsity pattern (with / without trust region), updated in place: the same SCP as new ones."""
+    import clarabel
+
+    import clamber.physics.centroidal as centroidal
+
+    parent = _stance()
+    child = parent.replace(Contact(LEFT_FOOT, np.array([0.3, 0.1, 0.0]), parent[LEFT_FOOT].rotation, 0))
+
+    def problem():  # type: ignore[no-untyped-def]
+        return transition_problem(parent, child, LEFT_FOOT, ActionType.MOVE, ROBOT, None, None, OptimizerSettings())
+
+    built = []
+    real = clarabel.DefaultSolver
+    monkeypatch.setattr(centroidal.clarabel, "DefaultSolver", lambda *args: built.append(1) or real(*args))
+    reused = problem().solve()
+    assert reused.iterations >= 3 and 1 <= len(built) <= 2
+    fresh_problem = problem()
+    fresh_problem._solvers = type("Forgetful", (dict,), {"__setitem__": lambda self, key, value: None})()
+    built.clear()
+    fresh = fresh_problem.solve()
+    assert len(built) == fresh.iterations == reused.iterations and reused.status == fresh.status == "optimal"
+    assert reused.objective == pytest.approx(fresh.objective, rel=1e-6)
+    np.testing.assert_allclose(reused.com, fresh.com, atol=1e-5)

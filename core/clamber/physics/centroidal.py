@@ -358,6 +358,7 @@ class CentroidalProblem:
         self._kin_m, self._kin_b = kin.matrix(n)
         self._n_soc3, self._n_kin = n_cs, 2 * n_cs
         self._P, self._q = self._objective()
+        self._solvers: dict[bool, tuple[Any, np.ndarray, np.ndarray]] = {}   # by trust region: solver, pattern
 
     def _objective(self) -> tuple[sp.csc_matrix, np.ndarray]:
         """½ xᵀ P x with the objective divided by M² (momenta carried as l/M, k/M)."""
@@ -482,15 +483,11 @@ class CentroidalProblem:
         blocks_b += [self._soc_b, self._kin_b]
         A = sp.vstack(blocks_a, format="csc")
         b = np.concatenate(blocks_b)
-        cones = [clarabel.ZeroConeT(self._eq_m.shape[0] + a_ang.shape[0]),
-                 clarabel.NonnegativeConeT(self._in_m.shape[0] + n_trust)]
-        cones += [clarabel.SecondOrderConeT(3)] * self._n_soc3
-        cones += [clarabel.SecondOrderConeT(4)] * self._n_kin
         settings = _SETTINGS
         if deadline is not None:
             settings = _clarabel_settings()
             settings.time_limit = max(deadline - time.monotonic(), 1e-3)
-        solver = clarabel.DefaultSolver(self._P, self._q, A, b, cones, settings)
+        solver = self._solver(x_bar is not None, A, b, a_ang.shape[0], n_trust, settings)
         solution = solver.solve()
         status = str(solution.status)
         if status in ("Solved", "AlmostSolved"):
@@ -500,6 +497,23 @@ class CentroidalProblem:
         if "MaxTime" in status:
             return "time_limit", None
         return status, None
+
+    def _solver(self, trust: bool, A: sp.csc_matrix, b: np.ndarray, n_angular: int, n_trust: int,
+                settings: "clarabel.DefaultSettings") -> Any:
+        """A clarabel solver of ``A x + s = b``: the SCP iterations keep the sparsity pattern of ``A`` (per
+        ``trust``: with or without the trust-region rows), so the solver of the previous iteration with that
+        pattern gets the new data (``update``: no new KKT assembly and symbolic factorisation); else a new one."""
+        kept = self._solvers.get(trust)
+        if kept is not None and np.array_equal(kept[1], A.indptr) and np.array_equal(kept[2], A.indices):
+            kept[0].update(A=A, b=b, settings=settings)
+            return kept[0]
+        cones = [clarabel.ZeroConeT(self._eq_m.shape[0] + n_angular),
+                 clarabel.NonnegativeConeT(self._in_m.shape[0] + n_trust)]
+        cones += [clarabel.SecondOrderConeT(3)] * self._n_soc3
+        cones += [clarabel.SecondOrderConeT(4)] * self._n_kin
+        solver = clarabel.DefaultSolver(self._P, self._q, A, b, cones, settings)
+        self._solvers[trust] = (solver, A.indptr.copy(), A.indices.copy())
+        return solver
 
     def _trust_columns(self) -> tuple[np.ndarray, np.ndarray]:
         if not hasattr(self, "_tc"):
