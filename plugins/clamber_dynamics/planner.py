@@ -200,8 +200,8 @@ class PfsDynamicConfig(PfsConfig):
         Certify each anytime solution's whole sequence as soon as it is found
         (the search paused meanwhile), until one is dynamically feasible: one
         convex solve each, which decides feasibility exactly (the only
-        non-convex term of §6.3 defines ``k`` and constrains nothing, see
-        :mod:`clamber.physics.centroidal`). Records when the first dynamically
+        non-convex term of §6.3 defines ``k`` and constrains nothing:
+        :meth:`~clamber.physics.centroidal.CentroidalProblem.certify`). Records when the first dynamically
         feasible contact sequence was known (``stats.first_feasible``, the
         Fig. 6.8 time); the plan is still the result of the full optimization
         after the search. Only with ``optimize``.
@@ -271,7 +271,6 @@ class PfsDynamic(Pfs):
         its feasibility was known), ``search_s`` (when the search found it), ``certify_s`` (the solves of
         the solutions found until then) and ``attempts``; ``certified`` gets its result.
         """
-        settings = replace(self.settings, max_iterations=1)
         robot, environment = self.context.robot, self.context.environment
         count, spent = [0], [0.0]
         chained = limits.on_solution
@@ -284,7 +283,7 @@ class PfsDynamic(Pfs):
                 return
             stances, actions = _sequence(solution)
             started = time.perf_counter()
-            result = sequence_problem(stances, actions, robot, settings, environment).solve(deadline)
+            result = sequence_problem(stances, actions, robot, self.settings, environment).certify(deadline)
             spent[0] += time.perf_counter() - started
             if result.feasible:
                 certified.append(result)
@@ -308,7 +307,7 @@ class PfsDynamic(Pfs):
         fallback
             ``(index, result)``: a solution certified feasible during the search (one convex solve,
             ``certify_found``); when the time runs out before any full optimization succeeds, it is the
-            plan, with that trajectory.
+            plan, with that trajectory (feasible, its objective not optimized).
 
         Returns
         -------
@@ -349,8 +348,8 @@ class PfsDynamic(Pfs):
                 index, result = fallback
                 return _dynamic_plan(outcome, solutions, index, result, attempts,
                                      f"{cause} during the whole-sequence dynamics optimization; solution {index + 1} "
-                                     f"of {len(solutions)}, certified when found, keeps its first convex solve's "
-                                     f"trajectory")
+                                     f"of {len(solutions)}, certified when found, keeps its certified trajectory "
+                                     f"(feasible, objective not optimized)")
             message = (f"{cause} during the whole-sequence dynamics optimization: {len(attempts)} of "
                        f"{len(candidates)} contact sequences optimized, none confirmed dynamically feasible")
         else:

@@ -151,7 +151,6 @@ def test_the_latest_infeasible_sequence_falls_back_to_an_earlier_one() -> None:
 def test_a_sequence_certified_when_found_is_the_plan_when_the_optimization_runs_out_of_time() -> None:
     """certify_found: with no time left after the search, the certified solution keeps its one-solve trajectory."""
     import time
-    from dataclasses import replace
 
     from clamber.app.compose import build_planner, robot_of
     from clamber.formats.plan import plan_document
@@ -169,9 +168,8 @@ def test_a_sequence_certified_when_found_is_the_plan_when_the_optimization_runs_
     planner = build_planner(cfg, registry, environment, robot_of(cfg))
     a = _walk(planner, [("left_foot", 0.3, 0.1), ("right_foot", 0.3, -0.1)])
     assert environment.reached_goal(a.states[-1].stance)
-    one_solve = replace(planner.settings, max_iterations=1)
-    certified = sequence_problem(*_sequence(a), planner.context.robot, one_solve, environment).solve()
-    assert certified.feasible and certified.iterations == 1 and certified.status == "iteration_limit"
+    certified = sequence_problem(*_sequence(a), planner.context.robot, planner.settings, environment).certify()
+    assert certified.feasible and certified.iterations == 1 and certified.status == "certified"
 
     def outcome():  # type: ignore[no-untyped-def]
         return PlanOutcome("success", "", [s.stance for s in a.states], [e.info for e in a.edges],
@@ -180,7 +178,7 @@ def test_a_sequence_certified_when_found_is_the_plan_when_the_optimization_runs_
     spent = time.monotonic() - 1.0                                   # the deadline has passed
     kept = planner.certify(outcome(), [a], SearchLimits(time_limit=1.0), spent, (0, certified))
     assert kept.status == "success" and kept.balance == "dynamic" and kept.stats["dynamics_optimization"] == []
-    assert "solution 1 of 1, certified when found, keeps its first convex solve's trajectory" in kept.message
+    assert "solution 1 of 1, certified when found, keeps its certified trajectory" in kept.message
     assert kept.extra["dynamics"]["objective"] == pytest.approx(certified.objective)
     plan = plan_document(kept, environment, planner.context.robot, {})
     assert validate_plan(json.loads(json.dumps(plan)), environment).ok

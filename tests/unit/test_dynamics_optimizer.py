@@ -203,3 +203,30 @@ def test_scp_iterations_reuse_their_clarabel_solver_with_the_same_result(monkeyp
     assert len(built) == fresh.iterations == reused.iterations and reused.status == fresh.status == "optimal"
     assert reused.objective == pytest.approx(fresh.objective, rel=1e-6)
     np.testing.assert_allclose(reused.com, fresh.com, atol=1e-5)
+
+
+def test_certify_decides_feasibility_as_the_full_solve_does() -> None:
+    """One convex solve without the k rows: the verdicts of ``solve`` (slopes, a 3 m step), a feasible trajectory."""
+    import time
+
+    def normal(degrees: float) -> np.ndarray:
+        return np.array([np.sin(np.radians(degrees)), 0.0, np.cos(np.radians(degrees))])
+
+    parent = _stance()
+    far = parent.replace(Contact(LEFT_FOOT, np.array([3.0, 0.1, 0.0]), parent[LEFT_FOOT].rotation, 0))
+    near = parent.replace(Contact(LEFT_FOOT, np.array([0.3, 0.1, 0.0]), parent[LEFT_FOOT].rotation, 0))
+    cases = [([_stance(normal=normal(30.0))], [], False), ([_stance(normal=normal(25.0))], [], True),
+             ([parent, far], [(LEFT_FOOT, ActionType.MOVE)], False),
+             ([parent, near, parent], [(LEFT_FOOT, ActionType.MOVE), (LEFT_FOOT, ActionType.MOVE)], True)]
+    for stances, actions, feasible in cases:
+        certified = sequence_problem(stances, actions, ROBOT, OptimizerSettings()).certify()
+        solved = sequence_problem(stances, actions, ROBOT, OptimizerSettings()).solve()
+        assert certified.feasible == solved.feasible == feasible
+        assert certified.status == ("certified" if feasible else "infeasible") and certified.iterations == 1
+        if feasible:
+            _check_dynamics(certified)                       # Eq. 6.3 with k integrated exactly
+            assert certified.objective >= solved.objective   # not optimized
+            assert np.allclose(certified.lmom[-1], 0.0, atol=1e-5)
+    stances, actions = cases[-1][:2]
+    past = sequence_problem(stances, actions, ROBOT, OptimizerSettings()).certify(deadline=time.monotonic() - 1.0)
+    assert past.status == "time_limit" and not past.feasible

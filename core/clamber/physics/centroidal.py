@@ -159,7 +159,8 @@ class OptimizerSettings:
 class DynamicsResult:
     """Outcome of one optimization.
 
-    ``status`` is ``optimal`` (SCP converged), ``iteration_limit`` (feasible,
+    ``status`` is ``optimal`` (SCP converged), ``certified`` (feasible, objective not optimized:
+    :meth:`CentroidalProblem.certify`), ``iteration_limit`` (feasible,
     SCP stopped at ``max_iterations`` or at the deadline), ``infeasible`` (no
     trajectory satisfies the constraints), ``time_limit`` (the deadline came
     before the first convex solve decided feasibility) or ``solver_error``. Trajectories are ``None``
@@ -527,6 +528,27 @@ class CentroidalProblem:
                     scale.extend([10.0, 10.0, 10.0, 10.0 * c.size[0], 10.0 * c.size[1]])
             self._tc = (np.array(cols), np.array(scale))
         return self._tc
+
+    def certify(self, deadline: float | None = None) -> DynamicsResult:
+        """Feasibility only: one convex solve of the constraints without the angular-momentum rows.
+
+        Those rows only define ``k`` (module docstring), so this decides
+        feasibility exactly as :meth:`solve` does, on a smaller and sparser
+        problem (2–3× faster than its first solve). The trajectory, with ``k``
+        integrated exactly, satisfies every constraint but its objective is not
+        optimized (``k`` is not penalised during the solve): status
+        ``certified``; else ``infeasible``, ``time_limit`` or ``solver_error``.
+        """
+        started = time.perf_counter()
+        status, x = self._solve(_Coo(), None, 0.0, deadline)
+        if x is None:
+            kind = status if status in ("infeasible", "time_limit") else "solver_error"
+            return DynamicsResult(kind, False, iterations=1, solve_time_s=time.perf_counter() - started,
+                                  mass=self.mass, dt=self.s.dt)
+        result = self._result(self._integrate_angular(x), "certified")
+        result.iterations = 1
+        result.solve_time_s = time.perf_counter() - started
+        return result
 
     def solve(self, deadline: float | None = None) -> DynamicsResult:
         """SCP: full re-linearisation steps while they lower the true objective, then trust-region steps.
