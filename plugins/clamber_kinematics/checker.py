@@ -118,8 +118,9 @@ class Kinematics(FeasibilityChecker):
                               com_margin=config.com_margin)
         self.solver = StanceSolver(self.body, robot, env, settings, context.support_polygons)
         self.scene = CollisionScene(self.body, env, clearance=config.env_clearance)
-        # by parent state (identity: states compare by identity), cleared when full (a re-expanded
-        # state then solves its lift-off configurations again, with the same result)
+        # by parent state, cleared when full: a state expanded again after that solves its lift-off
+        # configurations again (the same up to the last bits: placo's results depend on the history
+        # of its task list); strong references, so that states need not support weak ones
         self._moves: dict[State, dict[str, Move]] = {}
         self._start: dict[State, Critical] = {}
         self.timings: list[float] = []          # seconds per checked candidate (benchmarks)
