@@ -62,9 +62,11 @@ def test_frames_match_the_scalar_frame_row_by_row():
     normals[:, 2] = np.abs(normals[:, 2]) + 0.2
     headings = rng.uniform(-math.pi, math.pi, 40)
     normals[0], headings[0] = [1.0, 0.0, 0.0], 0.0   # the heading along a vertical normal: the +Z fallback
-    frames = frames_from_normals_and_headings(normals, np.cos(headings), np.sin(headings))
-    for frame, normal, heading in zip(frames, normals, headings):
-        np.testing.assert_allclose(frame, frame_from_normal_and_heading(normal, float(heading)), atol=1e-12)
+    cosines = np.array([math.cos(h) for h in headings])
+    sines = np.array([math.sin(h) for h in headings])
+    frames = frames_from_normals_and_headings(normals, cosines, sines)
+    for frame, normal, heading in zip(frames, normals, headings):   # the same arithmetic: the same bits
+        np.testing.assert_array_equal(frame, frame_from_normal_and_heading(normal, float(heading)))
     np.testing.assert_allclose(frames[0][:, 0], [0.0, 0.0, 1.0], atol=1e-12)
 
 
@@ -80,12 +82,18 @@ def test_snap_inside_matches_the_scalar_reference(rubble):
         positions.append(surface.origin + surface.rotation[:, :2] @ offset)
         rotations.append(frame_from_normal_and_heading(surface.normal, float(rng.uniform(-math.pi, math.pi))))
     positions, rotations = np.array(positions), np.array(rotations)
-    snapped = snap_inside(index, surfaces, positions, rotations, np.broadcast_to(corners, (300, 4, 3)), 0.06)
-    expected = np.array([snap_one(rubble[s], p, r, corners, 0.06) for s, p, r in zip(surfaces, positions, rotations)])
+    footprints = np.stack([corners, rectangle_corners((0.26, 0.1))])
+    which = rng.integers(0, 2, 300)
+    snapped = snap_inside(index, surfaces, positions, rotations, footprints, which, 0.06)
+    expected = np.array([snap_one(rubble[s], p, r, footprints[w], 0.06)
+                         for s, p, r, w in zip(surfaces, positions, rotations, which)])
     np.testing.assert_allclose(snapped, expected, atol=1e-12)
     moved = np.any(np.abs(expected - positions) > 0.0, axis=1)
     assert 20 < moved.sum() < 280   # the scenes exercise both outcomes
-    assert snap_inside(index, surfaces[:0], positions[:0], rotations[:0], np.zeros((0, 4, 3)), 0.06).shape == (0, 3)
+    one = snap_inside(index, surfaces, positions, rotations, corners[None], np.zeros(300, dtype=int), 0.06)
+    np.testing.assert_allclose(one, [snap_one(rubble[s], p, r, corners, 0.06)
+                                     for s, p, r in zip(surfaces, positions, rotations)], atol=1e-12)
+    assert snap_inside(index, surfaces[:0], positions[:0], rotations[:0], corners[None], which[:0], 0.06).shape == (0, 3)
 
 
 def brute_force_ray(surfaces: list[Surface], origin, direction, max_distance: float):

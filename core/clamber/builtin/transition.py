@@ -172,8 +172,8 @@ class ContactProjection(TransitionModel):
         positions = np.column_stack([x[kept], y[kept], heights[kept]])
         mover = kept // count   # which of ``feet`` each kept step moves
         if config.snap_max > 0.0:
-            corners = np.stack([self._foot_corners[foot] for foot in feet])[mover]
-            positions = snap_inside(index, surfaces, positions, rotations, corners, config.snap_max)
+            corners = np.stack([self._foot_corners[foot] for foot in feet])
+            positions = snap_inside(index, surfaces, positions, rotations, corners, mover, config.snap_max)
         identities = contact_keys(surfaces, positions, rotations)
         actions = [self._actions[foot, ActionType.MOVE] for foot in feet]
         supports = [stance.without(foot) for foot in feet]
@@ -243,42 +243,55 @@ class ContactProjection(TransitionModel):
 def frames_from_normals_and_headings(normals: np.ndarray, cosines: np.ndarray, sines: np.ndarray) -> np.ndarray:
     """Contact frames (m, 3, 3): z = each normal, x as close as possible to each heading.
 
-    The vectorised :func:`clamber.model.geometry.frame_from_normal_and_heading`,
-    for headings given by their cosines and sines: x is ``(cos, sin, 0)``
-    projected onto the plane orthogonal to the (normalised) normal, falling
-    back to world +Z projected where that is degenerate, and y = z × x.
+    The vectorised :func:`clamber.model.geometry.frame_from_normal_and_heading`
+    (the same arithmetic, row by row), for headings given by their cosines and
+    sines: x is ``(cos, sin, 0)`` projected onto the plane orthogonal to the
+    normal, falling back to world +Z projected where that is degenerate, and
+    y = z × x.
     """
-    n = normals / np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
-    along = cosines * n[:, 0] + sines * n[:, 1]
-    x = np.column_stack([cosines, sines, np.zeros(len(n))]) - n * along[:, None]
-    length = np.sqrt(np.einsum("ij,ij->i", x, x))
+    nx, ny, nz = normals[:, 0], normals[:, 1], normals[:, 2]
+    scale = np.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx / scale, ny / scale, nz / scale
+    along = cosines * nx + sines * ny
+    x0, x1, x2 = cosines - nx * along, sines - ny * along, -nz * along
+    length = np.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
     flat = length < 1e-6
     if flat.any():
-        x[flat] = np.array([0.0, 0.0, 1.0]) - n[flat] * n[flat, 2:3]
-        length[flat] = np.sqrt(np.einsum("ij,ij->i", x[flat], x[flat]))
-    x /= length[:, None]
-    y = n[:, [1, 2, 0]] * x[:, [2, 0, 1]] - n[:, [2, 0, 1]] * x[:, [1, 2, 0]]
-    return np.stack([x, y, n], axis=2)
+        x0 = np.where(flat, -nx * nz, x0)
+        x1 = np.where(flat, -ny * nz, x1)
+        x2 = np.where(flat, 1.0 - nz * nz, x2)
+        length = np.where(flat, np.sqrt(x0 * x0 + x1 * x1 + x2 * x2), length)
+    x0, x1, x2 = x0 / length, x1 / length, x2 / length
+    frames = np.empty((len(normals), 3, 3))
+    frames[:, 0, 0], frames[:, 1, 0], frames[:, 2, 0] = x0, x1, x2
+    frames[:, 0, 1], frames[:, 1, 1], frames[:, 2, 1] = ny * x2 - nz * x1, nz * x0 - nx * x2, nx * x1 - ny * x0
+    frames[:, 0, 2], frames[:, 1, 2], frames[:, 2, 2] = nx, ny, nz
+    return frames
 
 
 def snap_inside(index, surfaces: np.ndarray, positions: np.ndarray, rotations: np.ndarray,  # type: ignore[no-untyped-def]
-                corners: np.ndarray, snap_max: float, iterations: int = 8) -> np.ndarray:
+                corners: np.ndarray, footprint: np.ndarray, snap_max: float, iterations: int = 8) -> np.ndarray:
     """Slide footprints inside their surface polygons, in the surface planes, by at most ``snap_max`` (m).
 
     Vectorised over m footprints: ``surfaces`` (m,) indices into the
     :class:`~clamber.model.spatial.SurfaceIndex` ``index``, ``positions``
-    (m, 3), ``rotations`` (m, 3, 3) and ``corners`` (m, 4, 3) in each contact
-    frame. Each footprint is repeatedly moved back across its most violated
-    polygon edge; one that no shift within ``snap_max`` makes fit keeps its
-    original position (the footprint check then rejects it).
+    (m, 3) and ``rotations`` (m, 3, 3) of the contacts, and footprint
+    ``footprint[i]`` of the f footprints ``corners`` (f, k, 3), given in the
+    contact frame. Each footprint is repeatedly moved back across its most
+    violated polygon edge; one that no shift within ``snap_max`` makes fit
+    keeps its original position (the footprint check then rejects it).
 
     Returns
     -------
     The snapped positions (m, 3), a new array.
     """
+    count, shapes, points = len(positions), len(corners), corners.shape[1]
+    # R @ corner for every contact and footprint in one matrix product: (m, 3, f, k) -> (m, k, 3)
+    offsets = (rotations.reshape(-1, 3) @ corners.reshape(-1, 3).T).reshape(count, 3, shapes, points)
+    offsets = offsets[np.arange(count), :, footprint].transpose(0, 2, 1) if shapes > 1 else \
+        offsets[:, :, 0].transpose(0, 2, 1)
     surface_axes = index.rotations_xy[surfaces]                                  # (m, 3, 2)
-    world = positions[:, None, :] + corners @ rotations.transpose(0, 2, 1)
-    local = (world - index.origins[surfaces][:, None, :]) @ surface_axes
+    local = (offsets + (positions - index.origins[surfaces])[:, None, :]) @ surface_axes
     # slack of each corner past each edge (m, corners × edges), before any shift
     slack = (local @ index.local_at[surfaces] - index.local_b[surfaces][:, None, :])
     slack = slack.reshape(len(positions), slack.shape[1] * slack.shape[2])
@@ -286,16 +299,15 @@ def snap_inside(index, surfaces: np.ndarray, positions: np.ndarray, rotations: n
     rows = np.flatnonzero(np.max(slack, axis=1) > 0.0)   # the footprints that stick out
     if not len(rows):
         return out
-    a, slack = index.local_a[surfaces[rows]], slack[rows]
+    a, slack = index.local_a[surfaces[rows]], slack[rows].reshape(len(rows), points, -1)   # (r, w, 2), (r, k, w)
     width = a.shape[1]
-    corners_count = local.shape[1]
     shift = np.zeros((len(rows), 2))
     active = np.ones(len(rows), dtype=bool)    # still being slid
     fits = np.zeros(len(rows), dtype=bool)
     order = np.arange(len(rows))
     for _ in range(iterations):
         # a shift moves every corner alike: corner slack + shift · edge normal
-        moved = slack + np.tile((a @ shift[:, :, None])[:, :, 0], corners_count)
+        moved = (slack + (a @ shift[:, :, None]).transpose(0, 2, 1)).reshape(len(rows), -1)
         worst = np.argmax(moved, axis=1)
         violation = moved[order, worst]
         fits |= active & (violation <= 0.0)
@@ -305,7 +317,7 @@ def snap_inside(index, surfaces: np.ndarray, positions: np.ndarray, rotations: n
         shift[active] -= a[active, worst[active] % width] * (violation[active] + 1e-4)[:, None]
         active &= np.hypot(shift[:, 0], shift[:, 1]) <= snap_max
     else:
-        moved = slack + np.tile((a @ shift[:, :, None])[:, :, 0], corners_count)
+        moved = (slack + (a @ shift[:, :, None]).transpose(0, 2, 1)).reshape(len(rows), -1)
         fits |= active & (np.max(moved, axis=1) <= 0.0)
     snapped = rows[fits]
     out[snapped] += (surface_axes[snapped] @ shift[fits][:, :, None])[:, :, 0]
