@@ -19,6 +19,7 @@ Recording with the baseline's code and replaying with this checkout's is the ver
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import os
 import pickle
@@ -101,8 +102,8 @@ def _rebuild(plain: tuple, memo: dict) -> Any:
 def replay(path: str, edges: int = 4) -> dict[str, Any]:
     """Replay the recorded batches through a fresh checker per scene: per-stage times and verdict mismatches.
 
-    ``edges`` other than 4 gives the balance test support polygons with that many friction-pyramid
-    generators (the 4- against 8-edge question of issue 10, target 2).
+    ``edges`` is the friction-pyramid generator count of the balance test's support polygons,
+    whatever the context's default (the 4- against 8-edge question of issue 10, target 2).
     """
     from clamber.app.cli import compose
     from clamber.app.compose import load_env, robot_of
@@ -118,9 +119,9 @@ def replay(path: str, edges: int = 4) -> dict[str, Any]:
         cfg, registry = compose([f"env={scene}", f"seed={seed}"])
         environment = load_env(scene, seed)
         context = PlanningContext(environment, robot_of(cfg), seed)
-        if edges != 4:
-            from clamber.physics.statics import SupportPolygons
+        from clamber.physics.statics import SupportPolygons
 
+        if "edges" in inspect.signature(SupportPolygons).parameters:     # the same pyramid on both revisions
             context.__dict__["support_polygons"] = SupportPolygons(environment, context.robot, edges=edges)
         checker = QuasiStatic(registry.make_config("feasibility", cfg.feasibility.quasistatic), context)
         spent = {reason: 0.0 for reason, _ in checker.tests}

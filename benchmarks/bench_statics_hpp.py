@@ -6,13 +6,17 @@ its PyPI wheel may pull a pinocchio other than the one clamber pins, so run this
 script from a separate virtual environment::
 
     python -m venv /tmp/hppvenv
-    /tmp/hppvenv/bin/pip install hpp-centroidal-dynamics numpy scipy
+    /tmp/hppvenv/bin/pip install hpp-centroidal-dynamics numpy scipy shapely
     .venv/bin/python benchmarks/bench_statics.py --npz /tmp/clamber_statics_stances.npz
     /tmp/hppvenv/bin/python benchmarks/bench_statics_hpp.py --npz /tmp/clamber_statics_stances.npz
 
 The wheel's shared libraries live in ``<site-packages>/cmeel.prefix/lib``; the
 script re-executes itself with that on ``LD_LIBRARY_PATH`` when needed. It
-imports ``clamber.physics.statics`` from ``core/`` (numpy and scipy only).
+imports ``clamber.physics.statics`` from ``core/`` (numpy, scipy and shapely only).
+
+The headline ratio (``ratios_same_run``) sets hpp's ``setNewContacts`` plus check against clamber's
+check on ready patches (a :class:`ContactPatch` computes its generators and certificate terms once,
+like hpp's contact set); ``ratios_same_run_with_patches`` counts building clamber's patches too.
 
 hpp places a 4-edge pyramid at every contact point with edges along the
 diagonals of ``T1 = n × ŷ`` and ``T2 = n × T1``; clamber's pyramids follow the
@@ -144,13 +148,16 @@ def main() -> None:
     print(f"{n} stances from {args.npz}", file=sys.stderr)
 
     # clamber with hpp-aligned pyramids.
-    aligned, t_aligned = [], []
+    aligned, t_aligned, t_aligned_patches = [], [], []
     for corners, normals, _, mu, com in stances:
-        patches = [ContactPatch(corners[j:j + 4], normals[j], mu, hpp_tangent(normals[j]))
-                   for j in range(0, len(corners), 4)]
+        tangents = [hpp_tangent(normals[j]) for j in range(0, len(corners), 4)]
+        t0 = time.perf_counter()
+        patches = [ContactPatch(corners[j:j + 4], normals[j], mu, tangent)
+                   for j, tangent in zip(range(0, len(corners), 4), tangents)]
         t = time.perf_counter()
         aligned.append(is_static_equilibrium(patches, com, mass))
         t_aligned.append(time.perf_counter() - t)
+        t_aligned_patches.append(time.perf_counter() - t0)
     aligned = np.array(aligned)
     # clamber with its own pyramids (stored results of bench_statics.py, recomputed here for timing).
     native, t_native = [], []
@@ -230,10 +237,14 @@ def main() -> None:
         "hpp_centroidal_dynamics": _version("hpp-centroidal-dynamics"),
         "clamber_nnls_aligned_check_median_us": median_us(t_aligned),
         "clamber_nnls_native_check_median_us": median_us(t_native),
+        "clamber_aligned_check_mean_us": round(float(np.mean(t_aligned)) * 1e6, 2),
+        "clamber_aligned_patches_plus_check_median_us": median_us(t_aligned_patches),
         "clamber_aligned_vs_native_agreement_percent": round(100.0 * float((aligned == native).mean()), 4),
         "hpp": results,
         "ratios_same_run": {name: round(r["check_plus_set_median_us"] / median_us(t_aligned), 2)
                             for name, r in results.items() if "check_plus_set_median_us" in r},
+        "ratios_same_run_with_patches": {name: round(r["check_plus_set_median_us"] / median_us(t_aligned_patches), 2)
+                                         for name, r in results.items() if "check_plus_set_median_us" in r},
     }
     print(json.dumps(summary, indent=2))
 

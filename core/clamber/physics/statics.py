@@ -42,7 +42,8 @@ import scipy.sparse as sp
 from scipy.optimize import linprog, nnls
 from scipy.spatial import ConvexHull, QhullError
 
-from clamber.model.geometry import FloatArray, polygon_distance, rectangle_corners
+from clamber.model.geometry import FloatArray, is_convex_ccw, polygon_distance, rectangle_corners
+from clamber.physics.certificates import separated, tipping_terms, vertical_support
 
 if TYPE_CHECKING:
     from clamber.model.robot import RobotModel
@@ -116,6 +117,15 @@ class ContactPatch:
         be reproduced with it.
     centroid
         Mean of the corners (m), derived.
+    corner_points
+        The corners' XY (m) as plain floats, derived.
+    tipping_terms
+        Per-axis terms of the 4-edge wrench generators (:func:`clamber.physics.certificates.tipping_terms`),
+        derived, for :func:`clamber.physics.certificates.separated`.
+    holds_vertical
+        Whether the world vertical lies strictly inside the 4-edge pyramid
+        (``|e_z·t| + |e_z·b| < μ e_z·n``), derived: a vertical force at the
+        corners is admissible (:func:`clamber.physics.certificates.vertical_support`).
 
     Notes
     -----
@@ -129,6 +139,9 @@ class ContactPatch:
     friction: float
     tangent: FloatArray | None = field(default=None, repr=False)
     centroid: FloatArray = field(init=False, repr=False)
+    corner_points: tuple[tuple[float, float], ...] = field(init=False, repr=False)
+    tipping_terms: FloatArray | None = field(init=False, repr=False)
+    holds_vertical: bool = field(init=False, repr=False)
     _wrenches: FloatArray = field(init=False, repr=False)
     _directions: FloatArray = field(init=False, repr=False)
 
@@ -172,6 +185,11 @@ class ContactPatch:
         object.__setattr__(self, "tangent", tangent)
         object.__setattr__(self, "_directions", directions)
         object.__setattr__(self, "_wrenches", wrenches)
+        object.__setattr__(self, "tipping_terms", tipping_terms(wrenches))
+        object.__setattr__(self, "corner_points", tuple((float(x), float(y)) for x, y in corners[:, :2]))
+        bitangent = _cross(normal, tangent)
+        object.__setattr__(self, "holds_vertical",
+                           bool(abs(tangent[2]) + abs(bitangent[2]) < friction * normal[2] - 1e-12))
 
     def edge_directions(self, edges: int = 4) -> FloatArray:
         """Unit generators (3×edges) of this patch's inner friction pyramid, world frame."""
@@ -227,7 +245,7 @@ def wrench_generators(patches: Sequence[ContactPatch], edges: int = 4) -> FloatA
     if not patches:
         return np.zeros((6, 0))
     if edges == 4:
-        return np.hstack([p._wrenches for p in patches])
+        return np.concatenate([p._wrenches for p in patches], axis=1)
     return np.hstack([_patch_wrenches(p.corners, p.edge_directions(edges)) for p in patches])
 
 
@@ -276,6 +294,13 @@ def is_static_equilibrium(patches: Sequence[ContactPatch], com: FloatArray, mass
     close to (measured: 0.9–1.0 times) the CoM's distance (m) from it, so the
     default tolerance means about a micrometre.
 
+    Two exact certificates (:mod:`clamber.physics.certificates`) come first and
+    settle most CoMs without the NNLS: vertical corner forces on the contacts
+    whose pyramid holds the vertical (feasible), and a tipping hyperplane
+    keeping the wrench more than ten tolerances from the cone (infeasible).
+    On the 10,000 stances of ``benchmarks/bench_statics.py`` they decide 63 %
+    (44 % feasible, 19 % infeasible) with the NNLS's verdict on every one.
+
     Parameters
     ----------
     patches
@@ -296,11 +321,15 @@ def is_static_equilibrium(patches: Sequence[ContactPatch], com: FloatArray, mass
     _check_mass(mass)
     if not patches:
         return False
-    generators = wrench_generators(patches)
     com = np.asarray(com, dtype=float)
     if not (math.isfinite(com[0]) and math.isfinite(com[1])):
         raise ValueError(f"com must be finite, got {com}")
-    shifted = _shift(generators, (com[0], com[1], patches[0].centroid[2]))
+    if vertical_support(patches, com):
+        return True
+    height = float(patches[0].centroid[2])
+    if separated(patches, com, height, 10.0 * tolerance):
+        return False
+    shifted = _shift(wrench_generators(patches), (com[0], com[1], height))
     try:
         residual = _nnls_residual(shifted, _W_UNIT)
     except RuntimeError:                                  # iteration limit: fall back to an LP
@@ -580,6 +609,8 @@ def static_equilibrium_polygon(patches: Sequence[ContactPatch], mass: float = 1.
         return _EMPTY.copy()
     corners = np.vstack([p.corners for p in patches])
     if _coplanar(patches) and all(_vertical_in_cone(d) for d in directions):
+        if len(patches) == 1 and is_convex_ccw(corners[:, :2]):
+            return corners[:, :2].copy()         # one footprint seen from above: its own hull, no Qhull
         return _hull_ccw(corners[:, :2])
     ref = corners.mean(axis=0)
     generators = _shift(wrench_generators(patches, edges), ref)
