@@ -298,8 +298,8 @@ def is_static_equilibrium(patches: Sequence[ContactPatch], com: FloatArray, mass
     settle most CoMs without the NNLS: vertical corner forces on the contacts
     whose pyramid holds the vertical (feasible), and a tipping hyperplane
     keeping the wrench more than ten tolerances from the cone (infeasible).
-    On the 10,000 stances of ``benchmarks/bench_statics.py`` they decide 63 %
-    (44 % feasible, 19 % infeasible) with the NNLS's verdict on every one.
+    On the 10,000 stances of ``benchmarks/bench_statics.py`` they decide 58.7 %
+    (44.2 % feasible, 14.6 % infeasible), with the NNLS's verdict on every one.
 
     Parameters
     ----------
