@@ -323,8 +323,9 @@ def markdown(bench: dict[str, Any], rows: list[dict[str, Any]], scenes: list[dic
             cells = [("ms_per_expansion", "{:.2f}", "expansions_ratio"),
                      ("cpu_ms_per_expansion", "{:.2f}", "cpu_expansions_ratio")]
         else:
-            lines += ["| scene | seed | baseline exp/s | current exp/s | ratio | ratio (CPU) | baseline cand/s "
-                      "| current cand/s | ratio | ratio (CPU) | status (baseline / current) |",
+            lines += ["| scene | seed | baseline exp/s (CPU) | current exp/s (CPU) | ratio | ratio (CPU) "
+                      "| baseline cand/s (CPU) | current cand/s (CPU) | ratio | ratio (CPU) "
+                      "| status (baseline / current) |",
                       "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
             cells = [("expansions_per_s", "{:.1f}", "expansions_ratio", "cpu_expansions_ratio"),
                      ("candidates_per_s", "{:.0f}", "candidates_ratio", "cpu_candidates_ratio")]
@@ -332,7 +333,10 @@ def markdown(bench: dict[str, Any], rows: list[dict[str, Any]], scenes: list[dic
         def line(r: dict[str, Any], seed: str, status: str, bold: str) -> str:
             out = [r["scene"] if not bold else f"**{r['scene']}**", seed]
             for key, fmt, *ratios in cells:
-                out += [fmt.format(r[f"baseline_{key}"]), fmt.format(r[f"current_{key}"])]
+                for label in ("baseline", "current"):
+                    value = fmt.format(r[f"{label}_{key}"])
+                    out.append(value if key.endswith("expansion") else
+                               f"{value} ({fmt.format(r[f'{label}_cpu_{key}'])})")
                 out += [f"{bold}{r[ratio]:.2f}×{bold}" for ratio in ratios]
             return "| " + " | ".join([*out, status]) + " |"
 
