@@ -20,12 +20,13 @@ The planners of §6.7 are compared in ``benchmarks/bench_dynamics_planners.py``.
 
 Prints one JSON object on stdout, progress on stderr. Usage::
 
-    .venv/bin/python benchmarks/bench_dynamics.py [--transitions 200] [--expansions 200]
+    .venv/bin/python benchmarks/bench_dynamics.py [--transitions 200] [--expansions 200] [--network-only]
 """
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -93,7 +94,10 @@ def bench_network(expansions: int, seed: int, rounds: int = 3) -> dict:
     """µs per edge of ``LearnedDynamics.predict`` (one batch per expansion), fused and reference networks.
 
     The two are timed in alternation, ``rounds`` passes each over the same
-    batches; each figure is the median pass (the machine may be shared).
+    batches; each figure is the median pass (the machine may be shared). Wall
+    time (``us_per_edge``) and this thread's CPU time (``cpu_us_per_edge``:
+    on a shared machine, what the call itself costs, without the waits for a
+    core).
     """
     from clamber.builtin.transition import ContactProjection
     from clamber.interfaces import PlanningContext
@@ -124,18 +128,22 @@ def bench_network(expansions: int, seed: int, rounds: int = 3) -> dict:
         fast, slow = learned.predict(batch), reference.predict(batch)
         difference = max(difference, float(np.max(np.abs(fast.probability - slow.probability))))
     times: dict[str, list[float]] = {"fused": [], "reference": []}
+    cpu: dict[str, list[float]] = {"fused": [], "reference": []}
     calls_before = learned.calls
     for _ in range(rounds):
         for name, dynamics in (("reference", reference), ("fused", learned)):
-            started = time.perf_counter()
+            started, cpu_started = time.perf_counter(), time.thread_time()
             for batch in batches:
                 dynamics.predict(batch)
             times[name].append(time.perf_counter() - started)
+            cpu[name].append(time.thread_time() - cpu_started)
     fused, slow = float(np.median(times["fused"])), float(np.median(times["reference"]))
     return {"expansions": len(batches), "edges": edges, "mean_edges_per_expansion": edges / len(batches),
             "network_calls_per_expansion": (learned.calls - calls_before) / (rounds * len(batches)),
             "us_per_edge": 1e6 * fused / edges, "ms_per_expansion": 1000 * fused / len(batches),
             "reference_us_per_edge": 1e6 * slow / edges, "speedup_over_reference": slow / fused,
+            "cpu_us_per_edge": 1e6 * float(np.median(cpu["fused"])) / edges,
+            "reference_cpu_us_per_edge": 1e6 * float(np.median(cpu["reference"])) / edges,
             "us_per_edge_rounds": [1e6 * t / edges for t in times["fused"]],
             "reference_us_per_edge_rounds": [1e6 * t / edges for t in times["reference"]],
             "max_probability_difference": difference}
@@ -146,15 +154,18 @@ def main() -> int:
     parser.add_argument("--transitions", type=int, default=200)
     parser.add_argument("--expansions", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--network-only", action="store_true", help="skip (a), the optimizer")
     args = parser.parse_args()
     report: dict = {"machine": {"python": platform.python_version(), "processor": platform.processor(),
-                                "machine": platform.machine()}}
-    print("bench_dynamics: optimizer", file=sys.stderr, flush=True)
-    report["optimizer"] = bench_optimizer(args.transitions, args.seed)
+                                "machine": platform.machine(), "load_average": list(os.getloadavg())}}
+    if not args.network_only:
+        print("bench_dynamics: optimizer", file=sys.stderr, flush=True)
+        report["optimizer"] = bench_optimizer(args.transitions, args.seed)
     print("bench_dynamics: network", file=sys.stderr, flush=True)
     report["network"] = bench_network(args.expansions, args.seed)
-    report["speedup_optimizer_over_network"] = (report["optimizer"]["ms_per_transition_mean"] * 1000.0
-                                                / report["network"]["us_per_edge"])
+    if not args.network_only:
+        report["speedup_optimizer_over_network"] = (report["optimizer"]["ms_per_transition_mean"] * 1000.0
+                                                    / report["network"]["us_per_edge"])
     json.dump(report, sys.stdout, indent=1)
     print()
     return 0
