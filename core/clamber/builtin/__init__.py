@@ -13,6 +13,7 @@ from __future__ import annotations
 from clamber.builtin.distance.cost import DistanceCost
 from clamber.builtin.distance.dijkstra import DijkstraGrid
 from clamber.builtin.distance.euclidean import Euclidean
+from clamber.builtin.distance.foothold import FootholdGrid
 from clamber.builtin.pfs import Pfs
 from clamber.builtin.quasistatic.checker import QuasiStatic
 from clamber.builtin.transition import ContactProjection
@@ -42,7 +43,7 @@ def clamber_edge_costs():  # type: ignore[no-untyped-def]
 
 @hookimpl
 def clamber_heuristics():  # type: ignore[no-untyped-def]
-    return {"euclidean": Euclidean, "dijkstra_grid": DijkstraGrid}
+    return {"euclidean": Euclidean, "dijkstra_grid": DijkstraGrid, "foothold_grid": FootholdGrid}
 
 
 @hookimpl
