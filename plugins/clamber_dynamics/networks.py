@@ -47,16 +47,17 @@ HIDDEN = (256, 256, 256)
 class Mlp(nn.Module):
     """Three hidden ReLU layers of 256 (Fig. 6.5); ``relu_first`` puts a ReLU on output 0 (the objective)."""
 
-    def __init__(self, inputs: int, outputs: int, dropout: float = 0.0, relu_first: bool = False) -> None:
+    def __init__(self, inputs: int, outputs: int, dropout: float = 0.0, relu_first: bool = False,
+                 device: str | None = None) -> None:
         super().__init__()
         layers: list[nn.Module] = []
         width = inputs
         for hidden in HIDDEN:
-            layers += [nn.Linear(width, hidden), nn.ReLU()]
+            layers += [nn.Linear(width, hidden, device=device), nn.ReLU()]
             if dropout > 0.0:
                 layers.append(nn.Dropout(dropout))
             width = hidden
-        layers.append(nn.Linear(width, outputs))
+        layers.append(nn.Linear(width, outputs, device=device))
         self.body = nn.Sequential(*layers)
         self.relu_first = relu_first
 
@@ -100,22 +101,26 @@ class _FusedLayers:
             raise ValueError(f"category {model.category}: expected {len(HIDDEN) + 1} linear layers per network")
         outputs = regressor[-1].out_features
 
-        def weight(layer: nn.Linear, columns: int = 0) -> torch.Tensor:
-            w = layer.weight.detach().to(torch.float32).t()
-            return torch.cat([w, w.new_zeros(w.shape[0], columns - w.shape[1])], dim=1) if columns else w
+        # laid out with numpy (the same float32 values; torch's CPU copies are slower at this, once per model)
+        def weight(layer: nn.Linear, columns: int = 0) -> np.ndarray:
+            w = layer.weight.detach().numpy().astype(np.float32, copy=False).T
+            return np.pad(w, ((0, 0), (0, columns - w.shape[1]))) if columns else w
 
-        def bias(layer: nn.Linear, columns: int = 0) -> torch.Tensor:
-            b = layer.bias.detach().to(torch.float32)
-            return torch.cat([b, b.new_zeros(columns - len(b))]) if columns else b
+        def bias(layer: nn.Linear, columns: int = 0) -> np.ndarray:
+            b = layer.bias.detach().numpy().astype(np.float32, copy=False)
+            return np.pad(b, (0, columns - len(b))) if columns else b
+
+        def tensor(a: np.ndarray) -> torch.Tensor:
+            return torch.from_numpy(np.ascontiguousarray(a))
 
         self.inputs = DIMENSIONS[model.category]
         self.width = HIDDEN[0]
-        self.w_in = torch.cat([weight(classifier[0]), weight(regressor[0])], dim=1).contiguous()
-        self.b_in = torch.cat([bias(classifier[0]), bias(regressor[0])])
-        self.hidden = [(torch.stack([weight(c), weight(r)]).contiguous(), torch.stack([bias(c), bias(r)])[:, None, :])
+        self.w_in = tensor(np.concatenate([weight(classifier[0]), weight(regressor[0])], axis=1))
+        self.b_in = tensor(np.concatenate([bias(classifier[0]), bias(regressor[0])]))
+        self.hidden = [(tensor(np.stack([weight(c), weight(r)])), tensor(np.stack([bias(c), bias(r)])[:, None, :]))
                        for c, r in zip(classifier[1:-1], regressor[1:-1])]
-        self.w_out = torch.stack([weight(classifier[-1], outputs), weight(regressor[-1])]).contiguous()
-        self.b_out = torch.stack([bias(classifier[-1], outputs), bias(regressor[-1])])[:, None, :]
+        self.w_out = tensor(np.stack([weight(classifier[-1], outputs), weight(regressor[-1])]))
+        self.b_out = tensor(np.stack([bias(classifier[-1], outputs), bias(regressor[-1])])[:, None, :])
 
     def forward(self, z: np.ndarray) -> torch.Tensor:
         """(2 × n × 7): the classifier's logit (column 0 of ``[0]``) and the regressor's raw outputs (``[1]``)."""
@@ -278,6 +283,11 @@ def read_metadata(directory: Path, robot: str | None = None) -> dict[str, Any]:
     return meta
 
 
+def _float32(state: dict[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """A stored state dict as float32 tensors."""
+    return {k: torch.from_numpy(v.numpy().astype(np.float32)) for k, v in state.items()}
+
+
 def load_category(directory: Path, category: int, robot: str, metadata: dict[str, Any] | None = None) -> CategoryModel:
     """Load and check one category's networks (see the module docstring for the errors)."""
     metadata = metadata if metadata is not None else read_metadata(directory, robot)
@@ -301,10 +311,12 @@ def load_category(directory: Path, category: int, robot: str, metadata: dict[str
         raise _fail(path, f"holds category {payload.get('category')!r}, expected {category}")
     try:
         dropout = float(payload.get("dropout", 0.0))
-        classifier = Mlp(DIMENSIONS[category], 1, dropout)
-        regressor = Mlp(DIMENSIONS[category], 7, relu_first=True)
-        classifier.load_state_dict({k: v.float() for k, v in payload["classifier"].items()})
-        regressor.load_state_dict({k: v.float() for k, v in payload["regressor"].items()})
+        # modules without storage ("meta"), given the stored weights: no random initialisation to overwrite,
+        # and float16 → float32 by numpy (exact; torch's CPU conversion is several times slower)
+        classifier = Mlp(DIMENSIONS[category], 1, dropout, device="meta")
+        regressor = Mlp(DIMENSIONS[category], 7, relu_first=True, device="meta")
+        classifier.load_state_dict(_float32(payload["classifier"]), assign=True)
+        regressor.load_state_dict(_float32(payload["regressor"]), assign=True)
         return CategoryModel(category, classifier, regressor, payload["x_mean"].numpy(), payload["x_std"].numpy(),
                              payload["y_mean"].numpy(), payload["y_std"].numpy())
     except (KeyError, RuntimeError, AttributeError) as exc:

@@ -249,3 +249,29 @@ def test_learned_dynamics_keeps_the_dynamics_model_contract() -> None:
     check_dynamics_model(LearnedDynamics(ROBOT), context)
     with pytest.raises(AssertionError, match="the parent's COM_STATE must enter the prediction"):
         check_dynamics_model(_AtRest(ROBOT), context)
+
+
+def test_loading_gives_the_stored_weights_exactly_and_the_fused_layout_copies_them() -> None:
+    """The float16 weights of a model file, as float32, in the modules (on the CPU) and in the fused layers."""
+    import torch
+    from torch import nn
+
+    from clamber_dynamics.networks import FusedNetworks, load_category
+
+    stored = torch.load(SHIPPED / "category_3.pt", map_location="cpu", weights_only=True)
+    model = load_category(SHIPPED, 3, "talos")
+    for net in ("classifier", "regressor"):
+        state = getattr(model, net).state_dict()
+        assert set(state) == set(stored[net])
+        for name, value in stored[net].items():
+            assert state[name].device.type == "cpu" and state[name].dtype == torch.float32
+            assert torch.equal(state[name], value.float()), (net, name)
+    layers = FusedNetworks({3: model}).layers[3]
+    linear = {net: [m for m in getattr(model, net).body if isinstance(m, nn.Linear)] for net in ("classifier", "regressor")}
+    assert torch.equal(layers.w_in[:, :256], linear["classifier"][0].weight.t())
+    assert torch.equal(layers.w_in[:, 256:], linear["regressor"][0].weight.t())
+    for k, (w, b) in enumerate(layers.hidden, start=1):
+        for side, net in enumerate(("classifier", "regressor")):
+            assert torch.equal(w[side], linear[net][k].weight.t()) and torch.equal(b[side, 0], linear[net][k].bias)
+    assert torch.equal(layers.w_out[0, :, :1], linear["classifier"][-1].weight.t()) and not layers.w_out[0, :, 1:].any()
+    assert torch.equal(layers.w_out[1], linear["regressor"][-1].weight.t())
