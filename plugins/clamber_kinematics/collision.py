@@ -25,6 +25,15 @@ from clamber.model.collision import SURFACE_THICKNESS
 from clamber.model.types import Environment
 from clamber_kinematics.model import Body
 
+#: how far (m) a hull lies inside its 26-DOP
+DOP_MARGIN = 1e-4
+#: hull pairs whose DOPs are closer than this (m) in the reference posture are tested on the hulls at once
+TIGHT_DISTANCE = 0.05
+#: the 26 directions of a 26-DOP (faces, edges and corners of a cube)
+_DOP_DIRECTIONS = np.array([d / np.linalg.norm(d) for d in
+                            (np.array([x, y, z], dtype=float) for x in (-1, 0, 1) for y in (-1, 0, 1)
+                             for z in (-1, 0, 1)) if d.any()])
+
 
 def _convex(points: np.ndarray) -> Any:
     import coal
@@ -60,6 +69,23 @@ def _local_points(geometry: Any) -> np.ndarray:
         r = geometry.radius
         return np.vstack([np.eye(3) * r, -np.eye(3) * r])
     raise TypeError(f"no points for a {kind}")
+
+
+def bounding_dop(points: np.ndarray, margin: float = DOP_MARGIN) -> np.ndarray:
+    """Vertices of the 26-DOP holding ``points`` (n×3) ``margin`` inside: the intersection of the
+    26 half-spaces ``d·(x − c) ≤ max_p d·(p − c) + margin`` (``c`` the centroid)."""
+    from scipy.spatial import HalfspaceIntersection
+
+    points = np.asarray(points, dtype=float)
+    centre = points.mean(axis=0)
+    bounds = ((points - centre) @ _DOP_DIRECTIONS.T).max(axis=0) + margin
+    halfspaces = np.c_[_DOP_DIRECTIONS, -bounds]
+    return np.asarray(HalfspaceIntersection(halfspaces, np.zeros(3)).intersections) + centre
+
+
+def _geometry_points(geometry: Any) -> np.ndarray:
+    """Points whose convex hull is a robot hull's geometry (its own frame)."""
+    return np.asarray(geometry.points(), dtype=float) if hasattr(geometry, "points") else _local_points(geometry)
 
 
 def robot_hulls(body: Body) -> tuple[list[Any], dict[int, int], dict[int, str]]:
@@ -154,6 +180,8 @@ class CollisionScene:
             hulls.removeCollisionPair(pin.CollisionPair(first, second))
         self.self_geometry = hulls
         self.self_data = pin.GeometryData(hulls)
+        self._tight, self._dops = self._first_stage(hulls, body.reference)
+        self._tight_data = pin.GeometryData(self._tight)
         self._meshes = body.geometry
         self._mesh_data = pin.GeometryData(body.geometry)
         env = pin.GeometryModel()
@@ -189,17 +217,53 @@ class CollisionScene:
         self._env = (pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(self.model, env, self.env_data)
                      if self.has_environment else None)
 
+    def _first_stage(self, hulls: Any, reference: np.ndarray) -> tuple[Any, Any]:
+        """The self test's first stage: the tight hull pairs (a geometry model of the hulls with those
+        pairs only) and a broad phase over the 26-DOPs of the hulls with the other pairs."""
+        pin = self.pin
+        dops = pin.GeometryModel()
+        tight = pin.GeometryModel()
+        for obj in hulls.geometryObjects:
+            dops.addGeometryObject(pin.GeometryObject(f"{obj.name}_dop", obj.parentJoint, obj.parentFrame,
+                                                      obj.placement, _convex(bounding_dop(_geometry_points(obj.geometry)))))
+            tight.addGeometryObject(obj)
+        pairs = [(p.first, p.second) for p in hulls.collisionPairs]
+        for first, second in pairs:
+            dops.addCollisionPair(pin.CollisionPair(first, second))
+        probe = pin.GeometryData(dops)
+        pin.computeDistances(self.model, self.data, dops, probe, reference)
+        for k, (first, second) in enumerate(pairs):
+            if probe.distanceResults[k].min_distance < TIGHT_DISTANCE:
+                dops.removeCollisionPair(pin.CollisionPair(first, second))
+                tight.addCollisionPair(pin.CollisionPair(first, second))
+        # the manager holds references to its model and data: kept alive here
+        self._dop_geometry, self._dop_data = dops, pin.GeometryData(dops)
+        manager = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(self.model, dops, self._dop_data)
+        return tight, manager
+
+    def hulls_collide(self, q: np.ndarray) -> bool:
+        """Whether any pair of self-collision hulls overlaps at ``q`` (see the module docstring).
+
+        Exactly the answer of the hulls' broad phase: the tight pairs are tested on their hulls, and a
+        configuration whose other pairs' DOPs all keep apart has those hulls apart.
+        """
+        pin = self.pin
+        if pin.computeCollisions(self.model, self.data, self._tight, self._tight_data, q, True):
+            return True
+        if not pin.computeCollisions(self.model, self.data, self._dops, q, True):
+            return False
+        return bool(pin.computeCollisions(self.model, self.data, self._self, q, True))
+
     def self_collides(self, q: np.ndarray) -> bool:
         """Whether any self-collision pair overlaps at ``q``.
 
-        The hulls (broad phase) answer "no" fast; a "yes" is confirmed on the
-        collision meshes themselves, so that the hulls' conservatism (a chest
+        The hulls (:meth:`hulls_collide`) answer "no" fast; a "yes" is confirmed on
+        the collision meshes themselves, so that the hulls' conservatism (a chest
         hull bulging towards a tucked elbow) rejects nothing.
         """
-        pin = self.pin
-        if not pin.computeCollisions(self.model, self.data, self._self, q, True):
+        if not self.hulls_collide(q):
             return False
-        return bool(pin.computeCollisions(self.model, self.data, self._meshes, self._mesh_data, q, True))
+        return bool(self.pin.computeCollisions(self.model, self.data, self._meshes, self._mesh_data, q, True))
 
     def env_collides(self, q: np.ndarray) -> bool:
         """Whether the robot overlaps a surface or obstacle at ``q`` (beyond the end-effector clearance)."""

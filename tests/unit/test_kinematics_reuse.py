@@ -4,8 +4,8 @@ The checker builds one placo solver per problem and, per parent state and moving
 end effector, one :class:`~clamber_kinematics.stances.Support` (targets, polygon,
 CoM height) that all the candidates of that move share; the IK then sets only what
 changed since the previous solve. These tests pin that the reuse changes no bit of
-any solution, and that the cheaper convergence and CoM tests decide as the ones
-they replace.
+any solution, and that the cheaper convergence, CoM and self-collision tests
+decide as the ones they replace.
 """
 from __future__ import annotations
 
@@ -19,6 +19,7 @@ from clamber.interfaces import PlanningContext
 from clamber.model.geometry import polygon_distance
 from clamber.model.types import ActionType, State
 from clamber_kinematics.checker import JOINT_CONFIGURATION, Kinematics
+from clamber_kinematics.collision import DOP_MARGIN, _geometry_points, bounding_dop
 from clamber_kinematics.ik import IKResult
 from clamber_kinematics.model import load_body
 from clamber_kinematics.stances import StanceSolver, Support, heading_of
@@ -144,3 +145,26 @@ def test_com_half_plane_test_agrees_with_the_polygon_distance(checker) -> None: 
                 expected = polygon_distance(polygon, com[:2]) <= tolerance
                 assert checker.solver.com_inside(com, polygon, tolerance) == expected
     assert not checker.solver.com_inside(np.zeros(3), np.zeros((2, 2)))
+
+
+def test_first_stage_of_the_self_test_answers_as_the_hulls(checker, context) -> None:  # type: ignore[no-untyped-def]
+    """Tight pairs on the hulls, the others on 26-DOPs: the same answer as the hulls' broad phase."""
+    from scipy.spatial import ConvexHull
+
+    import pinocchio as pin
+
+    scene = checker.scene
+    for obj in scene.self_geometry.geometryObjects:                 # each hull DOP_MARGIN inside its DOP
+        points = _geometry_points(obj.geometry)
+        faces = ConvexHull(bounding_dop(points)).equations
+        assert np.max(points @ faces[:, :3].T + faces[:, 3]) <= -0.5 * DOP_MARGIN, obj.name
+    q0 = checker.parent_configuration(State(context.environment.start)).q
+    rng = np.random.default_rng(11)
+    answers = []
+    for k in range(240):
+        q = q0.copy()
+        q[7:] += rng.normal(0.0, (0.05, 0.15, 0.4)[k % 3], len(q) - 7)
+        hulls = bool(pin.computeCollisions(scene.model, scene.data, scene._self, q, True))
+        assert scene.hulls_collide(q) == hulls, k
+        answers.append(hulls)
+    assert 0 < sum(answers) < len(answers)
