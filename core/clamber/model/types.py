@@ -248,10 +248,11 @@ def contact_keys(surfaces: Any, positions: FloatArray, rotations: FloatArray,
     positions = positions.reshape(-1, 3)
     rotations = np.asarray(rotations).reshape(-1, 3, 3)
     values = np.concatenate([positions, rotations[:, :, 0], rotations[:, :, 2]], axis=1)
-    rows = np.round(values / resolution).astype(np.int64).tolist()
-    if single:
-        return (int(surfaces), *rows[0])
-    return [(s, *row) for s, row in zip(np.asarray(surfaces).tolist(), rows)]
+    rows = np.empty((len(values), 10), dtype=np.int64)
+    rows[:, 0] = surfaces
+    rows[:, 1:] = np.round(values / resolution)
+    keys = list(map(tuple, rows.tolist()))
+    return keys[0] if single else keys
 
 
 class Stance(_Slotted):
