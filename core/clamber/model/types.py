@@ -1,7 +1,9 @@
 """Core value types: surfaces, environments, contacts, stances, states, actions.
 
 All are immutable, except the typed values strategies attach to a state
-(:mod:`clamber.model.extensions`). Poses are world-frame; a contact frame has its z axis on the
+(:mod:`clamber.model.extensions`); the search types (contacts, stances,
+states, transitions) are slotted classes immutable by contract rather than
+frozen dataclasses, for speed (:class:`_Slotted`). Poses are world-frame; a contact frame has its z axis on the
 surface normal (out of the surface) and, for feet, its x axis towards the toes
 (SPEC §2).
 """
