@@ -259,11 +259,6 @@ def stances_within_reach(stances: Sequence[Stance], robot: Any) -> np.ndarray:
     return ok
 
 
-def stance_within_reach(stance: Stance, robot: Any) -> bool:
-    """:func:`stances_within_reach` of one stance."""
-    return bool(stances_within_reach([stance], robot)[0])
-
-
 def _surface_frames(surfaces: Sequence[Any]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Origins (s×3), frames (s×3×3) and padded half-planes (s×e×2, s×e) of all surfaces, for batched lookups.
 
@@ -281,4 +276,4 @@ def _surface_frames(surfaces: Sequence[Any]) -> tuple[np.ndarray, np.ndarray, np
     return origins, frames, normals, offsets
 
 
-__all__ = ["QuasiStatic", "QuasiStaticConfig", "stance_within_reach", "stances_within_reach"]
+__all__ = ["QuasiStatic", "QuasiStaticConfig", "stances_within_reach"]
