@@ -277,28 +277,34 @@ class WholeBodyIK:
         trace = a0 * d0 + a1 * d1 + a2 * d2 + b0 * e0 + b1 * e1 + b2 * e2 + c0 * f0 + c1 * f1 + c2 * f2
         return p2, (trace - 1.0) / 2.0
 
-    def _converged(self, targets: Mapping[str, np.ndarray], first: str | None) -> bool:
+    def _converged(self, targets: Mapping[str, np.ndarray], first: str | None) -> tuple[bool, float, float]:
         """Whether every target is within tolerance, the test of :meth:`errors` target by target
         (square root and arc cosine are monotonic: the largest error is within tolerance exactly
-        when each is), stopping at the first one out; ``first`` (the likeliest laggard) goes first."""
+        when each is), stopping at the first one out; ``first`` (the likeliest laggard) goes first.
+        When they all are, also the largest errors, as :meth:`errors` gives them (NaN otherwise)."""
         s = self.settings
         tol, rot_tol = s.position_tolerance, s.orientation_tolerance
         loose = self._loose
+        pos2, cos = 0.0, 1.0
         if first is not None:
             p2, c = self._error(first, targets[first])
             if first in loose:
                 c = 1.0
             if p2 > tol ** 2 or c < math.cos(rot_tol):
-                return False
+                return False, math.nan, math.nan
             if math.sqrt(p2) > tol or math.acos(max(-1.0, min(1.0, c))) > rot_tol:
-                return False
+                return False, math.nan, math.nan
+            pos2, cos = max(pos2, p2), min(cos, c)
         for ee in targets:
             if ee == first:
                 continue
             p2, c = self._error(ee, targets[ee])
             if math.sqrt(p2) > tol or (ee not in loose and math.acos(max(-1.0, min(1.0, c))) > rot_tol):
-                return False
-        return True
+                return False, math.nan, math.nan
+            pos2 = max(pos2, p2)
+            if ee not in loose:
+                cos = min(cos, c)
+        return True, math.sqrt(pos2), math.acos(max(-1.0, min(1.0, cos)))
 
     def solve(self, q0: np.ndarray, targets: Mapping[str, np.ndarray], polygon: np.ndarray | None,
               com_z: float, heading: float, max_iterations: int | None = None,
@@ -359,7 +365,7 @@ class WholeBodyIK:
             extra_tasks.append(task)
         limit = s.max_iterations if max_iterations is None else max_iterations
         self._target_lists = {ee: self._target_list(ee, t) for ee, t in targets.items()}
-        done = self._converged(targets, first)
+        done, pos, rot = self._converged(targets, first)
         iterations, failed = 0, False
         self.solves += 1
         while iterations < limit and (iterations < min_iterations or not done):
@@ -370,14 +376,15 @@ class WholeBodyIK:
                 break
             robot.update_kinematics()
             iterations += 1
-            done = self._converged(targets, first)
+            done, pos, rot = self._converged(targets, first)
         self.iterations += iterations
         for task in extra_tasks:
             self.solver.remove_task(task)
         q = np.array(robot.state.q, dtype=float)
         joints = q[7:]
         at_limit = bool(np.any(self._free & ((joints <= self.lower + 1e-4) | (joints >= self.upper - 1e-4))))
-        pos, rot = self.errors(targets)
+        if not done:
+            pos, rot = self.errors(targets)
         converged = not failed and done
         return IKResult(q, converged, pos, rot, iterations, np.array(robot.com_world(), dtype=float),
                         at_limit, failed)

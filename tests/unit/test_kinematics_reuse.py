@@ -125,7 +125,10 @@ def test_convergence_test_decides_as_the_errors_do(checker, context) -> None:  #
         first = list(targets)[k % len(targets)] if k % 2 else None
         pos, rot = ik.errors(targets)
         expected = pos <= s.position_tolerance and rot <= s.orientation_tolerance
-        assert ik._converged(targets, first) == expected, (k, pos, rot)
+        done, done_pos, done_rot = ik._converged(targets, first)
+        assert done == expected, (k, pos, rot)
+        if done:
+            assert (done_pos, done_rot) == (pos, rot)
         outcomes.add(expected)
     assert outcomes == {True, False}
 
