@@ -56,11 +56,12 @@ def describe(kind: str, da: dict[str, Any], db: dict[str, Any]) -> str:
         return f"{kind}: status {da['status']} vs {db['status']}"
     if da["status"] != "success":
         return f"{kind}: both {da['status']}"
-    verdict, _ = plan_difference(da["stances"], db["stances"])
+    verdict, worst = plan_difference(da["stances"], db["stances"])
     ca, cb = plan_cost(da), plan_cost(db)
     cost = f"cost {ca:.6f}" if same_cost(ca, cb) else f"cost {ca:.6f} vs {cb:.6f}"
     if verdict in ("identical", "equal") and same_cost(ca, cb):
-        return f"{kind}: same plan ({verdict}, {len(da['stances'])} stances, {cost})"
+        within = f" to {worst:.0e}" if verdict == "equal" else ""  # a different rounding, not another plan
+        return f"{kind}: same plan ({verdict}{within}, {len(da['stances'])} stances, {cost})"
     return f"{kind}: {verdict}; {cost}"
 
 

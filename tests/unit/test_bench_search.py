@@ -45,6 +45,10 @@ def test_plan_difference_names_what_differs():
 def test_describe_reports_cost_and_status_differences():
     same = bench_search_plans.describe("final plan", _plan(STANCES), _plan(copy.deepcopy(STANCES)))
     assert same == "final plan: same plan (identical, 2 stances, cost 3.500000)"
+    moved = copy.deepcopy(STANCES)
+    moved[1]["contacts"]["left_foot"]["position"][0] += 2e-12
+    assert bench_search_plans.describe("final plan", _plan(STANCES), _plan(moved)) == \
+        "final plan: same plan (equal to 2e-12, 2 stances, cost 3.500000)"
     cheaper = bench_search_plans.describe("final plan", _plan(STANCES), _plan(STANCES, cost=3.25))
     assert cheaper == "final plan: identical; cost 3.500000 vs 3.250000"
     failed = bench_search_plans.describe("first solution", _plan(STANCES), _plan([], status="failure"))
