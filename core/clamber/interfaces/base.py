@@ -28,11 +28,18 @@ class StrategyConfig:
 
 @dataclass
 class PlanningContext:
-    """The problem a strategy is built for: environment, robot, seeded random generator."""
+    """The problem a strategy is built for: environment, robot, seeded random generator.
+
+    ``friction_edges`` is the generator count of the inner friction pyramids of
+    the shared :attr:`support_polygons` (8: a foot on a slope of up to
+    atan(μ cos 22.5°), 24.8° for μ = 0.5, balances whatever its heading; the
+    4-edge pyramid along the contact axes holds only 19.5° along its diagonals).
+    """
 
     environment: Environment
     robot: RobotModel
     seed: int = 0
+    friction_edges: int = 8
     rng: np.random.Generator = field(init=False)
 
     def __post_init__(self) -> None:
@@ -43,7 +50,7 @@ class PlanningContext:
         """Static-equilibrium polygons of contact sets, shared by every strategy of this problem."""
         from clamber.physics.statics import SupportPolygons
 
-        return SupportPolygons(self.environment, self.robot)
+        return SupportPolygons(self.environment, self.robot, edges=self.friction_edges)
 
 
 class Strategy:

@@ -11,7 +11,7 @@ equilibrium on S:
     f_i in the Coulomb cone of its contact   (friction cones at the footprint corners p_i)
 
 The planner decides this by computing the static-equilibrium polygon of S
-(Bretl & Lall's iterative projection over 4-edge pyramids,
+(Bretl & Lall's iterative projection over 8-edge pyramids,
 :mod:`clamber.physics.statics`) and a point-to-polygon distance. This module
 decides it without any of that code: one feasibility LP per critical
 configuration over the corner forces, solved by HiGHS
@@ -30,8 +30,8 @@ Discretisation, chosen so the validator never rejects what the planner
 legitimately accepts and never accepts forces outside the true cone:
 
 * each cone is the inscribed pyramid with :data:`CONE_EDGES` = 16 edges at
-  angles ``2πk/16`` about the contact x axis. It contains the planner's 4-edge
-  pyramid (its edges are 4 of these 16) and lies inside the exact cone;
+  angles ``2πk/16`` about the contact x axis. It contains the planner's 8-edge
+  pyramid (its edges are 8 of these 16) and lies inside the exact cone;
 * the disc ``|c_xy - torso| ≤ com_offset_max`` is replaced by the
   circumscribed regular :data:`DISC_SIDES`-gon, at most
   ``com_offset_max · (1/cos(π/64) - 1)`` = 0.34 mm (Talos) more generous.
@@ -52,7 +52,8 @@ from clamber.validate.report import ValidationReport
 from clamber.validate.structure import PlanStance, friction_of, names, shared_support
 
 CONE_EDGES = 16
-"""Edges of each inscribed friction pyramid (a multiple of 4: it contains the planner's 4-edge pyramid)."""
+"""Edges of each inscribed friction pyramid (a multiple of 8: it contains the planner's 8-edge pyramid,
+:attr:`clamber.interfaces.PlanningContext.friction_edges`)."""
 DISC_SIDES = 64
 """Sides of the polygon circumscribing the reachable CoM disc."""
 OFFSET_TOLERANCE = 1e-6
