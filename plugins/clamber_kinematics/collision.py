@@ -197,6 +197,14 @@ class CollisionScene:
             placement = pin.SE3(np.asarray(box.rotation, dtype=float), np.asarray(box.center, dtype=float))
             env.addGeometryObject(pin.GeometryObject(f"obstacle_{k}", 0, 0, placement, coal.Box(*box.size)))
             self.owners.append(-1 - k)
+        for m, mesh in enumerate(environment.mesh_obstacles):   # SPEC §1 extension: the triangles (coal BVH)
+            bvh = coal.BVHModelOBBRSS()
+            bvh.beginModel(len(mesh.triangles), len(mesh.vertices))
+            bvh.addVertices(np.asarray(mesh.vertices, dtype=float))
+            bvh.addTriangles(np.asarray(mesh.triangles, dtype=np.int64))
+            bvh.endModel()
+            env.addGeometryObject(pin.GeometryObject(f"mesh_obstacle_{mesh.index}", 0, 0, pin.SE3.Identity(), bvh))
+            self.owners.append(-1 - len(environment.obstacles) - m)    # after the boxes
         self.distal = {ee.name: sorted({index[i] for i in ee.distal_geometries})
                        for ee in body.end_effectors.values()}
         distal = {i for members in self.distal.values() for i in members}

@@ -97,6 +97,11 @@ def _surfaces(scene: _Scene, data: PlanData) -> None:
     for k, box in enumerate(data.environment.obstacles):
         scene.add(g.Box([float(v) for v in box.size]), g.MeshLambertMaterial(color=0x8C564B, opacity=0.9),
                   _pose(box.rotation, box.center), "obstacles", f"obstacle_{k}")
+    for mesh in data.environment.mesh_obstacles:   # SPEC §1 extension: the triangles as they are
+        scene.add(g.TriangularMeshGeometry(np.asarray(mesh.vertices, dtype=np.float32),
+                                           np.asarray(mesh.triangles, dtype=np.uint32)),
+                  g.MeshLambertMaterial(color=0x8C564B, opacity=0.9), None, "obstacles",
+                  f"mesh_obstacle_{mesh.index}")
 
 
 def _footprints(scene: _Scene, data: PlanData) -> int:

@@ -78,7 +78,7 @@ def plot_environment(environment: Environment, path: str | Path, title: str | No
     placed = _new_contacts(stances)
     if title is None:
         title = (f"{environment.name} — {len(environment.surfaces)} surfaces, "
-                 f"{len(environment.obstacles)} obstacles")
+                 f"{len(environment.obstacles) + len(environment.mesh_obstacles)} obstacles")
     return _render(environment, path, title, stances, placed, sizes)
 
 
@@ -238,11 +238,27 @@ def _render(environment: Environment, path: str | Path, title: str,
 
     _draw_top(top, surfaces, obstacles, footprints, midpoints, start, goal_centre, goal_radius)
     _draw_3d(ax3, surfaces, obstacles, footprints, midpoints, start, goal_centre, ring)
+    meshes = [m.triangles_corners() for m in environment.mesh_obstacles]
+    if meshes:
+        _draw_meshes(top, ax3, meshes)
 
     fig.suptitle(title, fontsize=13)
-    fig.legend(handles=_legend_handles(surfaces, obstacles, footprints, len(midpoints) > 1),
+    fig.legend(handles=_legend_handles(surfaces, obstacles or meshes, footprints, len(midpoints) > 1),
                loc="lower center", ncol=6, fontsize=10, frameon=False)
     return _save(fig, path)
+
+
+def _draw_meshes(top: Any, ax3: Any, meshes: list[np.ndarray]) -> None:
+    """Mesh obstacles (SPEC §1 extension, each t×3×3 triangle corners): their triangles projected
+    top-down on the left, in 3-D on the right, in the obstacle colours."""
+    from matplotlib.collections import PolyCollection
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    triangles = np.concatenate(meshes)
+    top.add_collection(PolyCollection(list(triangles[:, :, :2]), facecolors=_OBSTACLE_FACE,
+                                      edgecolors=_OBSTACLE_EDGE, linewidths=0.3, alpha=0.5, zorder=3))
+    ax3.add_collection3d(Poly3DCollection(list(triangles), facecolors=_OBSTACLE_FACE, edgecolors=_OBSTACLE_EDGE,
+                                          linewidths=0.2, alpha=0.6, zorder=3))
 
 
 def _label_size(count: int, base: float) -> float:

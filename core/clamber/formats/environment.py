@@ -16,6 +16,7 @@ import numpy as np
 import yaml
 
 from clamber.errors import InputError
+from clamber.formats.mesh_obstacle import mesh_obstacle
 from clamber.model.geometry import best_fit_plane, is_convex_ccw, newell_normal
 from clamber.model.spatial import SurfaceIndex
 from clamber.model.types import (
@@ -227,10 +228,16 @@ def environment_from_document(document: Mapping[str, Any], source: str = "<envir
         raise InputError(f"goal.position {goal.position.tolist()} is on no walking surface "
                          f"(none within goal.radius below or above it)", source)
 
-    obstacles = []
+    obstacles, meshes, obstacle_entries = [], [], []
     for i, box in enumerate(_list(document.get("obstacles"), "obstacles", source)):
         field = f"obstacles[{i}]"
         box = _mapping(box, field, source)
+        obstacle_entries.append(box)
+        if "mesh" in box:   # a mesh obstacle (SPEC §1 extension, clamber.formats.mesh_obstacle)
+            _known(box, {"mesh"}, field, source)
+            mesh, obstacle_entries[-1] = mesh_obstacle(i, box, source)
+            meshes.append(mesh)
+            continue
         _known(box, {"center", "size", "quaternion"}, field, source)
         q = _vector(box.get("quaternion", [0, 0, 0, 1]), 4, f"{field}.quaternion", source)
         if abs(float(np.linalg.norm(q)) - 1.0) > QUATERNION_TOLERANCE:
@@ -261,7 +268,11 @@ def environment_from_document(document: Mapping[str, Any], source: str = "<envir
             np.array([_vector(s, 3, f"{field}.samples[{j}]", source) for j, s in enumerate(samples)]),
             probability))
 
+    embedded = dict(document)
+    if meshes:   # file meshes embedded inline: the document (and a plan embedding it) is self-contained
+        embedded["obstacles"] = obstacle_entries
     return Environment(
         name=name, surfaces=surfaces, start=start, goal=goal, obstacles=tuple(obstacles),
-        disturbances=tuple(disturbances), friction=friction, document=dict(document),
-        sha256=sha256 or document_sha256(document), source=source, index=index)
+        disturbances=tuple(disturbances), friction=friction, document=embedded,
+        sha256=sha256 or document_sha256(document), source=source, index=index,
+        mesh_obstacles=tuple(meshes))

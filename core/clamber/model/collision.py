@@ -15,6 +15,10 @@ to face normals: each is a sufficient condition). Only the pairs that none of
 these separates by more than :data:`SEPARATION_MARGIN` go to fcl's boolean
 narrow phase (contact generation off), so the verdict is fcl's for every pair
 that could touch.
+
+A mesh obstacle (SPEC §1 extension) is its fcl bounding-volume hierarchy of
+triangles behind an axis-aligned-box filter; a closed one is solid (a box
+inside it, touching no triangle, collides too: :func:`solid_contains`).
 """
 from __future__ import annotations
 
@@ -118,6 +122,12 @@ class CollisionWorld:
         self.upper = np.array([v.max(axis=0) for v in vertices]).reshape(count, 3)
         self._queries: dict[tuple[float, ...], fcl.CollisionObject] = {}
         self.narrow_phase_calls = 0
+        # mesh obstacles (never an end effector's own surface): an AABB filter each, then fcl on the triangles
+        self.mesh_objects = [fcl.CollisionObject(mesh_model(m.vertices, m.triangles), fcl.Transform())
+                             for m in environment.mesh_obstacles]
+        self.mesh_lower = np.array([m.lower for m in environment.mesh_obstacles]).reshape(-1, 3)
+        self.mesh_solids = [m.triangles_corners() if m.closed else None for m in environment.mesh_obstacles]
+        self.mesh_upper = np.array([m.upper for m in environment.mesh_obstacles]).reshape(-1, 3)
 
     def _query(self, size: FloatArray) -> fcl.CollisionObject:
         """The reusable fcl query box of ``size`` (m)."""
@@ -160,10 +170,14 @@ class CollisionWorld:
         rotations = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
         centers = np.asarray(centers, dtype=float).reshape(-1, 3)
         hit = np.zeros(len(sizes), dtype=bool)
-        if len(sizes) == 0 or not self.objects:
+        if len(sizes) == 0 or not (self.objects or self.mesh_objects):
             return hit
         corners = box_corners(sizes, rotations, centers)
         margin = SEPARATION_MARGIN
+        if self.mesh_objects:
+            self._collide_meshes(sizes, rotations, centers, corners, hit)
+        if not self.objects:
+            return hit
         near = ((corners.min(axis=1)[:, None, :] <= self.upper[None] + margin)
                 & (corners.max(axis=1)[:, None, :] >= self.lower[None] - margin)).all(axis=2)
         if allowed is not None:
@@ -188,6 +202,55 @@ class CollisionWorld:
             self.narrow_phase_calls += 1
             hit[i] = fcl.collide(query, self.objects[j], request, fcl.CollisionResult()) > 0
         return hit
+
+    def _collide_meshes(self, sizes: FloatArray, rotations: FloatArray, centers: FloatArray,
+                        corners: FloatArray, hit: np.ndarray) -> None:
+        """Mark in ``hit`` the boxes overlapping a mesh obstacle: AABB filter, then fcl against its triangles."""
+        margin = SEPARATION_MARGIN
+        near = ((corners.min(axis=1)[:, None, :] <= self.mesh_upper[None] + margin)
+                & (corners.max(axis=1)[:, None, :] >= self.mesh_lower[None] - margin)).all(axis=2)
+        request = fcl.CollisionRequest(num_max_contacts=1, enable_contact=False)
+        for i, j in zip(*(k.tolist() for k in np.nonzero(near))):
+            if hit[i]:
+                continue
+            query = self._query(sizes[i])
+            query.setTransform(fcl.Transform(rotations[i], centers[i]))
+            self.narrow_phase_calls += 1
+            hit[i] = fcl.collide(query, self.mesh_objects[j], request, fcl.CollisionResult()) > 0 or (
+                self.mesh_solids[j] is not None and solid_contains(self.mesh_solids[j], centers[i]))
+
+
+_RAY = np.array([0.2113248654, 0.5773502692, 0.7886751346])   # a generic direction: no edge or vertex on it
+
+
+def solid_contains(corners: FloatArray, point: FloatArray) -> bool:
+    """Whether ``point`` lies inside the closed triangle mesh of ``corners`` (t×3×3): an odd ray-crossing count.
+
+    fcl's mesh queries test the triangles only, so a box wholly inside a
+    closed mesh obstacle touches none of them; its centre is inside instead.
+    """
+    a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+    e1, e2 = b - a, c - a
+    p = np.cross(_RAY, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = np.abs(det) > 1e-15
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    t = np.asarray(point, dtype=float) - a
+    u = np.einsum("ij,ij->i", t, p) * inv
+    q = np.cross(t, e1)
+    v = (q @ _RAY) * inv
+    distance = np.einsum("ij,ij->i", e2, q) * inv
+    crossings = ok & (u >= 0.0) & (v >= 0.0) & (u + v <= 1.0) & (distance > 0.0)
+    return bool(int(crossings.sum()) % 2)
+
+
+def mesh_model(vertices: FloatArray, triangles: np.ndarray) -> fcl.BVHModel:
+    """The fcl bounding-volume hierarchy of a triangle mesh (a mesh obstacle's actual triangles)."""
+    model = fcl.BVHModel()
+    model.beginModel(len(vertices), len(triangles))
+    model.addSubModel(np.asarray(vertices, dtype=float), np.asarray(triangles, dtype=np.int32))
+    model.endModel()
+    return model
 
 
 def link_box_pose(position: FloatArray, rotation: FloatArray, link_box: tuple[float, float, float],

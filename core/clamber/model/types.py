@@ -139,6 +139,44 @@ class Box:
 
 
 @dataclass(frozen=True)
+class MeshObstacle:
+    """A triangle-mesh obstacle (SPEC §1 extension): what is no contact surface but still blocks the robot.
+
+    ``vertices`` (n×3, m) and ``triangles`` (t×3 vertex indices) in the world
+    frame; ``index`` is the entry's position in the document's ``obstacles``
+    list (``obstacles[index]``), by which validation names it.
+    """
+
+    index: int
+    vertices: FloatArray
+    triangles: np.ndarray
+
+    @property
+    def lower(self) -> FloatArray:
+        return np.asarray(self.vertices).min(axis=0)
+
+    @property
+    def upper(self) -> FloatArray:
+        return np.asarray(self.vertices).max(axis=0)
+
+    @property
+    def closed(self) -> bool:
+        """Whether every edge is shared by exactly two triangles (watertight: the mesh bounds a solid).
+
+        Vertices are compared by position (to 1 nm), so an STL's unshared vertices count as shared.
+        """
+        _, ids = np.unique(np.round(np.asarray(self.vertices, dtype=float), 9), axis=0, return_inverse=True)
+        ids = np.asarray(ids).reshape(-1)[np.asarray(self.triangles)]
+        edges = np.sort(ids[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+        _, counts = np.unique(edges, axis=0, return_counts=True)
+        return bool(np.all(counts == 2))
+
+    def triangles_corners(self) -> FloatArray:
+        """The corners (t×3×3, m) of every triangle."""
+        return np.asarray(self.vertices, dtype=float)[np.asarray(self.triangles)]
+
+
+@dataclass(frozen=True)
 class Disturbance:
     """A region of CoM positions where pushes are sampled (Ch. VII, Eq. 7.2)."""
 
@@ -482,6 +520,8 @@ class Environment:
     sha256: str
     source: str
     index: "SurfaceIndex"
+    mesh_obstacles: tuple[MeshObstacle, ...] = ()
+    """The ``obstacles`` entries given as triangle meshes (``obstacles`` holds the boxes)."""
 
     def reached_goal(self, stance: Stance) -> bool:
         """Whether the feet mid-point is within the goal radius (3-D distance)."""

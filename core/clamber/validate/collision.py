@@ -1,7 +1,9 @@
 """Collisions of the end-effector link boxes (python-fcl): check ``collision``.
 
 The link box of each contact (``robot.end_effectors[ee].link_box`` standing on
-the footprint) touches no other surface, no obstacle and no other link box.
+the footprint) touches no other surface, no obstacle (a box, or a mesh
+obstacle's triangles — or its inside, when the mesh is closed) and no other
+link box.
 """
 from __future__ import annotations
 
@@ -10,6 +12,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from clamber.model.collision import mesh_model, solid_contains
 from clamber.model.geometry import FloatArray, quaternion_to_matrix
 from clamber.model.robot import RobotModel
 from clamber.model.types import Contact, Environment, Stance
@@ -23,8 +26,9 @@ COLLISION_MARGIN = 0.005                 # m, link boxes start this far above th
 class LinkCollision:
     """An end effector's link box touching something it must not.
 
-    ``kind`` is ``surface`` (``other`` = surface index), ``obstacle`` (obstacle
-    index) or ``link`` (the other end effector's name).
+    ``kind`` is ``surface`` (``other`` = surface index), ``obstacle`` (box
+    obstacle index), ``mesh`` (a mesh obstacle's index in the document's
+    ``obstacles`` list) or ``link`` (the other end effector's name).
     """
 
     end_effector: str
@@ -32,6 +36,8 @@ class LinkCollision:
     other: int | str
 
     def describe(self) -> str:
+        if self.kind == "mesh":
+            return f"link box touches mesh obstacle obstacles[{self.other}]"
         what = {"surface": "surface", "obstacle": "obstacle", "link": "the link box of"}[self.kind]
         return f"link box touches {what} {self.other}"
 
@@ -63,8 +69,12 @@ def _collide(a: Any, b: Any) -> bool:
     return fcl.collide(a, b, fcl.CollisionRequest(), fcl.CollisionResult()) > 0
 
 
-def collision_scene(env: Environment) -> tuple[list[Any], list[Any]]:
-    """fcl objects of the environment's surfaces (triangle meshes) and obstacles (boxes), by index."""
+def collision_scene(env: Environment) -> tuple[list[Any], list[Any], list[Any]]:
+    """fcl objects of the environment's surfaces (triangle meshes), box obstacles, and mesh obstacles.
+
+    The mesh obstacles are ``(document index, fcl object, triangle corners or None)``: the corners
+    of a closed mesh, whose inside collides too.
+    """
     import fcl
 
     surfaces = [_surface_object(s.vertices) for s in env.surfaces]
@@ -72,11 +82,13 @@ def collision_scene(env: Environment) -> tuple[list[Any], list[Any]]:
                                      fcl.Transform(quaternion_to_matrix(o.quaternion),
                                                    np.asarray(o.center, dtype=float)))
                  for o in env.obstacles]
-    return surfaces, obstacles
+    meshes = [(m.index, fcl.CollisionObject(mesh_model(m.vertices, m.triangles), fcl.Transform()),
+               m.triangles_corners() if m.closed else None) for m in env.mesh_obstacles]
+    return surfaces, obstacles, meshes
 
 
 def link_collisions(stance: Stance, env: Environment, robot: RobotModel, margin: float = COLLISION_MARGIN,
-                    scene: tuple[list[Any], list[Any]] | None = None) -> list[LinkCollision]:
+                    scene: tuple[list[Any], list[Any], list[Any]] | None = None) -> list[LinkCollision]:
     """Collisions of the stance's end-effector link boxes (python-fcl).
 
     Each contact's link box (``robot.end_effectors[ee].link_box``: footprint
@@ -88,7 +100,7 @@ def link_collisions(stance: Stance, env: Environment, robot: RobotModel, margin:
     """
     boxes = {c.end_effector: _link_box_object(c, robot.end_effectors[c.end_effector].link_box, margin)
              for c in stance}
-    surfaces, obstacles = scene if scene is not None else collision_scene(env)
+    surfaces, obstacles, meshes = scene if scene is not None else collision_scene(env)
     found: list[LinkCollision] = []
     names = list(boxes)
     for ee in names:
@@ -99,6 +111,10 @@ def link_collisions(stance: Stance, env: Environment, robot: RobotModel, margin:
         for o, obj in enumerate(obstacles):
             if _collide(boxes[ee], obj):
                 found.append(LinkCollision(ee, "obstacle", o))
+        for index, obj, solid in meshes:
+            centre = boxes[ee].getTranslation()
+            if _collide(boxes[ee], obj) or (solid is not None and solid_contains(solid, centre)):
+                found.append(LinkCollision(ee, "mesh", index))
     for i, a in enumerate(names):
         for b in names[i + 1:]:
             if _collide(boxes[a], boxes[b]):
