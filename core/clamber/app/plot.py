@@ -236,9 +236,10 @@ def _render(environment: Environment, path: str | Path, title: str,
                             goal_centre[1] + goal_radius * np.sin(angles),
                             np.full(angles.shape, goal_centre[2])])
 
-    _draw_top(top, surfaces, obstacles, footprints, midpoints, start, goal_centre, goal_radius)
-    _draw_3d(ax3, surfaces, obstacles, footprints, midpoints, start, goal_centre, ring)
     meshes = [m.triangles_corners() for m in environment.mesh_obstacles]
+    extent = [np.array([m.lower, m.upper]) for m in environment.mesh_obstacles]   # the views fit the meshes too
+    _draw_top(top, surfaces, obstacles, footprints, midpoints, start, goal_centre, goal_radius, extent)
+    _draw_3d(ax3, surfaces, obstacles, footprints, midpoints, start, goal_centre, ring, extent)
     if meshes:
         _draw_meshes(top, ax3, meshes)
 
@@ -273,7 +274,8 @@ def _label_text(steps: list[int]) -> str:
 
 def _draw_top(ax: Any, surfaces: Sequence[Surface], obstacles: list[np.ndarray],
               footprints: list[tuple[str, _Pose, list[int], np.ndarray]], midpoints: np.ndarray,
-              start: Mapping[str, _Pose], goal_centre: np.ndarray, goal_radius: float) -> None:
+              start: Mapping[str, _Pose], goal_centre: np.ndarray, goal_radius: float,
+              extent: Sequence[np.ndarray] = ()) -> None:
     from matplotlib import patheffects
     from matplotlib.collections import LineCollection, PolyCollection
     from matplotlib.patches import Circle
@@ -338,7 +340,7 @@ def _draw_top(ax: Any, surfaces: Sequence[Surface], obstacles: list[np.ndarray],
                 path_effects=outline)
 
     points = [np.vstack(ground + walls)] if (ground or walls) else []
-    points += [c[:, :2] for c in obstacles] + [f[3][:, :2] for f in footprints]
+    points += [c[:, :2] for c in obstacles] + [f[3][:, :2] for f in footprints] + [e[:, :2] for e in extent]
     points.append(np.array([goal_centre[:2] - goal_radius, goal_centre[:2] + goal_radius]))
     xy = np.vstack(points)
     lo, hi = xy.min(axis=0), xy.max(axis=0)
@@ -356,7 +358,8 @@ def _draw_top(ax: Any, surfaces: Sequence[Surface], obstacles: list[np.ndarray],
 
 def _draw_3d(ax: Any, surfaces: Sequence[Surface], obstacles: list[np.ndarray],
              footprints: list[tuple[str, _Pose, list[int], np.ndarray]], midpoints: np.ndarray,
-             start: Mapping[str, _Pose], goal_centre: np.ndarray, ring: np.ndarray) -> None:
+             start: Mapping[str, _Pose], goal_centre: np.ndarray, ring: np.ndarray,
+             extent: Sequence[np.ndarray] = ()) -> None:
     from matplotlib import patheffects
     from mpl_toolkits.mplot3d.art3d import Line3DCollection, Poly3DCollection
 
@@ -402,7 +405,7 @@ def _draw_3d(ax: Any, surfaces: Sequence[Surface], obstacles: list[np.ndarray],
                 va="center", color=_colour(ee), fontweight="bold", zorder=10, path_effects=outline)
 
     points = ([np.vstack(ground + walls)] if (ground or walls) else []) + obstacles
-    points += [f[3] for f in footprints] + [ring]
+    points += [f[3] for f in footprints] + [ring] + list(extent)
     xyz = np.vstack(points)
     lo, hi = xyz.min(axis=0), xyz.max(axis=0)
     span = np.maximum(hi - lo, 1e-3)
