@@ -196,6 +196,23 @@ def test_whole_body_collision_sees_the_mesh() -> None:
     assert not CollisionScene(body, env).env_collides(q)
 
 
+def test_open_mesh_is_its_triangles_only(flat) -> None:
+    """An open mesh (a 1 m square sheet of two triangles, 0.5 m up) bounds no solid: a box under it is free,
+    a box through it collides; a closed mesh's inside collides (ray-parity containment)."""
+    from clamber.model.collision import CollisionWorld
+
+    flat["obstacles"] = [{"mesh": {"vertices": [[0, -0.5, 0.5], [1, -0.5, 0.5], [1, 0.5, 0.5], [0, 0.5, 0.5]],
+                                   "triangles": [[0, 1, 2], [0, 2, 3]]}}]
+    env = environment_from_document(flat)
+    assert not env.mesh_obstacles[0].closed
+    world = CollisionWorld(env)
+    sizes, rotations = np.tile([0.2, 0.2, 0.2], (2, 1)), np.tile(np.eye(3), (2, 1, 1))
+    assert world.boxes_collide(sizes, rotations, [[0.5, 0, 0.2], [0.5, 0, 0.45]], [0, 0]).tolist() == [False, True]
+    flat["obstacles"] = [box_mesh([1.0, 1.0, 1.0], [0.5, 0.0, 0.6])]
+    world = CollisionWorld(environment_from_document(flat))
+    assert world.boxes_collide(sizes, rotations, [[0.5, 0, 0.6], [0.5, 0, 1.3]], [0, 0]).tolist() == [True, False]
+
+
 # --------------------------------------------------------------------------- clamber validate
 
 

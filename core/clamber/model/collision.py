@@ -217,7 +217,9 @@ class CollisionWorld:
             query.setTransform(fcl.Transform(rotations[i], centers[i]))
             self.narrow_phase_calls += 1
             hit[i] = fcl.collide(query, self.mesh_objects[j], request, fcl.CollisionResult()) > 0 or (
-                self.mesh_solids[j] is not None and solid_contains(self.mesh_solids[j], centers[i]))
+                self.mesh_solids[j] is not None
+                and bool(np.all((self.mesh_lower[j] <= centers[i]) & (centers[i] <= self.mesh_upper[j])))
+                and solid_contains(self.mesh_solids[j], centers[i]))
 
 
 _RAY = np.array([0.2113248654, 0.5773502692, 0.7886751346])   # a generic direction: no edge or vertex on it
