@@ -131,7 +131,7 @@ def test_plugin_whose_registration_fails_is_reported_and_skipped(capsys) -> None
     registry = Registry(manager)
     assert registry.broken == {"half_plugin": "ModuleNotFoundError: No module named 'torch'"}
     assert not manager.has_plugin("half_plugin")
-    assert registry.names("heuristic") == ["dijkstra_grid", "euclidean"]
+    assert registry.names("heuristic") == ["dijkstra_grid", "euclidean", "foothold_grid"]
     assert "plugin 'half_plugin' failed to load" in capsys.readouterr().err
 
 
