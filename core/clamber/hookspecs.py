@@ -16,6 +16,7 @@ import pluggy
 
 if TYPE_CHECKING:
     from clamber.data.spec import DatasetSpec
+    from clamber.interfaces.surface_source import SurfaceSource
     from clamber.interfaces import (
         EdgeCost,
         FeasibilityChecker,
@@ -97,6 +98,17 @@ def clamber_datasets() -> "dict[str, DatasetSpec]":
     The spec gives the domain part (make one shard from its seed, the kind's
     options, check a shard, train from a data folder); the core driver
     (:mod:`clamber.data`) shards, resumes, runs the backends and writes the manifest.
+    """
+
+
+@hookspec
+def clamber_surface_sources() -> "dict[str, type[SurfaceSource] | SurfaceSource]":
+    """Readers for ``clamber surfaces INPUT``: ``{suffix or kind name: SurfaceSource}``.
+
+    A key starting with ``.`` is a file suffix (``.bag``), chosen by the input's
+    name; any other key is a kind name, chosen with ``kind=NAME``. The source's
+    one method, ``read(path, options) -> SceneGeometry``, gives points and
+    optionally triangles (:mod:`clamber.interfaces.surface_source`).
     """
 
 

@@ -30,6 +30,7 @@ commands:
   plugins                       list installed plugins and the strategies they provide
   envs                          list the builtin scenes
   bench [key=value ...]         benchmark over scenes and seeds (see docs/benchmarks.md)
+  surfaces INPUT out=env.yaml   an environment from a mesh, point cloud or height map (docs/surfaces.md)
   datagen KIND [key=value ...]  make a plugin's training data: sharded, resumable; backend=joblib|ray|slurm
   train KIND [data=DIR ...]     train a plugin's model on a data folder (see docs/data.md)
 """
@@ -273,9 +274,15 @@ def cmd_train(argv: Sequence[str]) -> int:
     return train_command(argv)
 
 
+def cmd_surfaces(argv: Sequence[str]) -> int:
+    from clamber.surfaces.command import cmd_surfaces as surfaces
+
+    return surfaces(argv)
+
+
 COMMANDS: dict[str, Callable[[Sequence[str]], int]] = {
     "plan": cmd_plan, "validate": cmd_validate, "plugins": cmd_plugins, "envs": cmd_envs, "bench": cmd_bench,
-    "datagen": cmd_datagen, "train": cmd_train,
+    "datagen": cmd_datagen, "train": cmd_train, "surfaces": cmd_surfaces,
 }
 
 

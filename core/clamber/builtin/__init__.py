@@ -49,3 +49,10 @@ def clamber_heuristics():  # type: ignore[no-untyped-def]
 @hookimpl
 def clamber_feasibility_checkers():  # type: ignore[no-untyped-def]
     return {"quasistatic": QuasiStatic}
+
+
+@hookimpl
+def clamber_surface_sources():  # type: ignore[no-untyped-def]
+    from clamber.surfaces.readers import BUILTIN_SOURCES
+
+    return dict(BUILTIN_SOURCES)

@@ -1,0 +1,111 @@
+"""From planar regions to a ``clamber.environment/1`` document (SPEC §1).
+
+Regions are split into convex pieces (:mod:`clamber.surfaces.convex`),
+labelled by their normal (``ground`` within ``ground_slope`` of +z, ``wall``
+within ``wall_tolerance`` of horizontal, else ``any``), and dropped when they
+face down, are smaller than ``min_area`` or lie farther than ``reach`` from
+every region connected to the start; each drop is counted by reason.
+"""
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from scipy.spatial import cKDTree
+
+from clamber.surfaces.convex import convex_pieces
+from clamber.surfaces.planes import Region
+
+SLIVER_AREA = 2e-4   # m^2: convex pieces below it are rounding slivers (the loader's MIN_AREA is 1e-4)
+
+
+@dataclass(frozen=True)
+class ExtractedSurface:
+    """A convex contact polygon of region ``region``: CCW world vertices seen from the free side."""
+
+    region: int
+    vertices: np.ndarray
+    kind: str
+    area: float
+
+
+def label(normal: np.ndarray, ground_slope: float, wall_tolerance: float) -> str | None:
+    """``ground``, ``wall``, ``any``, or ``None`` for a region facing down (an underside)."""
+    tilt = math.degrees(math.acos(float(np.clip(normal[2], -1.0, 1.0))))
+    if tilt <= ground_slope:
+        return "ground"
+    if abs(tilt - 90.0) <= wall_tolerance:
+        return "wall"
+    return None if tilt > 90.0 + wall_tolerance else "any"
+
+
+def extract_surfaces(regions: list[Region], min_area: float, ground_slope: float, wall_tolerance: float,
+                     method: str, dropped: Counter, undersides: bool = False) -> list[ExtractedSurface]:
+    """Convex, labelled surfaces of ``regions``; what is left out is counted in ``dropped``.
+
+    With ``undersides`` a region facing down is kept as ``any`` (a palm may push on a ceiling).
+    """
+    surfaces = []
+    for index, region in enumerate(regions):
+        kind = label(region.normal, ground_slope, wall_tolerance)
+        if kind is None and undersides:
+            kind = "any"
+        if kind is None:
+            dropped["faces down"] += 1
+            continue
+        if region.outline.area < min_area:
+            dropped[f"smaller than min_area={min_area:g} m^2"] += 1
+            continue
+        for ring in convex_pieces(region.outline, method):
+            area = float(shapely.Polygon(ring).area)
+            if area < SLIVER_AREA:
+                dropped["convex sliver"] += 1
+                continue
+            surfaces.append(ExtractedSurface(index, region.lift(ring), kind, area))
+    return surfaces
+
+
+def boundary_samples(vertices: np.ndarray, spacing: float = 0.05) -> np.ndarray:
+    """Points along a closed polygon's edges, at most ``spacing`` apart."""
+    samples = []
+    for a, b in zip(vertices, np.roll(vertices, -1, axis=0)):
+        count = max(1, int(math.ceil(np.linalg.norm(b - a) / spacing)))
+        samples.append(a + np.outer(np.arange(count) / count, b - a))
+    return np.concatenate(samples)
+
+
+def reachable(surfaces: list[ExtractedSurface], seeds: set[int], reach: float) -> set[int]:
+    """Regions joined to ``seeds`` by a chain of regions whose boundaries come within ``reach``."""
+    samples = [boundary_samples(s.vertices) for s in surfaces]
+    owner = np.concatenate([np.full(len(p), s.region) for p, s in zip(samples, surfaces)])
+    tree = cKDTree(np.concatenate(samples))
+    by_region: dict[int, list[np.ndarray]] = {}
+    for points, surface in zip(samples, surfaces):
+        by_region.setdefault(surface.region, []).append(points)
+    found, frontier = set(seeds), list(seeds)
+    while frontier:
+        region = frontier.pop()
+        near = tree.query_ball_point(np.concatenate(by_region[region]), reach)
+        for other in {int(owner[i]) for hits in near for i in hits} - found:
+            found.add(other)
+            frontier.append(other)
+    return found
+
+
+def region_of_point(surfaces: list[ExtractedSurface], point: np.ndarray) -> int:
+    """The region of the surface nearest ``point`` (plane distance and outside distance)."""
+    def distance(surface: ExtractedSurface) -> float:
+        normal = np.cross(surface.vertices[1] - surface.vertices[0], surface.vertices[2] - surface.vertices[0])
+        normal /= np.linalg.norm(normal)
+        plane = float(abs((point - surface.vertices[0]) @ normal))
+        u = surface.vertices[1] - surface.vertices[0]
+        u /= np.linalg.norm(u)
+        v = np.cross(normal, u)
+        local = np.column_stack([(surface.vertices - surface.vertices[0]) @ u,
+                                 (surface.vertices - surface.vertices[0]) @ v])
+        at = shapely.Point((point - surface.vertices[0]) @ u, (point - surface.vertices[0]) @ v)
+        return math.hypot(plane, shapely.Polygon(local).distance(at))
+    return min(surfaces, key=distance).region
