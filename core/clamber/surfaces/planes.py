@@ -118,10 +118,27 @@ def cell_outline(xy: np.ndarray, cell: float) -> shapely.Geometry:
                                   origin=(0, 0))
 
 
+def voxel_average(points: np.ndarray, normals: np.ndarray | None,
+                  size: float) -> tuple[np.ndarray, np.ndarray | None]:
+    """One point per occupied ``size`` voxel, the mean of its points (noise averaged, density bounded)."""
+    keys = np.floor(points / size).astype(np.int64)
+    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.ravel()
+
+    def mean(values: np.ndarray) -> np.ndarray:
+        sums = np.zeros((len(counts), 3))
+        np.add.at(sums, inverse, values)
+        return sums / counts[:, None]
+    return mean(points), (None if normals is None else mean(normals))
+
+
 def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: float,
                   min_points: int = 30, neighbours: int = 12) -> list[Region]:
     """Regions of a cloud or height map: normals by local PCA (cKDTree), then region growing."""
-    points = geometry.points
+    points, normals = geometry.points, geometry.normals
+    if geometry.grid is None:
+        progress(f"{len(points)} points: averaged in {cell:g} m voxels", len(points))
+        points, normals = voxel_average(points, normals, cell)
     count = len(points)
     progress(f"{count} points: normals by local PCA", count)
     tree = cKDTree(points)
@@ -129,7 +146,6 @@ def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: fl
     if geometry.grid is None:   # a height map's cell is its own; a cloud's must hold points
         cell = max(cell, 2.0 * float(np.median(spacing[:, 1])))
     local = points[near] - points[near].mean(axis=1, keepdims=True)
-    normals = geometry.normals
     if normals is None:
         normals = np.linalg.eigh(np.einsum("nki,nkj->nij", local, local))[1][:, :, 0]
         toward = (geometry.viewpoint if geometry.viewpoint is not None
