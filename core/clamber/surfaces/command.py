@@ -124,6 +124,11 @@ def build_document(path: Path, options: Mapping[str, Any]) -> tuple[dict[str, An
         angle, offset = math.radians(options["angle"] or 10.0), options["offset"] or 0.02
         cell = options["resolution"] if geometry.grid is not None else options["cell"]
         regions = point_regions(geometry, angle, offset, cell)
+        if geometry.grid is not None:   # a height map samples a riser as a strip of tilted edge cells
+            flat = [r for r in regions if r.normal[2] >= math.cos(math.radians(options["ground_slope"]))]
+            if len(flat) < len(regions):
+                dropped["steeper than ground_slope in a height map (risers)"] += len(regions) - len(flat)
+            regions = flat
     surfaces = extract_surfaces(regions, options["min_area"], options["ground_slope"],
                                 options["wall_tolerance"], options["method"], dropped, options["undersides"])
     if not surfaces:

@@ -132,6 +132,41 @@ def voxel_average(points: np.ndarray, normals: np.ndarray | None,
     return mean(points), (None if normals is None else mean(normals))
 
 
+def cloud_graph(points: np.ndarray, normals: np.ndarray | None, viewpoint: np.ndarray | None, cell: float,
+                neighbours: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """Normals by local PCA over the ``neighbours`` nearest points, the k-NN pairs, the outline cell."""
+    count = len(points)
+    progress(f"{count} points: normals by local PCA", count)
+    spacing, near = cKDTree(points).query(points, k=min(neighbours, count))
+    cell = max(cell, 2.0 * float(np.median(spacing[:, 1])))   # an occupancy cell holds points
+    if normals is None:
+        local = points[near] - points[near].mean(axis=1, keepdims=True)
+        normals = np.linalg.eigh(np.einsum("nki,nkj->nij", local, local))[1][:, :, 0]
+        toward = (viewpoint if viewpoint is not None
+                  else np.array([*points[:, :2].mean(axis=0), points[:, 2].max() + 10.0]))
+        flip = np.einsum("ij,ij->i", normals, toward - points) < 0
+        flip |= normals[:, 2] < -0.5   # a ground patch faces up whatever the sensor saw
+        normals = np.where(flip[:, None], -normals, normals)
+    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    pairs = np.column_stack([np.repeat(np.arange(count), near.shape[1] - 1), near[:, 1:].ravel()])
+    return normals, pairs, cell
+
+
+def grid_graph(points: np.ndarray, grid: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """A height map's cell normals (central differences of the heights) and its 4-neighbour pairs."""
+    rows, cols = grid
+    progress(f"{rows} x {cols} cells: normals from the height gradient", rows * cols)
+    z = points[:, 2].reshape(rows, cols)
+    step_x, step_y = points[1, 0] - points[0, 0], points[cols, 1] - points[0, 1]
+    dz_dy, dz_dx = np.gradient(z, step_y, step_x)
+    normals = np.stack([-dz_dx, -dz_dy, np.ones_like(z)], axis=-1).reshape(-1, 3)
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    index = np.arange(rows * cols).reshape(rows, cols)
+    pairs = np.concatenate([np.column_stack([index[:, :-1].ravel(), index[:, 1:].ravel()]),
+                            np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])])
+    return normals, pairs
+
+
 def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: float,
                   min_points: int = 30, neighbours: int = 12) -> list[Region]:
     """Regions of a cloud or height map: normals by local PCA (cKDTree), then region growing."""
@@ -139,23 +174,11 @@ def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: fl
     if geometry.grid is None:
         progress(f"{len(points)} points: averaged in {cell:g} m voxels", len(points))
         points, normals = voxel_average(points, normals, cell)
+        normals, pairs, cell = cloud_graph(points, normals, geometry.viewpoint, cell, neighbours)
+    else:
+        normals, pairs = grid_graph(points, geometry.grid)
     count = len(points)
-    progress(f"{count} points: normals by local PCA", count)
-    tree = cKDTree(points)
-    spacing, near = tree.query(points, k=min(neighbours, count))
-    if geometry.grid is None:   # a height map's cell is its own; a cloud's must hold points
-        cell = max(cell, 2.0 * float(np.median(spacing[:, 1])))
-    local = points[near] - points[near].mean(axis=1, keepdims=True)
-    if normals is None:
-        normals = np.linalg.eigh(np.einsum("nki,nkj->nij", local, local))[1][:, :, 0]
-        toward = (geometry.viewpoint if geometry.viewpoint is not None
-                  else np.array([*points[:, :2].mean(axis=0), points[:, 2].max() + 10.0]))
-        flip = np.einsum("ij,ij->i", normals, toward - points) < 0
-        flip |= normals[:, 2] < -0.5   # a ground patch faces up whatever the sensor saw
-        normals = np.where(flip[:, None], -normals, normals)
-    normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
     progress("growing planar regions", count)
-    pairs = np.column_stack([np.repeat(np.arange(count), near.shape[1] - 1), near[:, 1:].ravel()])
     gap = points[pairs[:, 1]] - points[pairs[:, 0]]
     distance = np.abs(np.einsum("ij,ij->i", gap, normals[pairs[:, 0]]))
     labels = components(count, pairs, normals, distance, np.zeros(len(pairs)), angle, offset)
