@@ -117,12 +117,14 @@ def cloud_benchmark(folder: Path, points: int, plan: bool) -> None:
         original.write_text(yaml.safe_dump(scene.document))
         plan_file = folder / "plan.json"
         env = dict(os.environ)
-        for command in (["plan", f"env={out}", f"out={plan_file}", "time_limit=60"],
+        for command in (["plan", f"env={out}", f"out={plan_file}", "time_limit=60", "plot=null"],
                         ["validate", str(plan_file), f"env={original}"]):
             done = subprocess.run([sys.executable, "-m", "clamber.app.cli", *command], capture_output=True,
                                   text=True, env=env)
-            print(f"  clamber {' '.join(command[:1])}: exit {done.returncode}: "
-                  f"{(done.stdout + done.stderr).strip().splitlines()[-1:]}", flush=True)
+            lines = (done.stdout + done.stderr).strip().splitlines()
+            print(f"  clamber {command[0]}: exit {done.returncode}", flush=True)
+            for line in (lines[-1:] if command[0] == "plan" else lines[:8]):
+                print(f"    {line}")
 
 
 def heightmap_benchmark(folder: Path) -> None:
