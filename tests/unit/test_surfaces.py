@@ -166,3 +166,14 @@ def test_a_third_party_surface_source_registered_through_the_hook_is_used(tmp_pa
     import shapely
 
     assert shapely.Polygon(surface.vertices_2d).area == pytest.approx(2.0)
+
+
+def test_a_region_out_of_reach_of_the_start_is_dropped_and_counted(tmp_path, capsys):
+    mesh = tmp_path / "two_floors.obj"
+    mesh.write_text("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 4 0 0\nv 5 0 0\nv 5 1 0\nv 4 1 0\n"
+                    "f 1 2 3\nf 1 3 4\nf 5 6 7\nf 5 7 8\n")
+    rc, out = extract(tmp_path, mesh, "start_near=[0.5,0.5,0]", "goal=[0.8,0.5,0]", "reach=1.0")
+    assert rc == 0
+    (floor,) = load_environment(out).surfaces
+    assert floor.origin[0] == pytest.approx(0.5)
+    assert "1 farther than reach=1 m from the start's regions" in capsys.readouterr().err
