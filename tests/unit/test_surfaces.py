@@ -177,3 +177,16 @@ def test_a_region_out_of_reach_of_the_start_is_dropped_and_counted(tmp_path, cap
     (floor,) = load_environment(out).surfaces
     assert floor.origin[0] == pytest.approx(0.5)
     assert "1 farther than reach=1 m from the start's regions" in capsys.readouterr().err
+
+
+def test_an_ascii_pcd_cloud_of_a_floor_is_read(tmp_path):
+    rng = np.random.default_rng(1)
+    points = np.column_stack([rng.random(4000) * 2.0, rng.random(4000), rng.normal(0.2, 0.005, 4000)])
+    path = tmp_path / "floor.pcd"
+    header = ("# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+              f"WIDTH {len(points)}\nHEIGHT 1\nPOINTS {len(points)}\nDATA ascii\n")
+    path.write_text(header + "\n".join(" ".join(f"{v:.5f}" for v in p) for p in points) + "\n")
+    rc, out = extract(tmp_path, path, "start_near=[0.5,0.5,0.2]", "goal=[1.5,0.5,0.2]")
+    assert rc == 0
+    surfaces = load_environment(out).surfaces
+    assert all(s.kind == "ground" and abs(s.origin[2] - 0.2) < 0.002 for s in surfaces)
