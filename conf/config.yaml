@@ -8,6 +8,12 @@ defaults:
   - transition: contact_projection
   - feasibility: [quasistatic]
   - planner: pfs
+  # groups a planner may take as components (selected by it when null: planner=pfs_ra picks its library)
+  - motion_generator: null
+  - plan_library: null
+  - capturability: null
+  - traversability: null
+  - segmenter: null
   - plugin_options     # the top-level options that installed plugins declare (clamber_config_options)
   - _self_
   - experiment: null   # a preset of conf/experiment/ (scenes, seeds, time limit, strategies)

@@ -18,12 +18,17 @@ if TYPE_CHECKING:
     from clamber.data.spec import DatasetSpec
     from clamber.interfaces.surface_source import SurfaceSource
     from clamber.interfaces import (
+        CapturabilityModel,
         EdgeCost,
         FeasibilityChecker,
         Heuristic,
+        MotionGenerator,
+        PlanLibrary,
         Planner,
         SearchAlgorithm,
+        Segmenter,
         TransitionModel,
+        TraversabilityModel,
     )
     from clamber.model.robot import RobotModel
     from clamber.model.types import Environment
@@ -61,6 +66,32 @@ def clamber_transition_models() -> "dict[str, type[TransitionModel]]":
 @hookspec
 def clamber_planners() -> "dict[str, type[Planner]]":
     """Planning pipelines (config group ``planner``), e.g. plain PFS."""
+
+
+@hookspec
+def clamber_motion_generators() -> "dict[str, type[MotionGenerator]]":
+    """Whole-body motion generators (config group ``motion_generator``): a joint trajectory through a
+    contact sequence, e.g. per-frame IK along interpolated swings, Ch. IV's CES optimisation."""
+
+
+@hookspec
+def clamber_plan_libraries() -> "dict[str, type[PlanLibrary]]":
+    """Plan libraries (config group ``plan_library``): store, cluster and retrieve plans (Ch. IV, Algs. 2–3)."""
+
+
+@hookspec
+def clamber_capturability_models() -> "dict[str, type[CapturabilityModel]]":
+    """Capturability models (config group ``capturability``): P(capturable) of capture problems (Ch. VII)."""
+
+
+@hookspec
+def clamber_traversability_models() -> "dict[str, type[TraversabilityModel]]":
+    """Traversability models (config group ``traversability``): |Γ+| of torso windows per mode (Ch. V)."""
+
+
+@hookspec
+def clamber_segmenters() -> "dict[str, type[Segmenter]]":
+    """Segmenters (config group ``segmenter``): a guiding path cut into PFS / RA segments (Ch. V §5.7)."""
 
 
 @hookspec

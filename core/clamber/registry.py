@@ -26,14 +26,19 @@ import pluggy
 from clamber import hookspecs
 from clamber.errors import InputError
 from clamber.interfaces import (
+    CapturabilityModel,
     EdgeCost,
     FeasibilityChecker,
     Heuristic,
+    MotionGenerator,
+    PlanLibrary,
     Planner,
     PlanningContext,
     SearchAlgorithm,
+    Segmenter,
     Strategy,
     TransitionModel,
+    TraversabilityModel,
 )
 
 ENTRY_POINT_GROUP = "clamber.plugins"
@@ -54,6 +59,11 @@ GROUPS: dict[str, tuple[str, type[Strategy]]] = {
     "feasibility": ("clamber_feasibility_checkers", FeasibilityChecker),
     "transition": ("clamber_transition_models", TransitionModel),
     "planner": ("clamber_planners", Planner),
+    "motion_generator": ("clamber_motion_generators", MotionGenerator),
+    "plan_library": ("clamber_plan_libraries", PlanLibrary),
+    "capturability": ("clamber_capturability_models", CapturabilityModel),
+    "traversability": ("clamber_traversability_models", TraversabilityModel),
+    "segmenter": ("clamber_segmenters", Segmenter),
 }
 #: groups where several options are selected at once (``feasibility=[a,b]``, ``edge_cost=[a,b]``)
 LIST_GROUPS = frozenset({"feasibility", "edge_cost"})

@@ -71,8 +71,11 @@ def check_config(cfg: DictConfig, registry: Registry) -> RunOptions:
         raise InputError(f"{exc.full_key}: {str(exc).splitlines()[0]}") from None
     options = run_options(cfg)
     check_robot(cfg.robot)
+    planner_cls = registry.get("planner", str(cfg.planner.name)).cls if cfg.get("planner") is not None else None
     for group in GROUPS:
         node = cfg.get(group)
+        if node is None and planner_cls is not None and group in getattr(planner_cls, "components", ()):
+            node = component_node(cfg, group, planner_cls)
         if node is None:
             continue
         if group in LIST_GROUPS:
@@ -143,16 +146,25 @@ def robot_of(cfg: DictConfig) -> RobotModel:
     return robot_from_mapping(OmegaConf.to_container(cfg.robot, resolve=True), "robot")  # type: ignore[arg-type]
 
 
+def component_node(cfg: DictConfig, group: str, planner_cls: type) -> Any:
+    """The config node of a planner component: the config's, else ``{name: <the planner's default>}``."""
+    node = cfg.get(group)
+    if node is not None:
+        return node
+    default = getattr(planner_cls, "component_defaults", {}).get(group)
+    if default is None:
+        raise InputError(f"config group {group!r} is required by planner {cfg.planner.name!r}")
+    return {"name": default}
+
+
 def build_planner(cfg: DictConfig, registry: Registry, environment: Environment,
                   robot: RobotModel) -> Planner:
     """Instantiate the planner of ``cfg.planner`` with the components it declares."""
-    context = PlanningContext(environment, robot, int(cfg.seed))
+    context = PlanningContext(environment, robot, int(cfg.seed), strategies=registry)
     planner_cls = registry.get("planner", str(cfg.planner.name)).cls
     components: dict[str, Any] = {}
     for group in getattr(planner_cls, "components", ()):
-        node = cfg.get(group)
-        if node is None:
-            raise InputError(f"config group {group!r} is required by planner {cfg.planner.name!r}")
+        node = component_node(cfg, group, planner_cls)
         if group in LIST_GROUPS:
             components[group] = [registry.build(group, sub, context) for sub in node.values()]
         else:

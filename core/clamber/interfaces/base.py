@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import TYPE_CHECKING, Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -26,6 +26,13 @@ class StrategyConfig:
     name: str = "???"
 
 
+class StrategyBuilder(Protocol):
+    """What builds strategies by registry name (the registry): ``build(group, node, context)``, where
+    ``node`` is a mapping with ``name`` and the strategy's options, checked like the config's."""
+
+    def build(self, group: str, node: Any, context: "PlanningContext") -> "Strategy": ...
+
+
 @dataclass
 class PlanningContext:
     """The problem a strategy is built for: environment, robot, seeded random generator.
@@ -40,6 +47,7 @@ class PlanningContext:
     robot: RobotModel
     seed: int = 0
     friction_edges: int = 8
+    strategies: StrategyBuilder | None = None
     rng: np.random.Generator = field(init=False)
 
     def __post_init__(self) -> None:

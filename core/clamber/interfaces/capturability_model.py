@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import Sequence
 
+from clamber.interfaces.base import Strategy
 import numpy as np
 
 from clamber.model.types import Contact, Stance
@@ -59,7 +60,7 @@ class CaptureQueries:
                 raise ValueError("CaptureQueries: a capture contact for every one-step option and none for zero-step")
 
 
-class CapturabilityModel(ABC):
+class CapturabilityModel(Strategy, ABC):
     """P(capturable) for a batch of capture problems.
 
     Capturable (§7.3): the centroidal optimizer of Ch. VI

@@ -5,6 +5,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Sequence
 
+from clamber.interfaces.base import Strategy
 import numpy as np
 
 from clamber.model.types import Action, Stance
@@ -41,7 +42,7 @@ class JointTrajectory:
     in_contact: list[list[str]] = field(default_factory=list)
 
 
-class MotionGenerator(ABC):
+class MotionGenerator(Strategy, ABC):
     """Turns a contact sequence into a checked joint trajectory (the plan's SPEC §2 ``trajectory``).
 
     Every frame holds the contacts it claims on their poses, within joint

@@ -5,6 +5,7 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Sequence
 
+from clamber.interfaces.base import Strategy
 from clamber.model.types import Action, Environment, Stance
 
 
@@ -73,7 +74,7 @@ class PlanCluster:
     diameter: float
 
 
-class PlanLibrary(ABC):
+class PlanLibrary(Strategy, ABC):
     """A store of plans for one robot: add (Alg. 2), retrieve in Alg. 3 order, size, clusters.
 
     Unlike the models, a library is a store, so it has four narrow abstract

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from abc import abstractmethod
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar, Mapping
 
 from clamber.interfaces.base import Strategy
 from clamber.interfaces.search import SearchLimits
@@ -33,7 +33,20 @@ class PlanOutcome:
 
 
 class Planner(Strategy):
-    """A planning pipeline (plain search, PFS ∥ RA race, segmented…)."""
+    """A planning pipeline (plain search, PFS ∥ RA race, segmented…).
+
+    ``components`` names the config groups the planner is built with (each
+    passed to ``__init__`` as a keyword argument, built once from the composed
+    config); ``component_defaults`` gives, for a group the config leaves null
+    (``plan_library``, ``motion_generator`` …), the registry name to build,
+    so that ``planner=pfs_ra`` works alone and ``plan_library=NAME
+    plan_library.path=…`` still overrides it. Through
+    :attr:`PlanningContext.strategies` a planner builds further strategies
+    by registry name (a segmented planner's per-segment planners).
+    """
+
+    components: ClassVar[tuple[str, ...]] = ()
+    component_defaults: ClassVar[Mapping[str, str]] = {}
 
     @abstractmethod
     def plan(self, limits: SearchLimits) -> PlanOutcome:

@@ -4,6 +4,7 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
+from clamber.interfaces.base import Strategy
 import numpy as np
 
 from clamber.model.types import Goal
@@ -64,7 +65,7 @@ class Segment:
     goal: Goal
 
 
-class Segmenter(ABC):
+class Segmenter(Strategy, ABC):
     """Cuts a guiding path into segments (§5.9): at mode changes, then by Eq. 5.9 (``|ψ_i|`` ≥ N_seg = 5).
 
     Contract: the segments cover the path in order without gaps or overlaps

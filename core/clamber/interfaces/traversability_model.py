@@ -4,12 +4,13 @@ from __future__ import annotations
 from abc import ABC, abstractmethod
 from typing import ClassVar
 
+from clamber.interfaces.base import Strategy
 import numpy as np
 
 from clamber.model.types import Environment
 
 
-class TraversabilityModel(ABC):
+class TraversabilityModel(Strategy, ABC):
     """Predicts ``|Γ+|`` for torso windows: how many ways PFS can cross each window per direction and mode.
 
     A *window* is a torso pose ``(x, y, θ)`` (m, m, rad) and the inner quarter of
