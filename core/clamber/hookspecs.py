@@ -133,6 +133,17 @@ def clamber_datasets() -> "dict[str, DatasetSpec]":
 
 
 @hookspec
+def clamber_evaluations() -> "dict[str, Callable[[Sequence[str]], int]]":
+    """Kinds of ``clamber evaluate KIND ...``: ``{kind: main(argv) -> exit status}``.
+
+    ``argv`` is what follows the kind (``clamber evaluate dynamics data=DIR``,
+    ``clamber evaluate capturability plan.json``). The docstring's first line
+    is the kind's usage line in ``clamber evaluate --help``. Bad input raises
+    :class:`clamber.errors.InputError` (one line, exit 2).
+    """
+
+
+@hookspec
 def clamber_surface_sources() -> "dict[str, type[SurfaceSource] | SurfaceSource]":
     """Readers for ``clamber surfaces INPUT``: ``{suffix or kind name: SurfaceSource}``.
 

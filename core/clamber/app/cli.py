@@ -33,6 +33,7 @@ commands:
   surfaces INPUT out=env.yaml   an environment from a mesh, point cloud or height map (docs/surfaces.md)
   datagen KIND [key=value ...]  make a plugin's training data: sharded, resumable; backend=joblib|ray|slurm
   train KIND [data=DIR ...]     train a plugin's model on a data folder (see docs/data.md)
+  evaluate KIND [args ...]      a plugin's evaluation: a model on fresh data, a plan by simulation
 """
 
 
@@ -274,6 +275,12 @@ def cmd_train(argv: Sequence[str]) -> int:
     return train_command(argv)
 
 
+def cmd_evaluate(argv: Sequence[str]) -> int:
+    from clamber.app.evaluate import evaluate_command
+
+    return evaluate_command(argv)
+
+
 def cmd_surfaces(argv: Sequence[str]) -> int:
     from clamber.surfaces.command import cmd_surfaces as surfaces
 
@@ -282,7 +289,7 @@ def cmd_surfaces(argv: Sequence[str]) -> int:
 
 COMMANDS: dict[str, Callable[[Sequence[str]], int]] = {
     "plan": cmd_plan, "validate": cmd_validate, "plugins": cmd_plugins, "envs": cmd_envs, "bench": cmd_bench,
-    "datagen": cmd_datagen, "train": cmd_train, "surfaces": cmd_surfaces,
+    "datagen": cmd_datagen, "train": cmd_train, "surfaces": cmd_surfaces, "evaluate": cmd_evaluate,
 }
 
 
