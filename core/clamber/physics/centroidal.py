@@ -22,7 +22,13 @@ second-order cone, μ = 0.5), the CoP inside the footprint rectangle
 kinematic limits (the CoM within a sphere of each contact held, at least
 ``min_height`` above each foot held — momentumopt's "max end-effector
 lengths" and "min relative height"), a box on the final CoM about the last
-feet mid-point (§6.3), and for a whole sequence zero final velocity.
+feet mid-point (§6.3), and for a whole sequence zero final velocity. A capture
+problem (§7.3) asks the motion to end at rest (``terminal_rest``): ``l = k = 0``
+at the last two samples, so the last step holds the robot in static
+equilibrium; ``l_{T-1} = 0`` is a linear row, the rows ``k_{T-1} = k_T = 0``
+join the linearised angular-momentum rows of every SCP solve, so they hold to
+the linearisation error and the exactly integrated ``k`` of the result is what
+a caller checks.
 
 Objective: the weighted sum of squared norms of ``l, l̇, k, k̇, f_e, τ_e``, of
 the lateral contact force ``f_l`` (Eq. 6.4) and of the weighted CoP ``z_w``
@@ -258,8 +264,12 @@ class CentroidalProblem:
 
     def __init__(self, phases: Sequence[Phase], mass: float, initial_com: np.ndarray,
                  initial_velocity: np.ndarray, final_center: np.ndarray, stop_at_end: bool,
-                 settings: OptimizerSettings | None = None) -> None:
+                 settings: OptimizerSettings | None = None, terminal_rest: bool = False,
+                 initial_angular_momentum: np.ndarray | None = None) -> None:
         self.s = settings or OptimizerSettings()
+        self.terminal_rest = terminal_rest
+        self.h0 = np.zeros(3) if initial_angular_momentum is None else \
+            np.asarray(initial_angular_momentum, dtype=float) / float(mass)
         self.mass = float(mass)
         self.steps: list[tuple[ContactSpec, ...]] = []
         self.labels: list[int] = []
@@ -298,7 +308,7 @@ class CentroidalProblem:
         s, T, dt = self.s, self.T, self.s.dt
         eq, ineq, soc, kin = _Coo(), _Coo(), _Coo(), _Coo()
         three = np.arange(3)
-        for start, value in ((self.r(0), self.r0), (self.v(0), self.v0), (self.h(0), np.zeros(3))):
+        for start, value in ((self.r(0), self.r0), (self.v(0), self.v0), (self.h(0), self.h0)):
             eq.put(eq.reserve(3, value), (start + three)[:, None], 1.0)
         # every contact held at every step ("contact-step"), vectorised
         contacts = [c for step in self.steps for c in step]
@@ -323,6 +333,8 @@ class CentroidalProblem:
                                           3 * (T + 1) + 3 * (steps + 1) + axis]), np.array([1.0, -1.0, -dt]))
         if self.stop_at_end:
             eq.put(eq.reserve(3), (self.v(T) + three)[:, None], 1.0)
+        if self.terminal_rest and T >= 2:
+            eq.put(eq.reserve(3), (self.v(T - 1) + three)[:, None], 1.0)
         if n_cs:
             half = 0.5 * self.cs_size
             for k in (3, 4):                                       # |z| ≤ half size (CoP in the footprint)
@@ -443,10 +455,13 @@ class CentroidalProblem:
             rows.put(ids[step], off[:, None] + three, -dt * g * coef_f[:, axis, :])
             rows.put(ids[step], off[:, None] + np.arange(3, 5), -dt * g * coef_z[:, axis, :])
             rows.put(ids[step], (off + 5)[:, None], -dt * g * coef_tau[:, axis, None])
+        if self.terminal_rest:                                             # k_{T-1} = k_T = 0 (§7.3)
+            for t in (T - 1, T):
+                rows.put(rows.reserve(3), (h0 + 3 * t + three)[:, None], 1.0)
         return rows
 
     def _integrate_angular(self, x: np.ndarray) -> np.ndarray:
-        """x with h = k/M integrated exactly from the forces, CoPs and torques (k_0 = 0)."""
+        """x with h = k/M integrated exactly from the forces, CoPs and torques (from h_0 = k_0/M)."""
         x = x.copy()
         T, dt, g = self.T, self.s.dt, GRAVITY
         r = x[:3 * (T + 1)].reshape(T + 1, 3)
@@ -458,7 +473,7 @@ class CentroidalProblem:
         rate = np.cross(p - r_mid[step], np.einsum("nij,nj->ni", R, f)) + R[:, :, 2] * x[off + 5][:, None]
         per_step = np.zeros((T, 3))
         np.add.at(per_step, step, rate)
-        h = np.vstack([np.zeros(3), np.cumsum(dt * g * per_step, axis=0)])
+        h = self.h0 + np.vstack([np.zeros(3), np.cumsum(dt * g * per_step, axis=0)])
         x[6 * (T + 1):9 * (T + 1)] = h.reshape(-1)
         return x
 
@@ -635,10 +650,10 @@ class CentroidalProblem:
 
 def optimize(phases: Sequence[Phase], mass: float, initial_com: np.ndarray, initial_velocity: np.ndarray,
              final_center: np.ndarray, stop_at_end: bool = False,
-             settings: OptimizerSettings | None = None) -> DynamicsResult:
+             settings: OptimizerSettings | None = None, terminal_rest: bool = False) -> DynamicsResult:
     """Solve one fixed-timing centroidal problem (see the module docstring)."""
     return CentroidalProblem(phases, mass, initial_com, initial_velocity, final_center, stop_at_end,
-                             settings).solve()
+                             settings, terminal_rest).solve()
 
 
 def contact_specs(stance: "Stance", robot: "RobotModel", environment: "Environment | None" = None,
