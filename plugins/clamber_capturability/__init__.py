@@ -13,3 +13,10 @@ from clamber.hookspecs import hookimpl
 @hookimpl
 def clamber_config_searchpath():  # type: ignore[no-untyped-def]
     return ["pkg://clamber_capturability.conf"]
+
+
+@hookimpl
+def clamber_capturability_models():  # type: ignore[no-untyped-def]
+    from clamber_capturability.model import LearnedCapturability
+
+    return {"learned": LearnedCapturability}
