@@ -18,7 +18,8 @@ from clamber.model.geometry import FloatArray
 from clamber.model.types import END_EFFECTORS, FEET, Contact, Environment
 from clamber.validate.report import ValidationReport
 
-STATUSES = ("success", "no_plan", "timeout", "error")
+#: ``library_exhausted``: a plan library's planner tried every candidate it retrieved (Ch. IV Alg. 3): no plan
+STATUSES = ("success", "no_plan", "timeout", "error", "library_exhausted")
 BALANCE_CRITERIA = ("quasi-static", "dynamic")
 START_POSITION_TOLERANCE = 1e-3          # m
 START_ANGLE_TOLERANCE = 1e-3             # rad
