@@ -7,6 +7,9 @@
 * ``clamber motion PLAN``: a joint trajectory along the contact sequence
   (parabolic swings, IK at every frame, whole-trajectory checks), also run by
   ``clamber plan motion=true``;
+* motion generators ``interpolation`` and ``ces`` (Ch. IV's contact-consistent
+  elastic strips: the whole trajectory optimised, then checked frame by frame),
+  chosen by ``clamber motion PLAN method=ces``;
 * ``clamber view PLAN``: one self-contained HTML page (meshcat / three.js) with
   the surfaces, the footprints and the robot animated along the trajectory.
 """
@@ -51,6 +54,13 @@ def clamber_feasibility_checkers():  # type: ignore[no-untyped-def]
     from clamber_kinematics.checker import Kinematics
 
     return {"kinematics": Kinematics}
+
+
+@hookimpl
+def clamber_motion_generators():  # type: ignore[no-untyped-def]
+    from clamber_kinematics.generators import GENERATORS
+
+    return dict(GENERATORS)
 
 
 @hookimpl

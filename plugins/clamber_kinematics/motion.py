@@ -30,6 +30,10 @@ repaired locally: the offending links are pushed apart along the separating
 normals, in the spirit of the dissertation's obstacle-avoiding local
 optimisation). The first failing frame ends the
 motion: an *optimization failure* of that transition (Fig. 4.6 counts them).
+With ``keep_going`` the generator instead records the failure, keeps the
+frame and goes on: the initial trajectory of Ch. IV's CES
+(:mod:`clamber_kinematics.ces`), which repairs such frames. Every frame also
+records the IK problem it solved (:class:`FrameTask`).
 """
 from __future__ import annotations
 
@@ -43,7 +47,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from clamber import interfaces
 from clamber.model.robot import RobotModel
-from clamber.physics.statics import polygon_distance
+from clamber.physics.statics import SupportPolygons, polygon_distance
 from clamber.model.types import FEET, Action, ActionType, Environment, Stance
 from clamber_kinematics.collision import CollisionScene
 from clamber_kinematics.ik import IKSettings
@@ -97,17 +101,57 @@ class MotionSettings:
 
 
 @dataclass
+class FrameTask:
+    """The IK problem of one frame: what it holds, where the moving end effector goes, its balance.
+
+    Attributes
+    ----------
+    transition
+        Transition index (-1: the initial frame).
+    contacts
+        The contacts held (the frame's ``in_contact``).
+    path
+        ``{end effector: URDF-frame target (4×4)}`` of the end effector on its
+        way (the swing), or None.
+    touch_down
+        ``path`` is the end effector's new contact (the last frame of a move or
+        an add), not only a point of its way.
+    polygon
+        Static-equilibrium polygon (CCW, k×2) of ``contacts``.
+    heading
+        Yaw (rad) the pelvis faces.
+    com_xy
+        The CoM target of a shift frame, or None.
+    loose
+        End effectors whose orientation is only a preference (a free hand on its way).
+    """
+
+    transition: int
+    contacts: Stance
+    path: dict[str, np.ndarray] | None
+    touch_down: bool
+    polygon: np.ndarray
+    heading: float
+    com_xy: np.ndarray | None = None
+    loose: frozenset[str] = frozenset()
+
+
+@dataclass
 class MotionResult(interfaces.JointTrajectory):
     """A generated trajectory, or where it failed (:class:`clamber.interfaces.JointTrajectory`), with timings.
 
     ``q`` holds one configuration per frame (layout: :mod:`clamber_kinematics.model`);
     ``com[t]`` is frame ``t``'s CoM (m); ``time_s`` the generation time and
-    ``transition_time_s`` the time per transition (s).
+    ``transition_time_s`` the time per transition (s); ``tasks[t]`` frame ``t``'s
+    IK problem; ``failures`` the failed frames of a ``keep_going`` generation
+    (frame index, transition, reason, message).
     """
 
     com: list[np.ndarray] = field(default_factory=list)
     time_s: float = 0.0
     transition_time_s: list[float] = field(default_factory=list)
+    tasks: list[FrameTask] = field(default_factory=list)
+    failures: list[tuple[int, int, str, str]] = field(default_factory=list)
 
     def stats(self) -> dict[str, Any]:
         """The plan's ``stats.motion`` block."""
@@ -173,15 +217,16 @@ class MotionGenerator(interfaces.MotionGenerator):
     """Generates and checks whole-body trajectories for contact sequences in one environment (IK per frame)."""
 
     def __init__(self, robot: RobotModel, environment: Environment, settings: MotionSettings | None = None,
-                 body: Body | None = None) -> None:
+                 body: Body | None = None, polygons: SupportPolygons | None = None) -> None:
         self.settings = settings or MotionSettings()
         s = self.settings
         self.robot = robot
         self.environment = environment
         self.body = body or load_body(robot)
         ik = IKSettings(max_iterations=s.max_iterations, com_margin=s.com_margin)
-        self.solver = StanceSolver(self.body, robot, environment, ik)
+        self.solver = StanceSolver(self.body, robot, environment, ik, polygons)
         self.scene = CollisionScene(self.body, environment, clearance=s.clearance)
+        self._keep_going = False
 
     # ------------------------------------------------------------------ checks
 
@@ -206,9 +251,15 @@ class MotionGenerator(interfaces.MotionGenerator):
 
     # ------------------------------------------------------------------ generation
 
-    def generate(self, stances: Sequence[Stance], actions: Sequence[Action]) -> MotionResult:
-        """The trajectory through ``stances`` (``actions[k]`` leads from stance ``k`` to ``k+1``)."""
+    def generate(self, stances: Sequence[Stance], actions: Sequence[Action],
+                 keep_going: bool = False) -> MotionResult:
+        """The trajectory through ``stances`` (``actions[k]`` leads from stance ``k`` to ``k+1``).
+
+        With ``keep_going`` a failed frame is kept and recorded in ``failures``
+        (the result stays ``ok`` unless a support admits no static equilibrium).
+        """
         begin = time.perf_counter()
+        self._keep_going = keep_going
         out = MotionResult("ok")
         if not stances:
             out.status, out.reason, out.message = "failed", "empty", "the plan holds no stance"
@@ -219,8 +270,11 @@ class MotionGenerator(interfaces.MotionGenerator):
         reason = reason or self.check_frame(first, polygon)
         if reason is not None:
             detail = self._describe(reason, first.q)
-            return self._fail(out, 0, reason, f"start stance: {reason}" + (f" ({detail})" if detail else ""),
-                              begin)
+            message = f"start stance: {reason}" + (f" ({detail})" if detail else "")
+            if not keep_going:
+                return self._fail(out, 0, reason, message, begin)
+            out.failures.append((0, 0, reason, message))
+        out.tasks.append(FrameTask(-1, stances[0], None, False, polygon, heading_of(stances[0])))
         out.q.append(first.q)
         out.transition.append(-1)
         out.com.append(first.com)
@@ -259,7 +313,8 @@ class MotionGenerator(interfaces.MotionGenerator):
 
         def solve_frame(q0: np.ndarray, contacts: Stance, extra: dict[str, np.ndarray] | None, polygon: np.ndarray,
                         com_xy: np.ndarray | None, heading: float, where: str,
-                        loose: frozenset[str] = frozenset()) -> tuple[np.ndarray, tuple[str, str] | None]:
+                        loose: frozenset[str] = frozenset(),
+                        touch_down: bool = False) -> tuple[np.ndarray, tuple[str, str] | None]:
             # a CoM target is soft: a few iterations more let it follow
             result = self.solver.solve(q0, contacts, extra, heading=heading, polygon=polygon,
                                        com_xy=com_xy, loose=loose, min_iterations=2 if com_xy is not None else 0)
@@ -278,7 +333,13 @@ class MotionGenerator(interfaces.MotionGenerator):
                         reason = self.check_frame(result, polygon)
             if reason is not None:
                 detail = self._describe(reason, result.q)
-                return q0, (reason, f"{label}, {where}: {reason}" + (f" ({detail})" if detail else ""))
+                message = f"{label}, {where}: {reason}" + (f" ({detail})" if detail else "")
+                if not self._keep_going:
+                    return q0, (reason, message)
+                out.failures.append((len(out.q), k, reason, message))
+                if result.failed or not np.all(np.isfinite(result.q)):
+                    result.q, result.com = q0, out.com[-1]      # the QP failed: keep the warm start
+            out.tasks.append(FrameTask(k, contacts, extra, touch_down, polygon, heading, com_xy, loose))
             out.q.append(result.q)
             out.transition.append(k)
             out.com.append(result.com)
@@ -335,7 +396,8 @@ class MotionGenerator(interfaces.MotionGenerator):
             extra = {ee: self.body.frame_target(ee, position, rotation)}
             # a free hand on its way to a contact: its orientation matters only for the approach
             loose = frozenset({ee}) if kind is ActionType.ADD and phase < APPROACH_START else frozenset()
-            q, failure = solve_frame(q, support, extra, held_support, None, heading, f"swing frame {i}/{n}", loose)
+            q, failure = solve_frame(q, support, extra, held_support, None, heading, f"swing frame {i}/{n}", loose,
+                                     touch_down=i == n and kind is not ActionType.BREAK)
             if failure:
                 return q, failure
         return q, None
@@ -432,4 +494,4 @@ def trajectory_block(body: Body, result: MotionResult, dt: float) -> dict[str, A
     }
 
 
-__all__ = ["MotionGenerator", "MotionResult", "MotionSettings", "swing_pose", "trajectory_block"]
+__all__ = ["FrameTask", "MotionGenerator", "MotionResult", "MotionSettings", "swing_pose", "trajectory_block"]

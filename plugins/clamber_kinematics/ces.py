@@ -1,0 +1,291 @@
+"""Contact-consistent elastic strips (CES): a whole-trajectory optimisation of a contact sequence (Ch. IV §4.3).
+
+Ch. IV adapts a plan by deforming its joint trajectory with CES (Chung and
+Khatib 2015), an elastic strip (Brock and Khatib 2002) whose configurations
+keep their contacts: "each configuration of the trajectory will move its
+contact toward the nearest contact region, remain balanced, and avoid
+obstacles simultaneously", under the task priorities
+
+1. joint limits;
+2. three tasks in parallel: the contacts, balance, collision avoidance;
+3. "internal forces" smoothing the trajectory.
+
+Here (:class:`ElasticStrip`):
+
+* the initial trajectory is the interpolation's
+  (:class:`~clamber_kinematics.motion.MotionGenerator` with ``keep_going``:
+  a frame that fails its checks is kept, not the end of the motion; CES exists
+  to repair those), each frame with its IK problem
+  (:class:`~clamber_kinematics.motion.FrameTask`);
+* it is downsampled to every ``downsample``-th frame (the released code: 5),
+  plus every frame where the contacts change and every touch-down;
+* ``iterations`` sweeps (20) move each waypoint by a step of one placo QP
+  (:class:`~clamber_kinematics.ik.WholeBodyIK`) scaled by ``step`` × the number of
+  end effectors of its group (0.1 each, at most 1), with joint limits hard
+  (1); the contacts held (weight 1000) and the touch-down target, the CoM inside
+  the static-equilibrium polygon of the contacts held (hard) and the links in
+  environment or self collision pushed out along the separating normals
+  (weight ``push_weight``, :meth:`CollisionScene.pushes`) at level 2; the
+  internal force, a soft pull of the joints and the pelvis towards the
+  neighbours' interpolation at the waypoint (``smoothing_weight``), and a
+  swing frame's place on its path (``path_weight``) at level 3; damping
+  ``damping`` (placo regularisation; the released code's 0.001);
+* the strip is upsampled back to every frame (configurations interpolated
+  between waypoints on the configuration manifold), each frame projected onto
+  its contacts by IK from there (a moving end effector held, softly, where
+  the strip put it) and **checked as the interpolation checks**: converged
+  (the first and the last frame hold every contact of the first and the last
+  stance), joint limits, CoM in the polygon, no environment or self
+  collision (after the same local repair), plus the pelvis within ``max_yaw``
+  (30°) of the frame's heading. The first failing frame is the result's
+  ``failed_transition`` and ``reason``.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from clamber.model.types import Action, Stance
+from clamber_kinematics.ik import IKResult, IKSettings, WholeBodyIK
+from clamber_kinematics.motion import FrameTask, MotionGenerator, MotionResult
+
+
+@dataclass
+class CESSettings:
+    """Constants of the elastic strip (see the module docstring; defaults: the released code's)."""
+
+    iterations: int = 20
+    step: float = 0.1
+    damping: float = 1e-3
+    downsample: int = 5
+    max_yaw: float = math.radians(30.0)
+    smoothing_weight: float = 0.01
+    path_weight: float = 10.0
+    push_weight: float = 100.0
+    #: a sweep moving no joint more than this (rad or m) with nothing in collision ends the optimisation
+    settled: float = 1e-4
+
+
+def pelvis_yaw(q: np.ndarray) -> float:
+    """Yaw (rad) of the root link of a configuration (``q[3:7]`` = ``[qx, qy, qz, qw]``)."""
+    x, y, z, w = (float(v) for v in q[3:7])
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def _angle(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+class ElasticStrip:
+    """CES over the frames of an interpolation generator (its solver, collision scene and checks).
+
+    Parameters
+    ----------
+    interpolation
+        The generator of the initial trajectory; its :meth:`~MotionGenerator.check_frame` checks every frame.
+    settings
+        The strip's constants.
+    """
+
+    def __init__(self, interpolation: MotionGenerator, settings: CESSettings | None = None) -> None:
+        import pinocchio as pin
+
+        self.pin = pin
+        self.settings = settings or CESSettings()
+        self.interpolation = interpolation
+        self.body = interpolation.body
+        self.solver = interpolation.solver
+        self.scene = interpolation.scene
+        motion = interpolation.settings
+        s = self.settings
+        ik = IKSettings(max_iterations=motion.max_iterations, com_margin=motion.com_margin,
+                        posture_weight=s.smoothing_weight, push_weight=s.push_weight)
+        self.ik = WholeBodyIK(self.body, ik)          # its own placo solver: the posture task is retargeted
+        self.ik.solver.add_regularization_task(s.damping)
+        self.base = self.ik.solver.add_position_task(self.body.root_link, np.zeros(3))
+        self.base.configure("ces_base", "soft", s.smoothing_weight)
+        self._paths: dict[str, Any] = {}
+        self._posture_weight = s.smoothing_weight
+
+    # ------------------------------------------------------------------ generation
+
+    def generate(self, stances: Sequence[Stance], actions: Sequence[Action]) -> MotionResult:
+        """The optimised, checked trajectory through ``stances`` (``actions[k]``: stance k → k + 1)."""
+        begin = time.perf_counter()
+        initial = self.interpolation.generate(stances, actions, keep_going=True)
+        if initial.status != "ok":
+            initial.time_s = time.perf_counter() - begin
+            return initial
+        tasks = initial.tasks
+        waypoints = self.waypoints(tasks)
+        strip = [np.array(initial.q[i], dtype=float) for i in waypoints]
+        self.optimise(strip, [tasks[i] for i in waypoints], waypoints)
+        out = MotionResult("ok")
+        started = time.perf_counter()
+        for w, (i, j) in enumerate(zip(waypoints, waypoints[1:] + [None])):
+            frames = [i] if j is None else range(i, j)
+            for t in frames:
+                q0 = strip[w] if t == i else self.pin.interpolate(self.body.model, strip[w], strip[w + 1],
+                                                                  (t - i) / (j - i))   # type: ignore[operator]
+                result = self.project(q0, tasks[t])
+                failure = self.check(result, tasks[t])
+                if failure is not None:
+                    k = max(tasks[t].transition, 0)
+                    out.status, out.failed_transition, out.reason = "failed", k, failure
+                    out.message = f"{self._label(k, actions)}, frame {t}/{len(tasks)}: {failure}"
+                    detail = self.interpolation._describe(failure, result.q)
+                    out.message += f" ({detail})" if detail else ""
+                    out.time_s = time.perf_counter() - begin
+                    return out
+                out.q.append(result.q)
+                out.com.append(result.com)
+                out.transition.append(tasks[t].transition)
+                out.in_contact.append(list(tasks[t].contacts.end_effectors))
+        out.time_s = time.perf_counter() - begin
+        if actions:
+            out.transition_time_s = [(time.perf_counter() - started) / len(actions)] * len(actions)
+        return out
+
+    @staticmethod
+    def _label(k: int, actions: Sequence[Action]) -> str:
+        if not actions:
+            return "start stance"
+        action = actions[k]
+        return f"transition {k} ({action.end_effector} {action.type.value})"
+
+    def waypoints(self, tasks: Sequence[FrameTask]) -> list[int]:
+        """Frame indices of the strip: every ``downsample``-th, the last, and both sides of each contact change."""
+        n = len(tasks)
+        keep = {0, n - 1} | set(range(0, n, self.settings.downsample))
+        for t in range(n - 1):
+            if tasks[t].touch_down or tasks[t].contacts.end_effectors != tasks[t + 1].contacts.end_effectors:
+                keep.update((t, t + 1))
+        return sorted(keep)
+
+    # ------------------------------------------------------------------ the strip
+
+    def optimise(self, strip: list[np.ndarray], tasks: Sequence[FrameTask], frames: Sequence[int]) -> int:
+        """Sweep the strip (in place) ``iterations`` times or until it settles; the sweeps run."""
+        s = self.settings
+        self._set_posture_weight(s.smoothing_weight)
+        for sweep in range(s.iterations):
+            largest, pushed = 0.0, False
+            for w, task in enumerate(tasks):
+                smooth = self._between(strip, frames, w)
+                q, had_push = self.step(strip[w], task, smooth)
+                largest = max(largest, float(np.max(np.abs(q - strip[w]))))
+                pushed = pushed or had_push
+                strip[w] = q
+            if largest < s.settled and not pushed:
+                return sweep + 1
+        return s.iterations
+
+    def _between(self, strip: list[np.ndarray], frames: Sequence[int], w: int) -> np.ndarray:
+        """The internal force's target of waypoint ``w``: its neighbours interpolated at its frame."""
+        if w == 0 or w == len(strip) - 1:
+            return strip[w]
+        before, here, after = frames[w - 1], frames[w], frames[w + 1]
+        return self.pin.interpolate(self.body.model, strip[w - 1], strip[w + 1], (here - before) / (after - before))
+
+    def _targets(self, task: FrameTask) -> dict[str, np.ndarray]:
+        targets = self.solver.targets(task.contacts)
+        if task.touch_down and task.path:
+            targets.update(task.path)
+        return targets
+
+    def step(self, q: np.ndarray, task: FrameTask, smooth: np.ndarray) -> tuple[np.ndarray, bool]:
+        """One CES step of a waypoint: a QP step (module docstring) scaled by the group's step; whether pushed."""
+        s = self.settings
+        targets = self._targets(task)
+        pushes = self._pushes(q, targets)
+        self._set_smoothing(smooth)
+        self._set_paths(None if task.touch_down else task.path)
+        result = self.ik.solve(q, targets, task.polygon, self.solver.com_height(task.contacts), task.heading,
+                               max_iterations=1, min_iterations=1, pushes=pushes, loose=task.loose)
+        if result.failed or not np.all(np.isfinite(result.q)):
+            return q, bool(pushes)
+        group = len(task.contacts) + (1 if task.path else 0)
+        alpha = min(1.0, s.step * group)
+        return np.asarray(self.pin.interpolate(self.body.model, q, result.q, alpha), dtype=float), bool(pushes)
+
+    def _pushes(self, q: np.ndarray, targets: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        """Collision avoidance: where to push the links in environment or self collision at ``q``."""
+        motion = self.interpolation.settings
+        pushes: dict[str, np.ndarray] = {}
+        for kind, enabled, collides in (("env", motion.env_collision, self.scene.env_collides),
+                                         ("self", motion.self_collision, self.scene.self_collides)):
+            if enabled and collides(q):
+                for frame, target in self.scene.pushes(q, keep=targets, self_collision=kind == "self").items():
+                    current = self.scene.frame_position(frame)
+                    pushes[frame] = pushes.get(frame, current) + (target - current)
+        return pushes
+
+    def _set_posture_weight(self, weight: float) -> None:
+        if weight != self._posture_weight:
+            self.ik.posture.configure("posture", "soft", weight)
+            self.base.configure("ces_base", "soft", weight)
+            self._posture_weight = weight
+
+    def _set_smoothing(self, smooth: np.ndarray) -> None:
+        names = self.body.joint_names
+        self.ik.posture.set_joints({n: float(smooth[7 + i]) for i, n in enumerate(names)})
+        self.base.target_world = np.asarray(smooth[:3], dtype=float)
+
+    def _set_paths(self, path: dict[str, np.ndarray] | None) -> None:
+        """The level-3 targets of a moving end effector (its place on the swing path), or none."""
+        path = path or {}
+        for ee in list(self._paths):
+            if ee not in path:
+                self.ik.solver.remove_task(self._paths.pop(ee))
+        weight = self.settings.path_weight
+        for ee, target in path.items():
+            task = self._paths.get(ee)
+            if task is None:
+                task = self._paths[ee] = self.ik.solver.add_frame_task(self.body.end_effectors[ee].frame, target)
+                task.configure(f"path_{ee}", "soft", weight, weight)
+            else:
+                task.T_world_frame = target
+
+    # ------------------------------------------------------------------ frames
+
+    def project(self, q0: np.ndarray, task: FrameTask) -> IKResult:
+        """A frame from its strip configuration: IK onto its contacts, the rest held softly where it is."""
+        self._set_posture_weight(1.0)
+        self._set_smoothing(q0)
+        path = None
+        if task.path and not task.touch_down:      # the moving end effector stays where the strip put it
+            self.ik.robot.state.q = np.array(q0, dtype=float)
+            self.ik.robot.update_kinematics()
+            path = {ee: np.array(self.ik.robot.get_T_world_frame(self.body.end_effectors[ee].frame))
+                    for ee in task.path}
+        self._set_paths(path)
+        targets = self._targets(task)
+        return self.ik.solve(q0, targets, task.polygon, self.solver.com_height(task.contacts), task.heading,
+                             min_iterations=1, loose=task.loose)
+
+    def check(self, result: IKResult, task: FrameTask) -> str | None:
+        """The interpolation's checks of a frame (after its local repair of a collision) and the yaw check."""
+        motion = self.interpolation.settings
+        if not result.converged:
+            targets = self._targets(task)
+            extra = {ee: t for ee, t in targets.items() if ee not in task.contacts} or None
+            return self.solver.diagnose(result, task.contacts, extra, heading=task.heading, polygon=task.polygon)
+        reason = self.interpolation.check_frame(result, task.polygon)
+        if reason in ("env_collision", "self_collision") and motion.repair_rounds > 0:
+            extra = task.path if task.touch_down else None
+            repaired = self.solver.repair(result, self.scene, task.contacts, extra, heading=task.heading,
+                                          polygon=task.polygon, rounds=motion.repair_rounds,
+                                          self_collision=motion.self_collision, env_collision=motion.env_collision)
+            if repaired.converged:
+                result.q, result.com = repaired.q, repaired.com
+                reason = self.interpolation.check_frame(result, task.polygon)
+        if reason is None and abs(_angle(pelvis_yaw(result.q) - task.heading)) > self.settings.max_yaw:
+            reason = "yaw"
+        return reason
+
+
+__all__ = ["CESSettings", "ElasticStrip", "pelvis_yaw"]
