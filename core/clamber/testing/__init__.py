@@ -10,6 +10,7 @@ strategies::
         check_heuristic(MyHeuristic, small_context())
 """
 from clamber.testing.datasets import SUPPORT_POINTS, check_dataset_spec
+from clamber.testing.library import check_plan_library
 from clamber.testing.models import check_dynamics_model, check_motion_generator, check_state_extensions
 from clamber.testing.search import check_search_algorithm
 from clamber.testing.strategies import (
@@ -24,5 +25,5 @@ from clamber.testing.strategies import (
 __all__ = [
     "check_edge_cost", "check_feasibility_checker", "check_heuristic", "check_search_algorithm",
     "check_transition_model", "sample_transitions", "small_context",
-    "SUPPORT_POINTS", "check_dataset_spec",
+    "SUPPORT_POINTS", "check_dataset_spec", "check_plan_library",
 ]

@@ -1,0 +1,144 @@
+"""``plan_library=sqlite``: the :class:`~clamber.interfaces.PlanLibrary` of a SQLite library file (Ch. IV).
+
+Adding follows Alg. 2 (novel when the Eq. 4.3 distance to every stored plan is
+≥ d_min); :meth:`SqlitePlanLibrary.clusters` keeps §4.4.2's clusters (every
+diameter ≤ d_max, medoid representatives) current; :meth:`candidates` asks
+:func:`clamber_library.retrieval.retrieve` for the Alg. 3 order (contact
+regions §4.5.1, Eqs. 4.4–4.8) and moves each stored plan by its transform.
+
+The default file is the shipped library of the context's robot,
+``clamber_library/libraries/<robot>/library.sqlite``; ``plan_library.path=``
+names another, which is made (empty) when it does not exist yet, so a race
+(``planner=pfs_ra``) can grow a library of its own.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib.resources import files
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from clamber.errors import InputError
+from clamber.interfaces import LibraryPlan, PlanCluster, PlanLibrary, PlanningContext, RetrievedPlan
+from clamber.interfaces.base import StrategyConfig
+from clamber.interfaces.options import option
+from clamber.model.types import Environment
+
+from clamber_library.cluster import D_MAX, D_MIN, METHODS
+from clamber_library.sequence import stances_from_sequence, transform_sequence, yaw_transform
+from clamber_library.store import PlanStore
+
+
+def shipped_library(robot: str) -> Path:
+    """The shipped library file of ``robot`` (it may not exist: :class:`SqlitePlanLibrary` says so)."""
+    return Path(str(files("clamber_library"))) / "libraries" / robot / "library.sqlite"
+
+
+@dataclass
+class SqliteConfig(StrategyConfig):
+    """Options of ``plan_library=sqlite``.
+
+    Attributes
+    ----------
+    path
+        The library file; empty: the shipped library of the robot.
+    d_min
+        Alg. 2's novelty threshold (Eq. 4.3 distance, m).
+    d_max
+        §4.4.2's largest cluster diameter (m).
+    clustering
+        ``complete`` (complete linkage cut at d_max) or ``kmeans`` (the text's
+        K = 1, 2, … schedule of k-medoids); docs/plugins/library.md compares them.
+    """
+
+    name: str = "sqlite"
+    path: str = ""
+    d_min: float = option(D_MIN, ge=0)
+    d_max: float = option(D_MAX, gt=0)
+    clustering: str = option(METHODS[0], choices=METHODS)
+
+
+class SqlitePlanLibrary(PlanLibrary):
+    """A plan library in one SQLite file (:class:`~clamber_library.store.PlanStore`) for the context's robot.
+
+    The file is opened on first use (and again in a child process: a
+    pickled library carries its config, not its connection).
+    """
+
+    Config = SqliteConfig
+
+    def __init__(self, config: SqliteConfig, context: PlanningContext) -> None:
+        super().__init__(config, context)
+        self._store: PlanStore | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {**self.__dict__, "_store": None}
+
+    @property
+    def store(self) -> PlanStore:
+        """The open library file."""
+        if self._store is None:
+            robot = self.context.robot.name
+            if self.config.path:
+                self._store = PlanStore(self.config.path, robot=robot, create=True)
+            else:
+                path = shipped_library(robot)
+                if not path.is_file():
+                    raise InputError(f"plan_library.path: no shipped library for robot {robot!r} at {path}; "
+                                     "give plan_library.path=LIB.sqlite")
+                self._store = PlanStore(path, robot=robot)
+        return self._store
+
+    def close(self) -> None:
+        """Close the file (it is opened again on next use)."""
+        if self._store is not None:
+            self._store.close()
+            self._store = None
+
+    def add(self, plans: Sequence[LibraryPlan]) -> list[int | None]:
+        return [self.store.add(plan, self.config.d_min) for plan in plans]
+
+    def __len__(self) -> int:
+        self.store.refresh()
+        return len(self.store)
+
+    def clusters(self) -> list[PlanCluster]:
+        return self.store.clusters(self.config.clustering, self.config.d_max)
+
+    def candidates(self, environment: Environment) -> list[RetrievedPlan]:
+        """Alg. 3's candidates: :func:`~clamber_library.retrieval.retrieve` on the stored aligned sequences.
+
+        ``retrieve`` gets the sequences in store order and the clusters with
+        members and representatives as indices into that list; it returns
+        ``(index, cluster, Ξ, (x, y, z, θ))`` in Alg. 3 order. Each candidate's
+        plan is the stored plan moved by ``T_new = transform ∘ aligned``; its
+        contacts' surfaces are −1 (the adaptation assigns them) and its
+        provenance gains ``retrieved`` (the library id and the 4×4 world motion
+        from the stored plan's frame, for moving its joint trajectory).
+        """
+        from clamber_library.retrieval import retrieve
+
+        store = self.store
+        groups = self.clusters()
+        position = {plan_id: index for index, plan_id in enumerate(store.ids)}
+        by_index = [PlanCluster(g.cluster, position[g.representative], tuple(position[m] for m in g.members),
+                                g.diameter) for g in groups]
+        out = []
+        for index, cluster_id, score, transform in retrieve(environment, self.context.robot, store.sequences,
+                                                            by_index):
+            plan_id = store.ids[index]
+            stored, world_aligned = store.plan(plan_id)
+            sequence = store.sequences[index]
+            moved = transform_sequence(sequence, *transform)
+            stances = stances_from_sequence(moved, surfaces=np.full(len(sequence), -1))
+            motion = yaw_transform(*transform) @ np.linalg.inv(world_aligned)
+            provenance = {**dict(stored.provenance), "retrieved": {"plan_id": plan_id, "motion": motion.tolist()}}
+            plan = LibraryPlan(tuple(stances), stored.actions, stored.robot, provenance, stored.trajectory)
+            out.append(RetrievedPlan(plan_id, int(cluster_id), float(score),
+                                     tuple(float(v) for v in transform), plan))  # type: ignore[arg-type]
+        return out
+
+
+__all__ = ["SqliteConfig", "SqlitePlanLibrary", "shipped_library"]
