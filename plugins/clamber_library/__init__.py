@@ -16,3 +16,19 @@ from clamber.hookspecs import hookimpl
 @hookimpl
 def clamber_config_searchpath():  # type: ignore[no-untyped-def]
     return ["pkg://clamber_library.conf"]
+
+
+@hookimpl
+def clamber_plan_libraries():  # type: ignore[no-untyped-def]
+    """``plan_library=sqlite``: the SQLite plan library (:mod:`.library`)."""
+    from clamber_library.library import SqlitePlanLibrary
+
+    return {"sqlite": SqlitePlanLibrary}
+
+
+@hookimpl
+def clamber_commands():  # type: ignore[no-untyped-def]
+    """``clamber library build|add|cluster|info|export`` (:mod:`.commands`)."""
+    from clamber_library.commands import library_main
+
+    return {"library": library_main}
