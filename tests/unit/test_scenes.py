@@ -15,7 +15,7 @@ from clamber.scenes import SCENES, SceneInfo, list_scenes, load_scene, scene_doc
 NAMES = [
     "flat", "stairs", "walk_flat_with_wall", "random_surfaces", "two_corridor", "two_staircase",
     "wide_gap", "steep_slope", "slope_25", "rubble_field", "rubble_corridor", "narrow_flat", "rubble_with_wall",
-    "oil_platform",
+    "oil_platform", "oil_platform_y_wind",
 ]
 SEEDED = [info.name for info in list_scenes() if info.seeded]
 MASS = 93.0
@@ -262,8 +262,8 @@ def test_rubble_corridor_walls_at_palm_distance():
 def test_narrow_flat_lateral_pushes():
     env = load_scene("narrow_flat")
     (strip,) = env.surfaces
-    width = np.ptp(strip.vertices[:, 1])
-    assert 0.5 <= width <= 0.6 and np.ptp(strip.vertices[:, 0]) == pytest.approx(4.0)
+    width = np.ptp(strip.vertices[:, 1])   # issue 13 item 7: 2.2 x 0.7 m (was 4 x 0.6 m)
+    assert width == pytest.approx(0.7) and np.ptp(strip.vertices[:, 0]) == pytest.approx(2.2)
     (d,) = env.disturbances
     np.testing.assert_allclose(sorted(d.samples.tolist()), [[0, -0.6 * MASS, 0], [0, 0.6 * MASS, 0]])
     assert d.probability == pytest.approx(0.01)
@@ -281,6 +281,21 @@ def test_rubble_with_wall_pushes_and_one_wall():
     np.testing.assert_allclose(d.samples, [[0, v * MASS, 0] for v in (0.5, 0.6, 0.7, 0.8)])
     # out of palm reach (0.65 m from a shoulder at y = 0.2) from the straight line y = 0
     assert walls[0].origin[1] - 0.2 > 0.65
+    # issue 13 item 7: the wall plane y = 1.1 m, 4 x 4 stones 0.35 x 0.3 m (z ±0.05, roll/pitch ±20°)
+    # between a start pad and a landing over a 2.0 x 1.8 m corridor, goal (1.8, 0)
+    assert np.allclose(walls[0].vertices[:, 1], 1.1)
+    grounds = [s for s in env.surfaces if s.kind == "ground"]
+    stones = grounds[1:-1]
+    assert len(stones) == 16
+    for stone in stones:
+        edges = np.linalg.norm(np.diff(np.vstack([stone.vertices, stone.vertices[:1]]), axis=0), axis=1)
+        assert sorted(edges.tolist()) == pytest.approx([0.3, 0.3, 0.35, 0.35], abs=1e-5)
+        assert abs(stone.origin[2]) <= 0.05 + 1e-9
+        assert np.degrees(np.arccos(stone.normal[2])) <= 20.0 * np.sqrt(2) + 1e-6
+    xy = np.vstack([s.vertices[:, :2] for s in grounds])
+    assert np.ptp(xy[:, 1]) == pytest.approx(1.8, abs=0.05)
+    assert 0.0 >= xy[:, 0].min() and xy[:, 0].max() == pytest.approx(2.0)
+    np.testing.assert_allclose(env.goal.position[:2], [1.8, 0.0])
 
 
 def test_oil_platform_shelter_and_obstacles():
@@ -301,3 +316,16 @@ def test_oil_platform_shelter_and_obstacles():
         for b in env.obstacles:
             local = b.rotation.T @ (point - b.center)
             assert np.any(np.abs(local) > b.size / 2)
+
+
+def test_oil_platform_y_wind_shelter():
+    env = load_scene("oil_platform_y_wind")
+
+    def pushed(point):
+        return sum(bool(np.all(np.abs(point - d.center) <= d.size / 2 - 1e-9)) for d in env.disturbances)
+
+    for d in env.disturbances:
+        np.testing.assert_allclose(d.samples, [[0, v * MASS, 0] for v in (0.6, 0.7, 0.8)])
+    assert pushed(np.array([3.0, 1.2, 0.9])) == 0, "sheltered on the cabinet's +Y side"
+    for point in ([0.0, 0.0, 0.9], [3.0, -1.5, 0.9], [5.0, 1.2, 0.9], [6.0, 0.0, 0.9]):
+        assert pushed(np.array(point)) == 1, point

@@ -26,7 +26,7 @@ from typing import Any, Callable
 from clamber.errors import InputError
 from clamber.scenes.basic import flat, narrow_flat, slope_25, stairs, steep_slope, walk_flat_with_wall, wide_gap
 from clamber.scenes.corridors import two_corridor, two_staircase
-from clamber.scenes.platform import oil_platform
+from clamber.scenes.platform import oil_platform, oil_platform_y_wind
 from clamber.scenes.rubble import random_surfaces, rubble_corridor, rubble_field, rubble_with_wall
 from clamber.model.types import Environment
 
@@ -83,14 +83,16 @@ _TABLE: list[tuple[str, str, str, bool, Generator]] = [
      "start and goal patches, goal 3.4 m away.", "Ch. VI §6.7.3", True, rubble_field),
     ("rubble_corridor", "Rubble corridor: a ±20° rubble path between two walls of slightly leaning panels "
      "at about ±0.65 m that palms can use, goal 3.8 m away.", "Ch. VI §6.7.4", True, rubble_corridor),
-    ("narrow_flat", "Narrow flat ground: a 0.6 m wide, 4 m long strip with lateral pushes m·[0, ±0.6, 0] "
+    ("narrow_flat", "Narrow flat ground: a 0.7 m wide, 2.2 m long strip with lateral pushes m·[0, ±0.6, 0] "
      "kg m/s, 1 % per 0.1 s.", "Ch. VII §7.8.2", False, narrow_flat),
-    ("rubble_with_wall", "Rubble with wall: a 2 m wide ±15° rubble field with one side wall out of reach "
-     "of the straight path, pushes m·[0, 0.5–0.8, 0] towards the wall.", "Ch. VII §7.8.3", True,
-     rubble_with_wall),
+    ("rubble_with_wall", "Rubble with wall: a 2.0 x 1.8 m corridor of 4 x 4 stepping stones (0.35 x 0.3 m, "
+     "±20°, z ±0.05 m) with one side wall at y = 1.1 m, out of reach of the straight path; pushes "
+     "m·[0, 0.5–0.8, 0] towards the wall.", "Ch. VII §7.8.3", True, rubble_with_wall),
     ("oil_platform", "Oil platform: a deck with bulkheads, non-contactable structures (electronics "
      "cabinet, pipes), a -X wind m·[-0.6–-0.8, 0, 0] except in the shelter behind the central cabinet.",
      "Ch. VII §7.8.4", False, oil_platform),
+    ("oil_platform_y_wind", "Oil platform in a +Y wind m·[0, 0.6–0.8, 0] except in the shelter on the "
+     "cabinet's +Y side.", "Ch. VII §7.8.4", False, oil_platform_y_wind),
 ]
 
 #: name -> (info, generator(seed) -> SPEC §1 document)

@@ -112,22 +112,25 @@ def slope_25(seed: int = 0) -> dict[str, Any]:
     return _slope("slope_25", WALKABLE_SLOPE_ANGLE)
 
 
-NARROW_WIDTH = 0.6
-NARROW_LENGTH = 4.0
+NARROW_WIDTH = 0.7
+NARROW_LENGTH = 2.2
 
 
 def narrow_flat(seed: int = 0) -> dict[str, Any]:
-    """A 0.6 m wide, 4 m long flat strip; lateral pushes m·[0, ±0.6, 0] with P = 1 % per 0.1 s."""
+    """A 0.7 m wide, 2.2 m long flat strip (§7.8.2); lateral pushes m·[0, ±0.6, 0] with P = 1 % per 0.1 s.
+
+    The strip runs from x = −0.3 to 1.9 m; the goal is 1.5 m ahead of the start.
+    """
     del seed
     half = NARROW_WIDTH / 2.0
-    x0, x1 = -0.5, -0.5 + NARROW_LENGTH
+    x0, x1 = -0.3, -0.3 + NARROW_LENGTH
     disturbances = [{
         "region": region([x0 - 0.25, -0.75, 0.0], [x1 + 0.25, 0.75, 2.0]),
         "samples": pushes([[0.0, 0.6, 0.0], [0.0, -0.6, 0.0]]),
         "probability": 0.01,
     }]
     return document("narrow_flat", [ground(box_top(x0, x1, -half, half))], foot_stance(),
-                    goal(x1 - 0.5, 0.0, 0.0), disturbances=disturbances)
+                    goal(x1 - 0.4, 0.0, 0.0), disturbances=disturbances)
 
 
 __all__ = ["flat", "stairs", "walk_flat_with_wall", "wide_gap", "steep_slope", "slope_25", "narrow_flat"]

@@ -44,9 +44,8 @@ SHELTER_X = (1.0, 2.4)
 COM_Z = (0.0, 2.0)
 
 
-def oil_platform(seed: int = 0) -> dict[str, Any]:
-    """Deck with bulkheads, a central cabinet that shelters the region behind it from the -X wind."""
-    del seed
+def _deck(name: str, samples: list[list[float]], boxes: list[tuple[list[float], list[float]]]) -> dict[str, Any]:
+    """The deck, bulkheads and structures, with the wind ``samples`` in the disturbance ``boxes``."""
     (x0, x1), (y0, y1) = DECK_X, DECK_Y
     surfaces = [ground(box_top(x, x + 2.0, y0, y1)) for x in (-1.0, 1.0, 3.0, 5.0)]
     surfaces += [
@@ -60,7 +59,16 @@ def oil_platform(seed: int = 0) -> dict[str, Any]:
         box([3.0, 1.8, 0.45], [5.0, 0.3, 0.3]),                        # pipe run along the +Y bulkhead
         box([6.2, 1.55, 0.5], [0.6, 0.5, 1.0]),                        # junction box
     ]
-    samples = pushes([[-0.6, 0.0, 0.0], [-0.7, 0.0, 0.0], [-0.8, 0.0, 0.0]])
+    disturbances = [{"region": region(lo, hi), "samples": samples, "probability": 0.01} for lo, hi in boxes]
+    return document(name, surfaces, foot_stance(), goal(6.0, 0.0, 0.0),
+                    obstacles=obstacles, disturbances=disturbances)
+
+
+def oil_platform(seed: int = 0) -> dict[str, Any]:
+    """Deck with bulkheads, a central cabinet that shelters the region behind it from the -X wind."""
+    del seed
+    (x0, x1), (y0, y1) = DECK_X, DECK_Y
+    (_, _), (cy0, cy1), _ = CABINET
     (sx0, sx1), z0, z1 = SHELTER_X, COM_Z[0], COM_Z[1]
     boxes = [
         ([x0, y0, z0], [sx0, y1, z1]),          # -X of the shelter: the start area
@@ -68,9 +76,25 @@ def oil_platform(seed: int = 0) -> dict[str, Any]:
         ([sx0, y0, z0], [sx1, cy0, z1]),        # beside the shelter, -Y
         ([sx0, cy1, z0], [sx1, y1, z1]),        # beside the shelter, +Y
     ]
-    disturbances = [{"region": region(lo, hi), "samples": samples, "probability": 0.01} for lo, hi in boxes]
-    return document("oil_platform", surfaces, foot_stance(), goal(6.0, 0.0, 0.0),
-                    obstacles=obstacles, disturbances=disturbances)
+    return _deck("oil_platform", pushes([[-0.6, 0.0, 0.0], [-0.7, 0.0, 0.0], [-0.8, 0.0, 0.0]]), boxes)
 
 
-__all__ = ["oil_platform"]
+def oil_platform_y_wind(seed: int = 0) -> dict[str, Any]:
+    """The same deck in a +Y wind m·[0, 0.6|0.7|0.8, 0] (§7.8.4's second test).
+
+    The cabinet shelters the strip on its +Y side, ``x in [2.4, 3.6]``,
+    ``y in [0.8, 2.0]`` (three disturbance boxes tile the deck around it).
+    """
+    del seed
+    (x0, x1), (y0, y1) = DECK_X, DECK_Y
+    (cx0, cx1), (_, cy1), _ = CABINET
+    z0, z1 = COM_Z
+    boxes = [
+        ([x0, y0, z0], [cx0, y1, z1]),          # -X of the cabinet
+        ([cx1, y0, z0], [x1, y1, z1]),          # +X of the cabinet
+        ([cx0, y0, z0], [cx1, cy1, z1]),        # upwind of the shelter (the cabinet and its -Y side)
+    ]
+    return _deck("oil_platform_y_wind", pushes([[0.0, 0.6, 0.0], [0.0, 0.7, 0.0], [0.0, 0.8, 0.0]]), boxes)
+
+
+__all__ = ["oil_platform", "oil_platform_y_wind"]

@@ -25,6 +25,7 @@ from clamber.scenes._build import (
     region,
     rotation_rpy,
     rubble_grid,
+    tilted_tile,
     vertical_wall,
     wall,
     wall_frame,
@@ -147,31 +148,44 @@ def rubble_corridor(seed: int = 0) -> dict[str, Any]:
 
 # --- Ch. VII §7.8.3 ------------------------------------------------------------------------------------
 
-RW_TILT = deg(15.0)
+RW_TILT = deg(20.0)
 RW_WALL_Y = 1.1
+RW_LENGTH, RW_WIDTH = 2.0, 1.8          # the corridor (m), x from 0 to 2.0, |y| <= 0.9
+RW_STONES = (4, 4)
+RW_STONE = (0.35, 0.3)                  # stepping stone size (m) along x, y
+RW_STONES_X = (0.2, 1.6)                # the stones' extent along x; the landing beyond holds the goal
+RW_GOAL_X = 1.8
 
 
 def rubble_with_wall(seed: int = 0) -> dict[str, Any]:
-    """A 2 m wide rubble field (6 x 4 tiles of 0.5 m, ±15°) with one wall at y = +1.1 m.
+    """Rubble with wall (§7.8.3): a 2.0 x 1.8 m corridor of 4 x 4 stepping stones beside a wall at y = 1.1 m.
 
-    The wall is out of palm reach from the straight start-to-goal line (y = 0),
-    so a capturability-aware planner has to move towards it. Pushes
-    m·[0, 0.5|0.6|0.7|0.8, 0] (towards the wall) with P = 1 % per 0.1 s over
-    the whole field.
+    The stones (0.35 x 0.3 m) sit on a 0.35 x 0.45 m grid over x 0.2–1.6 m,
+    |y| <= 0.9 m (0.15 m gaps across), each at z ±0.05 m and tilted up to
+    ±20° in roll and pitch; a flat start pad (x −0.25–0.2) and landing (x
+    1.6–2.0, goal (1.8, 0)) span the corridor's width. The wall plane
+    y = 1.1 m (x −0.25–2.0, z 0–2.2) is out of palm reach from the straight
+    line y = 0, so a capturability-aware planner has to move towards it.
+    Pushes m·[0, 0.5|0.6|0.7|0.8, 0] (towards the wall, weight 0.25 each)
+    with P = 1 % per 0.1 s over the whole corridor.
     """
     rng = np.random.default_rng(seed)
-    x0 = START_X[1]
-    surfaces = [ground(box_top(START_X[0], x0, -0.5, 0.5))]
-    surfaces += rubble_grid(rng, x0, -1.0, 6, 4, (0.5, 0.5), max_tilt=RW_TILT, z_jitter=0.05)
-    x_end = x0 + 6 * 0.5
-    surfaces.append(ground(box_top(x_end, x_end + 0.75, -1.0, 1.0)))
-    surfaces.append(wall(vertical_wall(-0.5, x_end + 0.75, RW_WALL_Y, 0.0, 2.2, facing=-1.0)))
+    half = RW_WIDTH / 2.0
+    (sx0, sx1), (nx, ny) = RW_STONES_X, RW_STONES
+    cell = ((sx1 - sx0) / nx, RW_WIDTH / ny)
+    surfaces = [ground(box_top(-0.25, sx0, -half, half))]
+    for i in range(nx):
+        for j in range(ny):
+            center = (sx0 + (i + 0.5) * cell[0], -half + (j + 0.5) * cell[1])
+            surfaces.append(ground(tilted_tile(rng, center, RW_STONE, RW_TILT, -0.05, 0.1)))
+    surfaces.append(ground(box_top(sx1, RW_LENGTH, -half, half)))
+    surfaces.append(wall(vertical_wall(-0.25, RW_LENGTH, RW_WALL_Y, 0.0, 2.2, facing=-1.0)))
     disturbances = [{
-        "region": region([START_X[0] - 0.25, -1.25, 0.0], [x_end + 1.0, RW_WALL_Y, 2.0]),
+        "region": region([-0.5, -half - 0.3, 0.0], [RW_LENGTH + 0.25, RW_WALL_Y, 2.0]),
         "samples": pushes([[0.0, v, 0.0] for v in (0.5, 0.6, 0.7, 0.8)]),
         "probability": 0.01,
     }]
-    return document("rubble_with_wall", surfaces, foot_stance(), goal(x_end + 0.35, 0.0, 0.0),
+    return document("rubble_with_wall", surfaces, foot_stance(), goal(RW_GOAL_X, 0.0, 0.0),
                     disturbances=disturbances)
 
 
