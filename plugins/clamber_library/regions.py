@@ -131,7 +131,7 @@ def cover_polygon(a: np.ndarray, b: np.ndarray, vertices_2d: np.ndarray, radius:
     minus ``radius``) is not negative are covered largest disk first, each
     disk of radius = its centre's clearance (so it lies in the shrunk polygon).
     When the largest disk left is smaller than the spacing, the uncovered
-    samples' neighbourhood is sampled at half the spacing (never below
+    samples and their neighbourhood are sampled at half the spacing (never below
     ``density_min``). At ``density_min`` the remaining samples farther than
     ``density_min`` from every disk get their own disks: the cover reaches
     every admissible sample to within the density bound d_cr,min.
@@ -168,7 +168,8 @@ def cover_polygon(a: np.ndarray, b: np.ndarray, vertices_2d: np.ndarray, radius:
         left = samples[uncovered]
         finer = max(0.5 * spacing, density_min)
         offsets = _grid(np.full(2, -0.5 * spacing), np.full(2, 0.5 * spacing), finer)
-        samples = np.unique(np.round((left[:, None, :] + offsets[None]).reshape(-1, 2), 9), axis=0)
+        samples = np.unique(np.round(np.concatenate([left, (left[:, None, :] + offsets[None]).reshape(-1, 2)]), 9),
+                            axis=0)
         spacing = finer
 
 
