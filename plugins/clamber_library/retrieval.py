@@ -160,7 +160,7 @@ def _disk_residuals(points: np.ndarray, centres: np.ndarray, radii: np.ndarray,
     return centres + planar * scale[:, None] - points, inside
 
 
-def _match(points: np.ndarray, normals: np.ndarray, effectors: np.ndarray, regions: ContactRegions,
+def nearest_regions(points: np.ndarray, normals: np.ndarray, effectors: np.ndarray, regions: ContactRegions,
            w_r: float) -> tuple[np.ndarray, np.ndarray]:
     """The nearest region in range (Eq. 4.4) of each contact and its ξ: (N,) indices (−1: none) and ξ (inf)."""
     nearest = np.full(len(points), -1, dtype=np.int64)
@@ -210,7 +210,7 @@ def align_plans(sequences: Sequence[ContactSequence], regions: ContactRegions, w
         theta = transforms[owner, 3]
         local = _rotate(theta, stack.points[rows])
         points = local + transforms[owner, :3]
-        nearest, _ = _match(points, _rotate(theta, stack.normals[rows]), stack.effectors[rows], regions, w_r)
+        nearest, _ = nearest_regions(points, _rotate(theta, stack.normals[rows]), stack.effectors[rows], regions, w_r)
         hit = nearest >= 0
         region = nearest[hit]
         residual, inside = _disk_residuals(points[hit], regions.centres[region], regions.radii[region],
@@ -241,7 +241,7 @@ def align_plans(sequences: Sequence[ContactSequence], regions: ContactRegions, w
         active[plans[norms < tolerance]] = False
     theta = transforms[stack.plan, 3]
     points = _rotate(theta, stack.points) + transforms[stack.plan, :3]
-    nearest, xi = _match(points, _rotate(theta, stack.normals), stack.effectors, regions, w_r)
+    nearest, xi = nearest_regions(points, _rotate(theta, stack.normals), stack.effectors, regions, w_r)
     accepted = np.ones(stack.count, dtype=bool)
     accepted[np.unique(stack.plan[nearest < 0])] = False
     sums = np.bincount(stack.plan, weights=np.where(nearest >= 0, xi, 0.0), minlength=stack.count)
@@ -310,4 +310,4 @@ def retrieve(environment: Environment, robot: RobotModel, sequences: Sequence[Co
 
 
 __all__ = ["ATTRACTIVE_ORIENTATION", "ATTRACTIVE_RANGE", "Alignment", "W_R", "align_plans", "alg3_order",
-           "initial_transforms", "pose_region_distance", "retrieve"]
+           "initial_transforms", "nearest_regions", "pose_region_distance", "retrieve"]
