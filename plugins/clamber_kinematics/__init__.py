@@ -30,16 +30,18 @@ class KinematicsOptions:
     ----------
     motion
         Add a whole-body joint trajectory to the plan: ``motion=true``, or
-        ``motion={dt: 0.05, ...}`` with :class:`~clamber_kinematics.motion.MotionSettings` fields.
+        ``motion={dt: 0.05, ...}`` with :class:`~clamber_kinematics.motion.MotionSettings` fields
+        and ``method`` (a registered motion generator: ``interpolation``, the default, or ``ces``)
+        with its own options: ``motion={method: ces, iterations: 20}``.
     """
 
     motion: Any = False
 
     def __post_init__(self) -> None:
         if isinstance(self.motion, Mapping):
-            from clamber_kinematics.commands import motion_settings
+            from clamber_kinematics.commands import motion_request
 
-            motion_settings(self.motion, "motion")  # raises InputError naming the key
+            motion_request(self.motion, "motion")  # raises InputError naming the key (or the unknown method)
         elif not isinstance(self.motion, bool):
             raise InputError(f"motion={self.motion!r}: expected true, false or a mapping of motion settings")
 

@@ -66,8 +66,6 @@ class CESSettings:
     smoothing_weight: float = 0.01
     path_weight: float = 10.0
     push_weight: float = 100.0
-    #: a sweep moving no joint more than this (rad or m) with nothing in collision ends the optimisation
-    settled: float = 1e-4
 
 
 def pelvis_yaw(q: np.ndarray) -> float:
@@ -109,6 +107,7 @@ class ElasticStrip:
         self.base = self.ik.solver.add_position_task(self.body.root_link, np.zeros(3))
         self.base.configure("ces_base", "soft", s.smoothing_weight)
         self._paths: dict[str, Any] = {}
+        self._joint_names = self.body.joint_names
         self._posture_weight = s.smoothing_weight
 
     # ------------------------------------------------------------------ generation
@@ -168,21 +167,12 @@ class ElasticStrip:
 
     # ------------------------------------------------------------------ the strip
 
-    def optimise(self, strip: list[np.ndarray], tasks: Sequence[FrameTask], frames: Sequence[int]) -> int:
-        """Sweep the strip (in place) ``iterations`` times or until it settles; the sweeps run."""
-        s = self.settings
-        self._set_posture_weight(s.smoothing_weight)
-        for sweep in range(s.iterations):
-            largest, pushed = 0.0, False
+    def optimise(self, strip: list[np.ndarray], tasks: Sequence[FrameTask], frames: Sequence[int]) -> None:
+        """``iterations`` Gauss-Seidel sweeps of :meth:`step` over the strip (in place)."""
+        self._set_posture_weight(self.settings.smoothing_weight)
+        for _ in range(self.settings.iterations):
             for w, task in enumerate(tasks):
-                smooth = self._between(strip, frames, w)
-                q, had_push = self.step(strip[w], task, smooth)
-                largest = max(largest, float(np.max(np.abs(q - strip[w]))))
-                pushed = pushed or had_push
-                strip[w] = q
-            if largest < s.settled and not pushed:
-                return sweep + 1
-        return s.iterations
+                strip[w] = self.step(strip[w], task, self._between(strip, frames, w))
 
     def _between(self, strip: list[np.ndarray], frames: Sequence[int], w: int) -> np.ndarray:
         """The internal force's target of waypoint ``w``: its neighbours interpolated at its frame."""
@@ -197,9 +187,8 @@ class ElasticStrip:
             targets.update(task.path)
         return targets
 
-    def step(self, q: np.ndarray, task: FrameTask, smooth: np.ndarray) -> tuple[np.ndarray, bool]:
-        """One CES step of a waypoint: a QP step (module docstring) scaled by the group's step; whether pushed."""
-        s = self.settings
+    def step(self, q: np.ndarray, task: FrameTask, smooth: np.ndarray) -> np.ndarray:
+        """One CES step of a waypoint: a QP step (module docstring) scaled by its group's step."""
         targets = self._targets(task)
         pushes = self._pushes(q, targets)
         self._set_smoothing(smooth)
@@ -207,10 +196,10 @@ class ElasticStrip:
         result = self.ik.solve(q, targets, task.polygon, self.solver.com_height(task.contacts), task.heading,
                                max_iterations=1, min_iterations=1, pushes=pushes, loose=task.loose)
         if result.failed or not np.all(np.isfinite(result.q)):
-            return q, bool(pushes)
+            return q
         group = len(task.contacts) + (1 if task.path else 0)
-        alpha = min(1.0, s.step * group)
-        return np.asarray(self.pin.interpolate(self.body.model, q, result.q, alpha), dtype=float), bool(pushes)
+        alpha = min(1.0, self.settings.step * group)
+        return np.asarray(self.pin.interpolate(self.body.model, q, result.q, alpha), dtype=float)
 
     def _pushes(self, q: np.ndarray, targets: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Collision avoidance: where to push the links in environment or self collision at ``q``."""
@@ -231,8 +220,7 @@ class ElasticStrip:
             self._posture_weight = weight
 
     def _set_smoothing(self, smooth: np.ndarray) -> None:
-        names = self.body.joint_names
-        self.ik.posture.set_joints({n: float(smooth[7 + i]) for i, n in enumerate(names)})
+        self.ik.posture.set_joints(dict(zip(self._joint_names, smooth[7:].tolist())))
         self.base.target_world = np.asarray(smooth[:3], dtype=float)
 
     def _set_paths(self, path: dict[str, np.ndarray] | None) -> None:
