@@ -126,15 +126,17 @@ def dataset_plans(dataset: Any) -> list[dict[str, Any]]:
 
 
 def train_library(dataset: Any, options: Mapping[str, Any]) -> int:
-    """``clamber train library data=DIR out=LIB [plans_dir=]``: the SQLite library of a data folder.
+    """``clamber train library data=DIR out=LIB [limit=N] [plans_dir=]``: the SQLite library of a data folder.
 
-    Every plan is added through Alg. 2 (:meth:`SqlitePlanLibrary.add`: kept only when it is novel,
+    The plans are taken in environment-seed order (the first ``limit`` when given); every plan is added through Alg. 2 (:meth:`SqlitePlanLibrary.add`: kept only when it is novel,
     d_min = 0.1) and the library is clustered (d_max = 0.5). ``plans_dir`` also writes each plan as a
     plan file ``<env_seed>.json``.
     """
     from clamber_library.store import build_library
 
     documents = dataset_plans(dataset)
+    if options["limit"]:
+        documents = documents[:int(options["limit"])]
     if not documents:
         raise InputError(f"train library: {dataset.path} holds no plan")
     if options["plans_dir"]:
@@ -152,7 +154,32 @@ TRAIN_OPTIONS = {
     "out": Option("library.sqlite", str, help="the SQLite library file to write"),
     "robot": Option("talos", str, help="robot the plans must be for"),
     "plans_dir": Option("", str, help="also write every plan as <env_seed>.json into this folder"),
+    "limit": Option(0, int, ge=0, help="only the plans of the first environments (0: every plan)"),
 }
+
+
+def library_subset(source: str | Path, out: str | Path, size: int, robot: str = "talos") -> int:
+    """A library of the first ``size`` plans (by id) of the library ``source`` (Fig. 4.6's library sizes).
+
+    The plans keep their environments and provenance; the new library is clustered as ``source`` is.
+    Returns its size (``size``, or fewer when ``source`` holds fewer plans).
+    """
+    from clamber_library.store import PlanStore
+
+    origin = PlanStore(source, robot=robot)
+    subset = PlanStore(out, robot=robot, create=True)
+    try:
+        for plan_id in origin.ids[:size]:
+            plan, _ = origin.plan(plan_id)
+            environment = dict(plan.provenance.get("environment") or {})
+            environment["document"] = origin.environment_document(environment.get("sha256"))
+            subset.add(type(plan)(plan.stances, plan.actions, plan.robot,
+                                  {**dict(plan.provenance), "environment": environment}, plan.trajectory), 0.0)
+        subset.recluster()
+        return len(subset)
+    finally:
+        origin.close()
+        subset.close()
 
 LIBRARY_DATA = DatasetSpec(
     kind="library", format=DATA_FORMAT,

@@ -1,0 +1,200 @@
+#!/usr/bin/env python
+"""Benchmark of clamber_library (Ch. IV, Fig. 4.6 at this machine's scale) — a script, not a test.
+
+On the reserved test environments (``random_surfaces`` seeds from
+:data:`clamber_library.datagen.TEST_SEEDS`, disjoint from the library's), one
+run plans each environment with:
+
+- ``pfs``: PFS alone (``experiment=ch4_library planner=pfs``: the ch4_random_surfaces strategies);
+- ``ra20``, ``ra100``, ``ra200``: RA alone on the first 20, 100, 200 plans of the shipped library
+  (``planner=ra plan_library.limit=N``);
+- ``race``: PFS ∥ RA with the whole library (``planner=pfs_ra``).
+
+Each plan is composed as ``clamber plan experiment=ch4_library ...`` would compose it, run in this
+process (the race forks its RA child), written as a plan document and checked by the independent
+validator. Per planner: found / timeout / library exhausted / no plan / optimisation failures (RA's
+candidates rejected by the motion generator), time to the first valid plan (the wall time from
+building the planner to its return: both PFS's weighted A* and RA stop at their first plan);
+success-vs-time and cost-vs-time plots. The targets of issue 11: the race solves >= 95 % and more
+than PFS alone; RA(200)'s median time to its first valid plan <= 1/5 of PFS's on the environments
+both solve.
+
+Usage (the issue's full measurement: 30 environments at 60 s; the smaller run reported when time is short)::
+
+    .venv/bin/python benchmarks/bench_library.py --environments 30 --time-limit 60 --out bench-library
+    .venv/bin/python benchmarks/bench_library.py --environments 10 --time-limit 30 --motion ces
+
+Writes ``<out>/results.json``, ``results.md``, ``success.png``, ``cost.png``; progress on stderr.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+PLANNERS = {
+    "pfs": ["planner=pfs"],
+    "ra20": ["planner=ra", "plan_library.limit=20"],
+    "ra100": ["planner=ra", "plan_library.limit=100"],
+    "ra200": ["planner=ra", "plan_library.limit=200"],
+    "race": ["planner=pfs_ra"],
+}
+
+
+def plan_once(overrides: list[str]) -> dict[str, Any]:
+    """Compose, build, plan, document and validate one run; its benchmark record."""
+    from omegaconf import OmegaConf
+
+    from clamber.app.cli import compose
+    from clamber.app.compose import build_planner, load_env, robot_of
+    from clamber.formats.plan import plan_document
+    from clamber.interfaces import SearchLimits
+    from clamber.validate import validate_plan
+
+    cfg, registry = compose(overrides)
+    environment, robot = load_env(str(cfg.env), int(cfg.seed)), robot_of(cfg)
+    started = time.monotonic()
+    planner = build_planner(cfg, registry, environment, robot)
+    outcome = planner.plan(SearchLimits(time_limit=float(cfg.time_limit), started=started))
+    wall = time.monotonic() - started
+    document = plan_document(outcome, environment, robot, OmegaConf.to_container(cfg, resolve=True))
+    report = validate_plan(document, environment, robot)
+    stats = outcome.stats
+    ra_stats = stats if stats.get("library_size") is not None else (stats.get("race") or {}).get("ra") or {}
+    return {"status": outcome.status, "valid": outcome.status == "success" and report.ok,
+            "validation": "passed" if report.ok else report.summary().splitlines()[:3],
+            "time_s": wall, "cost": outcome.solutions[-1]["cost"] if outcome.solutions else None,
+            "winner": stats.get("winner"), "tried": ra_stats.get("tried"), "candidates": ra_stats.get("candidates"),
+            "optimisation_failures": ra_stats.get("optimisation_failures", 0),
+            "failures": ra_stats.get("failures"), "retrieval_time_s": ra_stats.get("retrieval_time_s"),
+            "library_added": stats.get("library_added"), "message": outcome.message}
+
+
+def category(record: dict[str, Any]) -> str:
+    """Fig. 4.6's outcome of one run."""
+    if record["valid"]:
+        return "found"
+    if record["status"] == "success":
+        return "invalid"
+    return {"timeout": "timeout", "library_exhausted": "exhausted"}.get(record["status"], record["status"])
+
+
+def summary(records: dict[str, dict[int, dict[str, Any]]], seeds: list[int]) -> dict[str, Any]:
+    """Per planner: counts of each outcome, success rate, median time; and the issue's targets."""
+    out: dict[str, Any] = {}
+    for name, runs in records.items():
+        kinds = [category(runs[s]) for s in seeds if s in runs]
+        times = [runs[s]["time_s"] for s in seeds if s in runs and runs[s]["valid"]]
+        out[name] = {"runs": len(kinds), "found": kinds.count("found"), "timeout": kinds.count("timeout"),
+                     "exhausted": kinds.count("exhausted"), "no_plan": kinds.count("no_plan"),
+                     "invalid": kinds.count("invalid"),
+                     "optimisation_failures": sum(runs[s]["optimisation_failures"] or 0 for s in seeds if s in runs),
+                     "success": kinds.count("found") / max(1, len(kinds)),
+                     "median_time_s": statistics.median(times) if times else None}
+    targets: dict[str, Any] = {}
+    if "race" in out and "pfs" in out:
+        targets["race_success"] = out["race"]["success"]
+        targets["race_ge_95"] = out["race"]["success"] >= 0.95
+        targets["race_gt_pfs"] = out["race"]["found"] > out["pfs"]["found"]
+    ra = next((n for n in ("ra200", "ra100", "ra20") if n in records), None)
+    if ra and "pfs" in records:
+        both = [s for s in seeds if records[ra].get(s, {}).get("valid") and records["pfs"].get(s, {}).get("valid")]
+        if both:
+            ra_median = statistics.median(records[ra][s]["time_s"] for s in both)
+            pfs_median = statistics.median(records["pfs"][s]["time_s"] for s in both)
+            targets.update({f"{ra}_vs_pfs_environments": len(both), f"{ra}_median_s": ra_median,
+                            "pfs_median_s": pfs_median, "ratio": ra_median / pfs_median,
+                            "ratio_le_0.2": ra_median <= pfs_median / 5.0})
+    out["targets"] = targets
+    return out
+
+
+def plots(records: dict[str, dict[int, dict[str, Any]]], seeds: list[int], time_limit: float, out: Path) -> None:
+    """Success against time and median cost of the plans found against time (Fig. 4.6 style)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    grid = np.linspace(0.0, time_limit, 200)
+    figures = {"success": plt.subplots(figsize=(6, 4)), "cost": plt.subplots(figsize=(6, 4))}
+    for name, runs in records.items():
+        found = [(runs[s]["time_s"], runs[s]["cost"]) for s in seeds if s in runs and runs[s]["valid"]]
+        figures["success"][1].plot(grid, [sum(t <= g for t, _ in found) / len(seeds) for g in grid], label=name)
+        costs = [statistics.median([c for t, c in found if t <= g]) if any(t <= g for t, _ in found) else math.nan
+                 for g in grid]
+        figures["cost"][1].plot(grid, costs, label=name)
+    for key, (figure, axes) in figures.items():
+        axes.set_xlabel("time (s)")
+        axes.set_ylabel("success rate" if key == "success" else "median cost of the plans found")
+        axes.set_title(f"random_surfaces, {len(seeds)} test environments")
+        axes.grid(alpha=0.3)
+        axes.legend()
+        figure.tight_layout()
+        figure.savefig(out / f"{key}.png", dpi=120)
+        plt.close(figure)
+
+
+def markdown(result: dict[str, Any]) -> str:
+    rows = ["| planner | found | timeout | library exhausted | no plan | invalid | optimisation failures "
+            "| median time to first valid plan (s) |", "|---|---|---|---|---|---|---|---|"]
+    for name, s in result["summary"].items():
+        if name == "targets":
+            continue
+        median = f"{s['median_time_s']:.2f}" if s["median_time_s"] is not None else "-"
+        rows.append(f"| {name} | {s['found']}/{s['runs']} | {s['timeout']} | {s['exhausted']} | {s['no_plan']} | "
+                    f"{s['invalid']} | {s['optimisation_failures']} | {median} |")
+    return "\n".join(rows) + "\n\ntargets: " + json.dumps(result["summary"]["targets"]) + "\n"
+
+
+def main() -> int:
+    from clamber_library.datagen import TEST_SEEDS
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument("--environments", type=int, default=30)
+    parser.add_argument("--time-limit", type=float, default=60.0)
+    parser.add_argument("--planners", default=",".join(PLANNERS))
+    parser.add_argument("--motion", default="", help="RA's motion generator (ces; empty: none)")
+    parser.add_argument("--library", default="", help="plan_library.path (default: the shipped library)")
+    parser.add_argument("--out", default="bench-library")
+    args = parser.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = list(TEST_SEEDS)[:args.environments]
+    names = args.planners.split(",")
+    records: dict[str, dict[int, dict[str, Any]]] = {name: {} for name in names}
+    common = ["experiment=ch4_library", f"time_limit={args.time_limit}", "plot=null", "progress=false"]
+    if args.library:
+        common.append(f"plan_library.path={args.library}")
+    started = time.monotonic()
+    for seed in seeds:
+        for name in names:
+            extra = [f"planner.motion='{args.motion}'"] if name != "pfs" else []
+            record = plan_once([*common, f"seed={seed}", *PLANNERS[name], *extra])
+            records[name][seed] = record
+            print(f"bench_library: seed {seed} {name:6s} {category(record):9s} {record['time_s']:6.2f} s"
+                  + (f" winner {record['winner']}" if record["winner"] else "")
+                  + (f" tried {record['tried']}/{record['candidates']}" if record["tried"] is not None else ""),
+                  file=sys.stderr, flush=True)
+        result = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
+                              "load_average": os.getloadavg()},
+                  "options": vars(args), "seeds": seeds, "elapsed_s": time.monotonic() - started,
+                  "summary": summary(records, [s for s in seeds if s in records[names[0]]]),
+                  "records": {n: {str(s): r for s, r in runs.items()} for n, runs in records.items()}}
+        (out / "results.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
+        (out / "results.md").write_text(markdown(result))
+    plots(records, seeds, args.time_limit, out)
+    print(markdown(result))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

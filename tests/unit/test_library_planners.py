@@ -1,0 +1,121 @@
+"""planner=ra (Alg. 3) and planner=pfs_ra (PFS ∥ RA, §4.3) on small libraries built in the test.
+
+One PFS plan of ``random_surfaces`` seed 35 (experiment=ch4_random_surfaces, under a second) makes a
+one-plan library; RA must solve a perturbed copy of that environment (surfaces moved 5 cm and tilted
+5°), exhaust the library on an environment its plan cannot fit, and the race must return a valid plan,
+leave no child process, and grow a library of its own by the novel PFS plan.
+"""
+from __future__ import annotations
+
+import json
+import multiprocessing
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from clamber.app.cli import compose
+from clamber.app.compose import build_planner, robot_of
+from clamber.formats.environment import environment_from_document
+from clamber.formats.plan import plan_document
+from clamber.interfaces import SearchLimits
+from clamber.model.types import Environment
+from clamber.validate import validate_plan
+
+from clamber_library.datagen import plan_environment
+from clamber_library.planner import LIBRARY_EXHAUSTED
+from clamber_library.store import PlanStore, build_library
+
+SEED = 35
+
+
+def _plan(overrides: list[str], environment: Environment, time_limit: float = 20.0) -> tuple[dict[str, Any], Any]:
+    """Compose ``clamber plan`` overrides, plan ``environment``, return (validated document, outcome)."""
+    cfg, registry = compose(["plot=null", "progress=false", f"time_limit={time_limit}", *overrides])
+    robot = robot_of(cfg)
+    outcome = build_planner(cfg, registry, environment, robot).plan(SearchLimits(time_limit=time_limit))
+    document = plan_document(outcome, environment, robot, OmegaConf.to_container(cfg, resolve=True))
+    report = validate_plan(document, environment, robot)
+    document["stats"]["validation"] = "passed" if report.ok else report.summary()
+    return document, outcome
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    """A one-plan library: PFS's plan of random_surfaces seed 35 (validated)."""
+    document, valid = plan_environment("random_surfaces", SEED, 20.0)
+    assert valid, document["message"]
+    path = tmp_path_factory.mktemp("library") / "one.sqlite"
+    summary = build_library([document], path)
+    assert summary.size == 1
+    return path, document
+
+
+def perturbed(document: dict[str, Any], shift: float = 0.05, tilt_deg: float = 5.0) -> Environment:
+    """The environment with every surface but the start and goal patches moved ``shift`` m and tilted.
+
+    Each surface is rotated by ``tilt_deg`` about a horizontal axis through its centroid and moved
+    ``shift`` horizontally, axis and direction drawn from a fixed seed.
+    """
+    env = json.loads(json.dumps(document["environment"]["document"]))
+    goal = np.asarray(env["goal"]["position"][:2])
+    rng = np.random.default_rng(0)
+    for index, surface in enumerate(env["surfaces"]):
+        vertices = np.asarray(surface["vertices"], dtype=float)
+        inside_goal = vertices[:, 0].min() <= goal[0] <= vertices[:, 0].max() and surface["kind"] == "ground" \
+            and np.ptp(vertices[:, 2]) < 1e-9
+        if index == 0 or inside_goal:
+            continue
+        angle = rng.uniform(0.0, 2.0 * np.pi)
+        axis = np.array([np.cos(angle), np.sin(angle), 0.0])
+        t = np.radians(tilt_deg)
+        k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        rotation = np.eye(3) + np.sin(t) * k + (1 - np.cos(t)) * k @ k
+        centre = vertices.mean(axis=0)
+        direction = rng.uniform(0.0, 2.0 * np.pi)
+        move = shift * np.array([np.cos(direction), np.sin(direction), 0.0])
+        surface["vertices"] = ((vertices - centre) @ rotation.T + centre + move).tolist()
+    return environment_from_document(env, "perturbed")
+
+
+def test_ra_solves_a_perturbed_copy_of_a_library_plans_environment(library: tuple[Path, dict[str, Any]]) -> None:
+    path, document = library
+    environment = perturbed(document)
+    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
+                           f"plan_library.path={path}"], environment)
+    assert outcome.status == "success", (outcome.message, outcome.stats)
+    assert plan["stats"]["validation"] == "passed"
+    assert outcome.stats["plan_id"] == 1 and outcome.stats["tried"] == 1
+
+
+def test_ra_exhausts_the_library_on_a_disjoint_environment(library: tuple[Path, dict[str, Any]]) -> None:
+    from clamber.scenes import load_scene
+
+    path, _ = library
+    environment = load_scene("walk_flat_with_wall", 0)   # goal 1.2 m ahead: no 2-4 m plan fits it
+    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
+                           f"plan_library.path={path}"], environment)
+    assert outcome.status == LIBRARY_EXHAUSTED
+    assert plan["status"] == LIBRARY_EXHAUSTED and plan["stats"]["validation"] == "passed"
+    assert outcome.stats["library_size"] == 1
+
+
+def test_race_returns_a_valid_plan_leaves_no_child_and_grows_its_library(
+        library: tuple[Path, dict[str, Any]], tmp_path: Path) -> None:
+    from clamber.scenes import load_scene
+
+    path, _ = library
+    grown = tmp_path / "grown.sqlite"
+    grown.write_bytes(path.read_bytes())
+    environment = load_scene("walk_flat_with_wall", 0)
+    plan, outcome = _plan(["experiment=ch4_library", "planner=pfs_ra", "planner.motion=''",
+                           f"plan_library.path={grown}"], environment, time_limit=20.0)
+    assert outcome.status == "success" and plan["stats"]["validation"] == "passed"
+    assert outcome.stats["winner"] == "pfs" and outcome.stats["race"]["ra_status"] == LIBRARY_EXHAUSTED
+    assert outcome.stats["library_added"] == 2
+    assert multiprocessing.active_children() == []
+    store = PlanStore(grown, robot="talos")
+    assert len(store) == 2
+    store.close()
