@@ -19,6 +19,23 @@ def clamber_config_searchpath():  # type: ignore[no-untyped-def]
 
 
 @hookimpl
+def clamber_datasets():  # type: ignore[no-untyped-def]
+    """The ``library`` data kind of ``clamber datagen`` / ``clamber train`` (:mod:`.datagen`)."""
+    from clamber_library.datagen import LIBRARY_DATA
+
+    return {"library": LIBRARY_DATA}
+
+
+@hookimpl
+def clamber_planners():  # type: ignore[no-untyped-def]
+    """``planner=ra`` (Alg. 3, :mod:`.planner`) and ``planner=pfs_ra`` (PFS ∥ RA, :mod:`.race`)."""
+    from clamber_library.planner import RetrieveAndAdapt
+    from clamber_library.race import PfsRa
+
+    return {"ra": RetrieveAndAdapt, "pfs_ra": PfsRa}
+
+
+@hookimpl
 def clamber_plan_libraries():  # type: ignore[no-untyped-def]
     """``plan_library=sqlite``: the SQLite plan library (:mod:`.library`)."""
     from clamber_library.library import SqlitePlanLibrary
