@@ -40,3 +40,11 @@ def clamber_datasets():  # type: ignore[no-untyped-def]
     from clamber_dynamics.datagen import DYNAMICS_DATA
 
     return {"dynamics": DYNAMICS_DATA}
+
+
+@hookimpl
+def clamber_evaluations():  # type: ignore[no-untyped-def]
+    """``clamber evaluate dynamics``: the learned dynamics on fresh-seed data (:mod:`.evaluate`)."""
+    from clamber_dynamics.evaluate import main
+
+    return {"dynamics": main}

@@ -1,6 +1,7 @@
 """The ``dynamics`` data kind: contact transitions labelled by the centroidal optimizer (Ch. VI §6.5).
 
-``clamber datagen dynamics [n=20000] [robot=talos] [driver options]`` — the
+``clamber datagen dynamics [n=20000] [robot=talos] [sampler=boundary] [split=train] [guide=DIR]
+[driver options]`` — the
 core driver (:mod:`clamber.data`, docs/data.md) shards, seeds, resumes,
 checks shards, reports progress, writes ``manifest.json`` and runs the
 shards on joblib, Ray (``backend=ray``) or Slurm (``backend=slurm``). This
@@ -16,33 +17,100 @@ the transition's frame; NaN when infeasible), ``status_c`` (the solver's
 status code); the shard's meta holds the optimizer's solve seconds per
 category (a measurement, so not an array: arrays are the same bit for bit
 on every backend).
+
+**Splits.** The environments of a shard come from the run's ``seed=``
+(``SeedSequence([seed, shard])``); the seeds :data:`TEST_SEEDS` are reserved
+for test data: ``split=test`` needs a seed in that range, ``split=train``
+(the default) refuses one, and the trainer refuses a folder of the test
+split, so no test environment is ever trained on (``clamber evaluate
+dynamics`` checks the converse, :func:`check_split`).
+
+**Samplers.** ``sampler=`` names one of :data:`~clamber_dynamics.sampling.SAMPLERS`;
+``boundary`` (the default) is guided by the classifiers of ``guide=`` (the
+robot's shipped models when empty), whose ``metadata.json`` SHA-256 is part
+of the settings that define the data.
 """
 from __future__ import annotations
 
+import hashlib
 from collections import Counter
 from dataclasses import asdict
+from functools import lru_cache
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
 
 from clamber.app.arguments import Option
 from clamber.data import DatasetSpec, Shard, ShardTask
+from clamber.errors import InputError
 from clamber.model.robot import RobotModel, load_robot
 from clamber.model.types import HANDS
 
 from clamber_dynamics.categories import CATEGORIES, DIMENSIONS, category_of, encode, encode_outputs
 from clamber.physics.centroidal import OptimizerSettings, nominal_com
-from clamber_dynamics.sampling import SamplerSettings, candidate_transitions, random_environment
+from clamber_dynamics.sampling import (
+    SAMPLERS,
+    Guide,
+    SamplerSettings,
+    candidate_transitions,
+    initial_state,
+    random_environment,
+)
 from clamber_dynamics.sequence import transition_problem
 
 DATA_FORMAT = "clamber.dynamics-data/2"
 STATUS_CODES = {"optimal": 0, "iteration_limit": 1, "infeasible": 2, "solver_error": 3}
+#: environment seeds reserved for test data (``split=test``); never trained on
+TEST_SEEDS = range(9000, 10000)
+SPLITS = ("train", "test")
+
+
+def check_split(seed: int, split: str) -> None:
+    """Refuse (``InputError``) a test split outside :data:`TEST_SEEDS` and a training split inside it."""
+    reserved = seed in TEST_SEEDS
+    if split == "test" and not reserved:
+        raise InputError(f"datagen dynamics: split=test needs seed= in the reserved test seeds "
+                         f"{TEST_SEEDS.start}..{TEST_SEEDS.stop - 1}, got seed={seed}")
+    if split == "train" and reserved:
+        raise InputError(f"datagen dynamics: seed={seed} is reserved for test data "
+                         f"({TEST_SEEDS.start}..{TEST_SEEDS.stop - 1}); use split=test or another seed")
+
+
+def guide_folder(options: Mapping[str, Any]) -> Path:
+    """The guide's model folder: ``guide=`` or, when empty, the robot's shipped models."""
+    from clamber_dynamics.model import default_models
+
+    return Path(str(options["guide"])) if options.get("guide") else default_models(str(options["robot"]))
+
+
+@lru_cache(maxsize=4)
+def _guide(folder: str, robot: str) -> Guide:
+    """The classifiers of ``folder`` as a guide, on one torch thread (a worker is one core)."""
+    import torch
+
+    from clamber_dynamics.model import _cached_models
+
+    torch.set_num_threads(1)
+    models = _cached_models(folder, robot)
+
+    def probability(category: int, inputs: np.ndarray) -> np.ndarray:
+        model = models[category]
+        with torch.inference_mode():
+            z = (torch.as_tensor(inputs, dtype=torch.float32) - model.x_mean) / model.x_std
+            return torch.sigmoid(model.classifier(z)[:, 0]).numpy().astype(float)
+
+    return probability
 
 
 def label_shard(rng: np.random.Generator, samples: int, robot: RobotModel,
                 optimizer: OptimizerSettings | None = None,
-                sampler: SamplerSettings | None = None) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+                sampler: SamplerSettings | None = None,
+                guide: Guide | None = None) -> tuple[dict[str, np.ndarray], dict[str, float]]:
     """``samples`` labelled transitions drawn from ``rng`` (§6.5, Fig. 6.4 right).
+
+    ``guide`` (a classifier) picks the initial CoM state of the guided
+    branches (:func:`~clamber_dynamics.sampling.initial_state`).
 
     Returns
     -------
@@ -78,10 +146,8 @@ def label_shard(rng: np.random.Generator, samples: int, robot: RobotModel,
             feasible = []
             for i in chosen[:samples - total]:
                 ee, kind, child = candidates[i]
-                r0, v0 = com, velocity
-                if rng.random() < sampler.perturb_probability:
-                    r0 = com + rng.normal(0.0, sampler.perturb_com, size=3)
-                    v0 = velocity + rng.normal(0.0, sampler.perturb_velocity, size=3)
+                r0, v0 = initial_state(rng, com, velocity, sampler,
+                                       lambda r, v: encode(stance, child, ee, kind, r, v)[:2], guide)
                 category, x, frame = encode(stance, child, ee, kind, r0, v0)
                 problem = transition_problem(stance, child, ee, kind, robot, r0, v0, optimizer, environment)
                 result = problem.solve()
@@ -116,8 +182,11 @@ def label_shard(rng: np.random.Generator, samples: int, robot: RobotModel,
 
 def make_shard(task: ShardTask) -> Shard:
     """One shard of ``task.size`` labelled transitions for the robot ``task.options['robot']``."""
+    check_split(task.seed, str(task.options["split"]))
     robot = load_robot(str(task.options["robot"]))
-    arrays, seconds = label_shard(task.rng(), task.size, robot, OptimizerSettings(), SamplerSettings())
+    sampler = SAMPLERS[str(task.options["sampler"])]
+    guide = _guide(str(guide_folder(task.options)), robot.name) if sampler.guide_share > 0 else None
+    arrays, seconds = label_shard(task.rng(), task.size, robot, OptimizerSettings(), sampler, guide)
     per_category = {str(c): int(len(arrays[f"x_{c}"])) for c in CATEGORIES}
     feasible = int(sum(int(arrays[f"feasible_{c}"].sum()) for c in CATEGORIES))
     return Shard(arrays, {"robot": robot.name, "mass": robot.mass, "feasible": feasible,
@@ -125,10 +194,17 @@ def make_shard(task: ShardTask) -> Shard:
 
 
 def settings(options: Mapping[str, Any]) -> dict[str, Any]:
-    """The robot (its name must load) and the optimizer and sampler settings that define the data."""
+    """The robot (its name must load), the optimizer and sampler settings and the guide that define the data."""
     robot = load_robot(str(options["robot"]))
-    return {"robot": robot.name, "mass": robot.mass, "optimizer": asdict(OptimizerSettings()),
-            "sampler": asdict(SamplerSettings())}
+    sampler = SAMPLERS[str(options["sampler"])]
+    found = {"robot": robot.name, "mass": robot.mass, "optimizer": asdict(OptimizerSettings()),
+             "sampler": asdict(sampler)}
+    if sampler.guide_share > 0:
+        metadata = guide_folder(options) / "metadata.json"
+        if not metadata.is_file():
+            raise InputError(f"datagen dynamics: guide={options.get('guide') or ''!r}: no {metadata}")
+        found["guide_metadata_sha256"] = hashlib.sha256(metadata.read_bytes()).hexdigest()
+    return found
 
 
 def check_shard(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], options: Mapping[str, Any]) -> None:
@@ -160,6 +236,13 @@ TRAIN_OPTIONS = {
 DYNAMICS_DATA = DatasetSpec(
     kind="dynamics", format=DATA_FORMAT,
     description="contact transitions labelled by the centroidal optimizer (Ch. VI, Fig. 6.4 categories)",
-    make_shard=make_shard, options={"robot": Option("talos", str, help="robot whose transitions are labelled")},
+    make_shard=make_shard,
+    options={"robot": Option("talos", str, help="robot whose transitions are labelled"),
+             "sampler": Option("boundary", str, choices=tuple(SAMPLERS),
+                               help="walk (original ranges), wide, boundary (wide + uncertainty sampling)"),
+             "split": Option("train", str, choices=SPLITS,
+                             help=f"test: environments from the reserved seeds "
+                                  f"{TEST_SEEDS.start}..{TEST_SEEDS.stop - 1}"),
+             "guide": Option("", str, help="boundary sampler: guide model folder (empty: the shipped models)")},
     settings=settings, check_shard=check_shard, train=_train, train_options=TRAIN_OPTIONS,
     default_n=20000, shard_size=250)

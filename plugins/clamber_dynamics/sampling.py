@@ -12,12 +12,21 @@ the original planner labelled every new branch; the walk follows one
 feasible branch with the CoM state the optimizer ends it in. Categories are
 drawn inversely to how often they were labelled so far, so rare palm
 categories are not starved.
+
+Three samplers (:data:`SAMPLERS`, the ``sampler=`` option of ``clamber
+datagen dynamics``): ``walk``, the original ranges (about 6 % infeasible:
+the decision is rarely made there); ``wide``, longer and wider steps and
+every labelled branch from a perturbed CoM state (σ 8 cm, 0.6 m/s); and
+``boundary``, ``wide`` with *uncertainty sampling*: for most labelled
+branches several CoM-state perturbations are proposed and the one a guide
+classifier finds least certain (probability nearest 0.5) is labelled, so
+the optimizer's labels fall where the feasibility decision is made.
 """
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, replace
+from typing import Any, Callable
 
 import numpy as np
 
@@ -40,6 +49,9 @@ class SamplerSettings:
     standard deviations) of a perturbation of the initial CoM state of a
     labelled branch, which widens the CoM states seen beyond those of the
     optimizer's own trajectories (the planner queries with predicted ones).
+    With ``proposals > 1``, a share ``guide_share`` of the labelled branches
+    gets ``proposals`` perturbations of which the guide classifier's least
+    certain one is labelled (:func:`initial_state`).
     """
 
     max_tilt_deg: float = 30.0
@@ -60,6 +72,44 @@ class SamplerSettings:
     perturb_probability: float = 0.5
     perturb_com: float = 0.04
     perturb_velocity: float = 0.25
+    proposals: int = 1
+    guide_share: float = 0.0
+
+
+_WIDE = SamplerSettings(step_x=(-0.4, 1.0), step_y=(0.12, 0.5), step_yaw_deg=40.0, perturb_probability=1.0,
+                        perturb_com=0.08, perturb_velocity=0.6)
+#: the named samplers of ``clamber datagen dynamics sampler=...`` (see the module docstring)
+SAMPLERS = {"walk": SamplerSettings(), "wide": _WIDE, "boundary": replace(_WIDE, proposals=8, guide_share=0.8)}
+
+#: a guide: ``guide(category, inputs (k×dim)) -> feasibility probabilities (k,)``
+Guide = Callable[[int, np.ndarray], np.ndarray]
+
+
+def initial_state(rng: np.random.Generator, com: np.ndarray, velocity: np.ndarray, s: SamplerSettings,
+                  encode_state: Callable[[np.ndarray, np.ndarray], tuple[int, np.ndarray]],
+                  guide: Guide | None) -> tuple[np.ndarray, np.ndarray]:
+    """The initial CoM position and velocity of one labelled branch.
+
+    Unperturbed with probability ``1 - perturb_probability``; else one
+    Gaussian perturbation of ``(com, velocity)`` or, for a share
+    ``guide_share`` of the branches when a guide is given, the one of
+    ``proposals`` perturbations whose guide probability is nearest 0.5
+    (uncertainty sampling: the label is spent where the classifier's
+    decision is least sure). ``encode_state(r0, v0) -> (category, inputs)``
+    encodes the branch from a candidate state (Fig. 6.4).
+    """
+    if rng.random() >= s.perturb_probability:
+        return com, velocity
+    guided = guide is not None and s.proposals > 1 and rng.random() < s.guide_share
+    count = s.proposals if guided else 1
+    r0 = com + rng.normal(0.0, s.perturb_com, size=(count, 3))
+    v0 = velocity + rng.normal(0.0, s.perturb_velocity, size=(count, 3))
+    if not guided:
+        return r0[0], v0[0]
+    encoded = [encode_state(r, v) for r, v in zip(r0, v0)]
+    p = guide(encoded[0][0], np.array([x for _, x in encoded]))
+    best = int(np.argmin(np.abs(np.asarray(p) - 0.5)))
+    return r0[best], v0[best]
 
 
 def _rotation(roll: float, pitch: float, yaw: float) -> np.ndarray:

@@ -12,11 +12,15 @@ category, a held-out test set (``test_fraction``, at most 1000 samples, as
 the 1000 of §6.7.5) is kept out of training; the ±2π duplicates of §6.6 are
 added to the training rows only. Writes ``category_<c>.pt``,
 ``metadata.json`` (format, robot, categories, dataset hash, settings, file
-hashes), ``metrics.json`` (per category: held-out accuracy next to the
+hashes, and under ``data`` how the data was made: the datagen run's seed,
+sampler, split, settings, backend, versions, the shards used and the labels
+per category), ``metrics.json`` (per category: held-out accuracy next to the
 majority-class baseline, mean objective, MAE of objective, final CoM (mm)
 and velocity (mm/s)) and ``testset.npz`` (up to 200 held-out samples per
 category, whose metrics are recorded under ``stored_test`` so a test can
-check that the files reproduce them).
+check that the files reproduce them). A folder of the test split (the
+reserved seeds :data:`~clamber_dynamics.datagen.TEST_SEEDS`) is refused: the
+fresh-seed figures are ``clamber evaluate dynamics``'s.
 """
 from __future__ import annotations
 
@@ -36,6 +40,7 @@ from clamber.errors import InputError
 from clamber.model.robot import load_robot
 
 from clamber_dynamics.categories import CATEGORIES, DESCRIPTIONS, DIMENSIONS, duplicate_near_pi
+from clamber_dynamics.datagen import TEST_SEEDS
 from clamber_dynamics.networks import (
     MODEL_FORMAT,
     CategoryModel,
@@ -53,10 +58,14 @@ STORED_TEST = 200
 
 
 def category_arrays(dataset: Dataset, robot: str) -> dict[int, dict[str, np.ndarray]]:
-    """The dataset's ``x``, ``feasible``, ``y`` per category, refusing data made for another robot."""
+    """The dataset's ``x``, ``feasible``, ``y`` per category, refusing data for another robot or of the test split."""
     made_for = dataset.options.get("robot")
     if made_for != robot:
         raise InputError(f"train dynamics: {dataset.path} holds data for robot {made_for!r}, not {robot!r}")
+    for _, record in dataset.shards:
+        if record["options"].get("split") == "test" or int(record["seed"]) in TEST_SEEDS:
+            raise InputError(f"train dynamics: {dataset.path} is test data (seed={record['seed']}, reserved "
+                             f"test seeds {TEST_SEEDS.start}..{TEST_SEEDS.stop - 1}); never train on it")
     return {c: {k: v for k, v in zip(("x", "feasible", "y"),
                                      dataset.concatenate([f"x_{c}", f"feasible_{c}", f"y_{c}"]).values())}
             for c in CATEGORIES}
@@ -143,6 +152,19 @@ def train_category(c: int, x: np.ndarray, feasible: np.ndarray, y: np.ndarray, e
     return CategoryModel(c, classifier, regressor, x_mean, x_std, y_mean, y_std)
 
 
+def data_provenance(dataset: Dataset, data: Mapping[int, Mapping[str, np.ndarray]]) -> dict[str, Any]:
+    """How the training data was made: the datagen run (manifest), the shards used, the labels per category."""
+    manifest = dataset.manifest or {}
+    seeds = sorted({int(record["seed"]) for _, record in dataset.shards})
+    return {"kind": manifest.get("kind", "dynamics"), "format": manifest.get("format"), "n": manifest.get("n"),
+            "shards": manifest.get("shards"), "shards_used": len(dataset.shards), "seeds": seeds,
+            "options": dataset.options, "settings": manifest.get("settings"), "backend": manifest.get("backend"),
+            "versions": manifest.get("versions"),
+            "shard_seconds": float(sum(float(record.get("seconds", 0.0)) for _, record in dataset.shards)),
+            "per_category": {str(c): {"samples": int(len(data[c]["feasible"])),
+                                      "infeasible": int((data[c]["feasible"] == 0).sum())} for c in CATEGORIES}}
+
+
 def train(dataset: Dataset, options: Mapping[str, Any]) -> int:
     """``clamber train dynamics ...`` on a data folder read by the core (see the module docstring)."""
     robot = load_robot(str(options["robot"]))
@@ -185,7 +207,8 @@ def train(dataset: Dataset, options: Mapping[str, Any]) -> int:
                 "dataset_shards": shards, "epochs": epochs, "batch": batch, "seed": seed,
                 "test_fraction": fraction, "classifier_lr": CLASSIFIER_LR, "regressor_lr": REGRESSOR_LR,
                 "classifier_dropout": CLASSIFIER_DROPOUT, "hidden": [256, 256, 256], "weights": "float16",
-                "files": files, "training_time_s": time.perf_counter() - started}
+                "files": files, "training_time_s": time.perf_counter() - started,
+                "data": data_provenance(dataset, data)}
     (out / "metadata.json").write_text(json.dumps(metadata, indent=1, sort_keys=True) + "\n")
     (out / "metrics.json").write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n")
     print(f"clamber: train dynamics: wrote {out}", file=sys.stderr)

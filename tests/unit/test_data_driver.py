@@ -274,7 +274,8 @@ def test_datagen_and_train_dynamics_end_to_end(tmp_path, capsys) -> None:
     assert cli(["train", "dynamics", f"data={data}", f"out={models}", "epochs=1", "threads=1"]) == 0
     manifest = json.loads((data / "manifest.json").read_text())
     meta = json.loads((models / "metadata.json").read_text())
-    assert manifest["complete"] and manifest["options"] == {"robot": "talos"}
+    assert manifest["complete"] and manifest["options"] == {"robot": "talos", "sampler": "boundary",
+                                                    "split": "train", "guide": ""}
     assert meta["dataset_shards"] == 2 and len(meta["dataset_sha256"]) == 64
     capsys.readouterr()
     assert cli(["train", "dynamics", f"data={data}", f"out={models}", "epochs=0"]) == 2

@@ -129,7 +129,8 @@ def test_datagen_writes_seeded_shards_and_resumes(tiny, capsys) -> None:  # type
     shards = sorted(data.glob("shard_*.npz"))
     assert [p.name for p in shards] == ["shard_00000.npz", "shard_00001.npz", "shard_00002.npz"]
     arrays, record = read_shard(shards[0], DYNAMICS_DATA)
-    assert record["seed"] == 5 and record["size"] == 8 and record["options"] == {"robot": "talos"}
+    assert record["seed"] == 5 and record["size"] == 8
+    assert record["options"] == {"robot": "talos", "sampler": "boundary", "split": "train", "guide": ""}
     assert sum(len(arrays[f"x_{c}"]) for c in CATEGORIES) == 8
     before = {k: v.copy() for k, v in arrays.items()}
     capsys.readouterr()
