@@ -9,8 +9,8 @@ Two methods, both on the pairwise distance matrix:
 ``kmeans``
     The dissertation's schedule: K-means for K = 1, 2, … until every
     cluster's diameter is ≤ d_max. Under a non-Euclidean distance the mean is
-    the medoid, so each K runs k-medoids (Voronoi iteration from a
-    farthest-first start; assignment to the nearest medoid, medoid update).
+    the medoid, so each K runs k-medoids (Voronoi iteration from a few
+    farthest-first starts; assignment to the nearest medoid, medoid update).
 ``complete``
     Complete-linkage agglomerative clustering cut at height d_max
     (:func:`scipy.cluster.hierarchy.linkage`): a merge's height is the
@@ -35,6 +35,8 @@ METHODS = ("complete", "kmeans")
 """Clustering methods, the default first (docs/plugins/library.md has the measurement behind it)."""
 KMEDOIDS_ITERATIONS = 50
 """Most Voronoi iterations of one k-medoids run (it stops earlier when the medoids settle)."""
+KMEDOIDS_STARTS = 5
+"""Farthest-first starts tried per K by the ``kmeans`` schedule (k-medoids finds local optima)."""
 
 
 def is_novel(distances: np.ndarray, d_min: float = D_MIN) -> bool:
@@ -89,9 +91,9 @@ def complete_linkage(distances: np.ndarray, d_max: float = D_MAX) -> Clustering:
     return _finish(distances, fcluster(tree, t=d_max, criterion="distance"))
 
 
-def _kmedoids(distances: np.ndarray, k: int) -> np.ndarray:
-    """Labels of a k-medoids (Voronoi iteration) run from a farthest-first start."""
-    medoids = [int(np.argmin((distances ** 2).sum(axis=1)))]
+def _kmedoids(distances: np.ndarray, k: int, first: int) -> np.ndarray:
+    """Labels of a k-medoids (Voronoi iteration) run from a farthest-first start at plan ``first``."""
+    medoids = [first]
     while len(medoids) < k:
         medoids.append(int(np.argmax(distances[:, medoids].min(axis=1))))
     medoids_array = np.array(medoids)
@@ -106,19 +108,31 @@ def _kmedoids(distances: np.ndarray, k: int) -> np.ndarray:
     return labels
 
 
-def kmeans_schedule(distances: np.ndarray, d_max: float = D_MAX) -> Clustering:
+def _largest_diameter(distances: np.ndarray, labels: np.ndarray) -> float:
+    return max(float(distances[np.ix_(m, m)].max()) for m in (np.flatnonzero(labels == j) for j in np.unique(labels)))
+
+
+def kmeans_schedule(distances: np.ndarray, d_max: float = D_MAX, starts: int = KMEDOIDS_STARTS) -> Clustering:
     """§4.4.2's schedule: k-medoids for K = 1, 2, … until every diameter ≤ ``d_max``.
 
-    Ends at the latest with K = m (singletons, diameter 0).
+    Each K runs from up to ``starts`` farthest-first starts (the first plans
+    of a farthest-first traversal from the library's medoid: its extremes)
+    and keeps the first run that meets ``d_max``; singletons (K = m) end it.
     """
     distances = np.asarray(distances, dtype=float)
+    m = len(distances)
+    if m == 0:
+        return _finish(distances, np.zeros(0, dtype=np.int64))
     finite = _finite(distances, d_max)
-    for k in range(1, len(distances) + 1):
-        labels = _kmedoids(finite, k)
-        diameters = [finite[np.ix_(m, m)].max() for m in (np.flatnonzero(labels == j) for j in range(k)) if m.size]
-        if max(diameters) <= d_max:
-            return _finish(distances, labels)
-    return _finish(distances, np.zeros(0, dtype=np.int64))
+    firsts = [int(np.argmin((finite ** 2).sum(axis=1)))]
+    while len(firsts) < min(m, starts):
+        firsts.append(int(np.argmax(finite[:, firsts].min(axis=1))))
+    for k in range(1, m):
+        for first in firsts:
+            labels = _kmedoids(finite, k, first)
+            if _largest_diameter(finite, labels) <= d_max:
+                return _finish(distances, labels)
+    return _finish(distances, np.arange(m))
 
 
 def cluster(distances: np.ndarray, method: str = METHODS[0], d_max: float = D_MAX) -> Clustering:

@@ -16,6 +16,8 @@ from clamber_library.sequence import ContactSequence
 
 W_ROTATION = 0.5
 """w_r of Eq. 4.2 (m): the weight of the orientation term."""
+ROUNDING = 1e-12
+"""|Q_i · Q_j| within this of 1 is 1: the same orientation, so identical sequences are exactly 0 apart."""
 
 
 def contact_distances(positions_a: np.ndarray, quaternions_a: np.ndarray, effectors_a: np.ndarray,
@@ -26,7 +28,8 @@ def contact_distances(positions_a: np.ndarray, quaternions_a: np.ndarray, effect
     η = |X_i − X_j| + w_r (1 − |Q_i · Q_j|), ∞ where the end effectors differ.
     """
     translation = np.linalg.norm(positions_a[:, None, :] - positions_b[None, :, :], axis=-1)
-    alignment = np.minimum(np.abs(quaternions_a @ quaternions_b.T), 1.0)
+    alignment = np.abs(quaternions_a @ quaternions_b.T)
+    alignment[alignment > 1.0 - ROUNDING] = 1.0  # a unit quaternion with itself: 1 up to rounding
     eta = translation + w_rotation * (1.0 - alignment)
     eta[effectors_a[:, None] != effectors_b[None, :]] = np.inf
     return eta

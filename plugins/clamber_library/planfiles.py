@@ -2,7 +2,8 @@
 
 A plan file's stances, transitions, robot name, optional ``trajectory`` and
 provenance (environment name, sha256 and document; the config's seed; the
-planner config; the planning time) become a :class:`LibraryPlan`; exporting
+planner config; the planning time; the transition costs) become a
+:class:`LibraryPlan`; exporting
 writes a plan document that embeds its environment again, so ``clamber
 validate`` reads it like the planner's own output.
 """
@@ -57,6 +58,8 @@ def plan_from_document(document: Mapping[str, Any], source: str = "plan") -> Lib
         "planning_time_s": stats.get("planning_time_s", solutions[0]["time_s"] if solutions else None),
         "created": time.time(),
     }
+    if all("cost" in t for t in transitions):
+        provenance["costs"] = [t["cost"] for t in transitions]
     return LibraryPlan(tuple(Stance(contacts) for contacts in raw), actions, str(document["robot"]["name"]),
                        provenance, document.get("trajectory"))
 
@@ -83,6 +86,10 @@ def plan_to_document(plan: LibraryPlan, robot_document: Mapping[str, Any],
         "stats": {} if provenance.get("planning_time_s") is None else
         {"planning_time_s": provenance["planning_time_s"]},
     }
+    costs = provenance.get("costs")
+    if isinstance(costs, list) and len(costs) == len(plan.actions):
+        for transition, cost in zip(document["transitions"], costs):
+            transition["cost"] = cost
     if plan.trajectory is not None:
         document["trajectory"] = dict(plan.trajectory)
     return document
