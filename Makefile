@@ -9,7 +9,7 @@ STAMP := $(VENV)/.clamber-installed
 # The core and each plugin are separate distributions (docs/packaging.md); one pip call installs them all,
 # editable, with the test tools: the suite tests every plugin.
 DISTRIBUTIONS := . plugins/clamber_kinematics plugins/clamber_dynamics plugins/clamber_library plugins/clamber_capturability \
-                 docs/examples/clamber-example-plugin
+                 plugins/clamber_traversability docs/examples/clamber-example-plugin
 
 $(STAMP): $(DISTRIBUTIONS:%=%/pyproject.toml)
 	$(PYTHON) -m venv $(VENV)

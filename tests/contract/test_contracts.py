@@ -49,6 +49,16 @@ def test_heuristic_contract(name: str, context) -> None:  # type: ignore[no-unty
     testing.check_heuristic(REGISTRY.get("heuristic", name).cls, context)
 
 
+@pytest.mark.parametrize("name", _names("traversability"))
+def test_traversability_model_contract(name: str) -> None:
+    testing.check_traversability_model(REGISTRY.get("traversability", name).cls)
+
+
+@pytest.mark.parametrize("name", _names("segmenter"))
+def test_segmenter_contract(name: str) -> None:
+    testing.check_segmenter(REGISTRY.get("segmenter", name).cls)
+
+
 @pytest.mark.parametrize("name", _names("search"))
 @pytest.mark.parametrize("seed", range(3))
 def test_search_contract(name: str, seed: int) -> None:

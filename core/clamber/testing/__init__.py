@@ -21,6 +21,7 @@ from clamber.testing.strategies import (
     sample_transitions,
     small_context,
 )
+from clamber.testing.traversability import check_segmenter, check_traversability_model
 
 __all__ = [
     "check_edge_cost", "check_feasibility_checker", "check_heuristic", "check_search_algorithm",

@@ -1,0 +1,29 @@
+"""clamber_traversability: Chapter V's learned traversability, guiding torso path and segmentation.
+
+Features of torso windows (Eqs. 5.6–5.7, Alg. 5: :mod:`.features`), the
+untrained feature baseline of the ``traversability`` group (``features``),
+the guiding path over SE(2) × M (Eqs. 5.3–5.4: :mod:`.guiding_path`) and the
+Eq. 5.9 segmenter of the ``segmenter`` group (``eq59``).
+"""
+from __future__ import annotations
+
+from clamber.hookspecs import hookimpl
+
+
+@hookimpl
+def clamber_config_searchpath():  # type: ignore[no-untyped-def]
+    return ["pkg://clamber_traversability.conf"]
+
+
+@hookimpl
+def clamber_traversability_models():  # type: ignore[no-untyped-def]
+    from clamber_traversability.models import FeatureTraversability
+
+    return {"features": FeatureTraversability}
+
+
+@hookimpl
+def clamber_segmenters():  # type: ignore[no-untyped-def]
+    from clamber_traversability.segmenter import Eq59Segmenter
+
+    return {"eq59": Eq59Segmenter}

@@ -1,0 +1,277 @@
+"""The traversability features of torso windows (Ch. V §5.5, Eqs. 5.6–5.7, Alg. 5), for many windows at once.
+
+For a torso window ``p_t = (x, y, θ)`` and a torso direction ``v``:
+
+* the foot score (Alg. 5 lines 4–11) ``S_f = Σ_{α ∈ A(v)} S(t_lf) S(t_rf) S(t_ex)``,
+  each foot's Eq. 5.6 clearance score read from the XY foot grid at the
+  nearest contact point to ``T_{p_t} t``;
+* the palm scores (lines 12–17): rays from the shoulders (``(0, ±0.3, 1.45)``
+  m above the ground in the torso frame) at pitch −100…100° (step 10°, from
+  the torso's lateral axis towards its front) × yaw {−20, 0, 20}° (above the
+  horizontal); a ray whose first palm surface lies 0.3–0.65 m away adds the
+  Eq. 5.6 *clearance* score of the contact point it hits (palm radii
+  0.07 / 0.122 m) to the torso quadrant of that point: Q1 front-left, Q2
+  back-left, Q3 back-right, Q4 front-right (so Eq. 5.7's left palm reads
+  S_p1, S_p2 and the right palm S_p3, S_p4). The released C++ adds an
+  orientation score here by mistake (an inverted ``strcmp``); this is the
+  clearance score of the text.
+
+Eq. 5.7's vector per mode is :meth:`WindowFeatures.vectors`. Everything is
+computed for a whole batch of windows: one gather of the foot grid per window
+heading, one sparse product for the sums over A(v), batched ray casts.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy import sparse
+
+from clamber.interfaces.segmenter import CONTACT_MODES
+from clamber.model.types import Environment
+from clamber_traversability.contact_points import (
+    PALM_KINDS,
+    ContactPointGrids,
+    FootScoreGrid,
+    clearance_score,
+    contact_point_grids,
+    foot_score_grid,
+)
+from clamber_traversability.step_model import TranslationTuples, core_step_model, translation_tuples
+
+#: Which palm quadrants each mode's vector holds (Eq. 5.7), by mode index of ``CONTACT_MODES``.
+MODE_QUADRANTS: tuple[tuple[int, ...], ...] = ((), (0, 1), (2, 3), (0, 1, 2, 3))
+
+
+@dataclass(frozen=True)
+class FeatureSettings:
+    """The constants of §5.5 (the dissertation's robot, ESCHER; pass the robot's own where they differ)."""
+
+    foot_clearance: tuple[float, float] = (0.0675, 0.142)
+    palm_clearance: tuple[float, float] = (0.07, 0.122)
+    contact_resolution: float = 0.025
+    cover: float = 0.5
+    torso_resolution: float = 0.15
+    shoulders: tuple[tuple[float, float, float], tuple[float, float, float]] = ((0.0, 0.3, 1.45),
+                                                                                (0.0, -0.3, 1.45))
+    palm_pitch_deg: tuple[float, ...] = tuple(float(p) for p in range(-100, 101, 10))
+    palm_yaw_deg: tuple[float, ...] = (-20.0, 0.0, 20.0)
+    palm_length: tuple[float, float] = (0.3, 0.65)
+    foot_max_tilt_deg: float = 40.0
+    steps: tuple[tuple[float, float, float], ...] = field(
+        default_factory=lambda: tuple(tuple(float(v) for v in step) for step in core_step_model()))
+
+
+@dataclass(frozen=True)
+class WindowFeatures:
+    """The features of ``n`` windows (Alg. 5's output and what the guiding path needs besides).
+
+    Attributes
+    ----------
+    foot
+        ``(n, D)`` S_f per torso direction.
+    palm
+        ``(n, 4)`` S_p[1..4].
+    combinations
+        ``(n,)`` |Γ|: the start foot combinations (Eq. 5.5) with both feet on a non-zero score.
+    reach
+        ``(n, 2)`` whether the left / right palm ray set hits a palm surface within its valid length.
+    """
+
+    foot: np.ndarray
+    palm: np.ndarray
+    combinations: np.ndarray
+    reach: np.ndarray
+
+    def vectors(self, mode: int) -> np.ndarray:
+        """Eq. 5.7: ``(n, D, 1 + q)`` ``[S_f, S_p[i] for the mode's quadrants]``."""
+        quadrants = self.palm[:, list(MODE_QUADRANTS[mode])]
+        n, d = self.foot.shape
+        return np.concatenate([self.foot[:, :, None], np.broadcast_to(quadrants[:, None, :], (n, d, len(quadrants)))],
+                              axis=2)
+
+    def mode_allowed(self) -> np.ndarray:
+        """``(n, M)`` whether each mode's palms can reach a surface from the window."""
+        left, right = self.reach[:, 0], self.reach[:, 1]
+        return np.column_stack([np.ones_like(left), left, right, left & right])
+
+
+class TraversabilityFeatures:
+    """The feature computer of one environment: its contact-point grids, foot grid and A(v), built once."""
+
+    def __init__(self, environment: Environment, settings: FeatureSettings | None = None) -> None:
+        self.environment = environment
+        self.settings = settings = settings or FeatureSettings()
+        self.grids: ContactPointGrids = contact_point_grids(environment, settings.contact_resolution, settings.cover)
+        self.feet: FootScoreGrid = foot_score_grid(environment, self.grids, *settings.foot_clearance,
+                                                   max_tilt=math.radians(settings.foot_max_tilt_deg))
+        self.tuples: TranslationTuples = translation_tuples(np.asarray(settings.steps, dtype=float),
+                                                            settings.torso_resolution)
+        positions = self.tuples.feet().reshape(-1, 2)
+        combos = self.tuples.combinations[:, :, :2].reshape(-1, 2)
+        unique, inverse = np.unique(np.round(np.concatenate([positions, combos]), 6), axis=0, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        self._positions = unique                                   # (U, 2) torso-frame foot positions
+        tuple_feet = inverse[:len(positions)].reshape(-1, 3)
+        self._combo_feet = inverse[len(positions):].reshape(-1, 2)  # (G, 2) left, right
+        g, d = len(self.tuples.combinations), len(self.tuples.directions)
+        columns = self.tuples.combination * d + self.tuples.direction
+        self._sum = sparse.csr_matrix((np.ones(len(columns)), (columns, tuple_feet[:, 2])),
+                                      shape=(g * d, len(unique)))   # (combination, direction) <- moved foot
+        assert np.all(self._combo_feet[self.tuples.combination] == tuple_feet[:, :2])
+
+    @property
+    def directions(self) -> np.ndarray:
+        """``(D, 2)`` the torso directions v (m, torso frame)."""
+        return self.tuples.directions
+
+    def compute(self, windows: np.ndarray) -> WindowFeatures:
+        """The features of ``windows`` ``(n, 3)`` ``(x, y, θ)`` (m, m, rad)."""
+        windows = np.asarray(windows, dtype=float).reshape(-1, 3)
+        n, g, d = len(windows), len(self.tuples.combinations), len(self.tuples.directions)
+        foot = np.zeros((n, d))
+        combinations = np.zeros(n, dtype=np.intp)
+        height = np.full(n, np.nan)
+        grid = self.feet
+        score, heights = grid.score.ravel(), grid.height.ravel()
+        ny = grid.score.shape[1]
+        base = grid.cell(windows[:, :2])
+        on_grid = np.all((base >= grid.margin) & (base < np.array(grid.score.shape) - grid.margin), axis=1)
+        base_flat = base[:, 0] * ny + base[:, 1]
+        headings = np.round(np.mod(windows[:, 2], 2 * math.pi), 9)
+        for heading in np.unique(headings[on_grid]):
+            rows = np.flatnonzero((headings == heading) & on_grid)
+            c, s = math.cos(heading), math.sin(heading)
+            turned = self._positions @ np.array([[c, s], [-s, c]])
+            offset = np.floor(turned / grid.resolution + 0.5).astype(np.intp)
+            flat = (offset[:, 0] * ny + offset[:, 1])[:, None] + base_flat[None, rows]   # (U, r)
+            scores = score[flat]
+            pair = scores[self._combo_feet[:, 0]] * scores[self._combo_feet[:, 1]]     # (G, r)
+            moved = self._sum @ scores                                                  # (G·D, r)
+            foot[rows] = np.einsum("gdr,gr->rd", moved.reshape(g, d, len(rows)), pair)
+            combinations[rows] = np.count_nonzero(pair > 0.0, axis=0)
+            standing = heights[flat[self._combo_feet.ravel()]]
+            seen = np.isfinite(standing)
+            height[rows] = np.where(seen.any(axis=0), np.where(seen, standing, 0.0).sum(axis=0)
+                                    / np.maximum(seen.sum(axis=0), 1), np.nan)
+        palm, reach = self._palm_scores(windows, height)
+        return WindowFeatures(foot, palm, combinations, reach)
+
+    def _palm_scores(self, windows: np.ndarray, height: np.ndarray, tile: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+        """Alg. 5 lines 12–17 for every window with ground under it, the rays cast tile by tile."""
+        settings = self.settings
+        n = len(windows)
+        palm = np.zeros((n, 4))
+        reach = np.zeros((n, 2), dtype=bool)
+        pitch = np.radians(np.asarray(settings.palm_pitch_deg, dtype=float))
+        yaw = np.radians(np.asarray(settings.palm_yaw_deg, dtype=float))
+        pitch, yaw = (a.ravel() for a in np.meshgrid(pitch, yaw, indexing="ij"))
+        rays = len(pitch)
+        index = self.environment.index
+        ground = np.flatnonzero(np.isfinite(height))
+        tiles = np.floor(windows[ground, :2] / tile).astype(np.intp)
+        order = np.lexsort((tiles[:, 1], tiles[:, 0]))
+        ground, tiles = ground[order], tiles[order]
+        if not len(ground):
+            return palm, reach
+        breaks = np.flatnonzero(np.any(np.diff(tiles, axis=0) != 0, axis=1)) + 1
+        r_ins, r_cir = settings.palm_clearance
+        low, high = settings.palm_length
+        palms = np.array([p.kind in PALM_KINDS for p in self.environment.surfaces], dtype=bool)
+        bounds = np.array([np.r_[p.vertices.min(axis=0), p.vertices.max(axis=0)]
+                           for p in self.environment.surfaces]).reshape(-1, 6)
+        span = high + max(math.hypot(sx, sy) for sx, sy, _ in settings.shoulders)
+        for rows in np.split(ground, breaks):
+            x, y, theta = windows[rows, 0], windows[rows, 1], windows[rows, 2]
+            z_low = np.min(height[rows]) + min(sz for _, _, sz in settings.shoulders) - high
+            z_high = np.max(height[rows]) + max(sz for _, _, sz in settings.shoulders) + high
+            candidates = np.flatnonzero(palms & (bounds[:, 0] <= x.max() + span) & (bounds[:, 3] >= x.min() - span)
+                                        & (bounds[:, 1] <= y.max() + span) & (bounds[:, 4] >= y.min() - span)
+                                        & (bounds[:, 2] <= z_high) & (bounds[:, 5] >= z_low))
+            if not len(candidates):
+                continue
+            c, s = np.cos(theta), np.sin(theta)
+            for hand, (sx, sy, sz) in enumerate(settings.shoulders):
+                side = 1.0 if hand == 0 else -1.0
+                origin = np.column_stack([x + c * sx - s * sy, y + s * sx + c * sy, height[rows] + sz])
+                azimuth = theta[:, None] + side * (math.pi / 2 - pitch[None, :])          # (r, rays)
+                direction = np.stack([np.cos(azimuth) * np.cos(yaw), np.sin(azimuth) * np.cos(yaw),
+                                      np.broadcast_to(np.sin(yaw), azimuth.shape)], axis=-1)
+                found, points, distance = cast_rays(index, candidates, np.repeat(origin, rays, axis=0),
+                                                    direction.reshape(-1, 3), high)
+                valid = (found >= 0) & (distance >= low)
+                if not valid.any():
+                    continue
+                hit = np.flatnonzero(valid)
+                window = hit // rays
+                value = clearance_score(self.grids.lookup(self.environment, found[hit], points[hit]), r_ins, r_cir)
+                dx, dy = points[hit, 0] - x[window], points[hit, 1] - y[window]
+                ahead = c[window] * dx + s[window] * dy >= 0.0
+                left = -s[window] * dx + c[window] * dy >= 0.0
+                quadrant = np.where(left, np.where(ahead, 0, 1), np.where(ahead, 3, 2))
+                np.add.at(palm, (rows[window], quadrant), value)
+                reach[rows[np.unique(window)], hand] = True
+        return palm, reach
+
+
+_CACHE: list[tuple[Environment, FeatureSettings, TraversabilityFeatures, bytes | None, WindowFeatures | None]] = []
+
+
+def window_features(environment: Environment, windows: np.ndarray,
+                    settings: FeatureSettings | None = None) -> tuple[TraversabilityFeatures, WindowFeatures]:
+    """The feature computer of ``environment`` and the features of ``windows``, remembered for the last query.
+
+    The guiding path and a feature-based model read the same windows of the
+    same environment one after the other; the second call is a look-up. The
+    computer of the two most recent environments is kept.
+    """
+    settings = settings or FeatureSettings()
+    windows = np.ascontiguousarray(windows, dtype=float).reshape(-1, 3)
+    key = windows.tobytes()
+    for position, (env, known, computer, last, result) in enumerate(_CACHE):
+        if env is environment and known == settings:
+            if last != key or result is None:
+                result, last = computer.compute(windows), key
+                _CACHE[position] = (env, known, computer, last, result)
+            return computer, result
+    computer = TraversabilityFeatures(environment, settings)
+    result = computer.compute(windows)
+    _CACHE.insert(0, (environment, settings, computer, key, result))
+    del _CACHE[2:]
+    return computer, result
+
+
+def cast_rays(index, candidates: np.ndarray, origins: np.ndarray, directions: np.ndarray,  # type: ignore[no-untyped-def]
+              length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The first of the ``candidates`` surfaces each ray (unit ``directions``) hits from its free side within ``length``.
+
+    Returns surface indices (−1 where none), hit points (NaN where none) and
+    distances (+inf where none), as :meth:`SurfaceIndex.raycast_batch` does,
+    testing the polygons only where a ray meets their plane in range.
+    """
+    normals = index.normals[candidates]
+    facing = directions @ normals.T                                              # (r, k)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (np.einsum("ij,ij->i", index.origins[candidates], normals)[None, :] - origins @ normals.T) / facing
+    ray, which = np.nonzero((facing < -1e-9) & (t >= 0.0) & (t <= length))
+    distance = t[ray, which]
+    points = origins[ray] + distance[:, None] * directions[ray]
+    surface = candidates[which]
+    local = np.einsum("ni,nij->nj", points - index.origins[surface], index.rotations_xy[surface])
+    inside = np.all(np.einsum("nj,njw->nw", local, index.local_at[surface]) <= index.local_b[surface], axis=1)
+    ray, distance, points, surface = ray[inside], distance[inside], points[inside], surface[inside]
+    order = np.lexsort((surface, distance, ray))
+    ray, distance, points, surface = ray[order], distance[order], points[order], surface[order]
+    first = np.r_[True, ray[1:] != ray[:-1]] if len(ray) else np.zeros(0, dtype=bool)
+    found = np.full(len(origins), -1)
+    hits = np.full((len(origins), 3), np.nan)
+    distances = np.full(len(origins), np.inf)
+    found[ray[first]] = surface[first]
+    hits[ray[first]] = points[first]
+    distances[ray[first]] = distance[first]
+    return found, hits, distances
+
+
+__all__ = ["CONTACT_MODES", "FeatureSettings", "MODE_QUADRANTS", "TraversabilityFeatures", "WindowFeatures",
+           "cast_rays", "window_features"]
