@@ -20,3 +20,36 @@ def clamber_capturability_models():  # type: ignore[no-untyped-def]
     from clamber_capturability.model import LearnedCapturability
 
     return {"learned": LearnedCapturability}
+
+
+@hookimpl
+def clamber_edge_costs():  # type: ignore[no-untyped-def]
+    from clamber_capturability.cost import CapturabilityCost
+
+    return {"capturability": CapturabilityCost}
+
+
+@hookimpl
+def clamber_evaluations():  # type: ignore[no-untyped-def]
+    from clamber_capturability.evaluate import main
+
+    return {"capturability": main}
+
+
+@hookimpl
+def clamber_plan_finished(document, environment, robot, config):  # type: ignore[no-untyped-def]
+    """``stats.capturability`` (c_cap per transition, P_success of Eq. 7.6) when the plan was priced by it."""
+    options = (config.get("edge_cost") or {}).get("capturability")
+    if options:
+        from clamber_capturability.cost import plan_capturability
+
+        document["stats"]["capturability"] = {
+            "model": options.get("model"), "estimator": options.get("estimator"),
+            **plan_capturability(document, float(options.get("w_cap", 0.0)))}
+
+
+@hookimpl
+def clamber_datasets():  # type: ignore[no-untyped-def]
+    from clamber_capturability.datagen import CAPTURABILITY_DATA
+
+    return {"capturability": CAPTURABILITY_DATA}

@@ -101,18 +101,43 @@ def encode(queries: CaptureQueries) -> dict[CaptureOption, tuple[np.ndarray, np.
     The option each row is encoded for is derived from its contacts and must
     equal the query's ``option`` (``ValueError`` otherwise).
     """
-    rows: dict[CaptureOption, tuple[list[int], list[np.ndarray]]] = {}
+    # the pose part of a row depends only on its (standing, capture) contacts: encoded once per pair,
+    # the CoM and momentum of all its rows in one matrix product (a planner's batch repeats each pair)
+    pairs: dict[tuple[int, int], tuple[CaptureOption, np.ndarray, np.ndarray, np.ndarray, list[int]]] = {}
     options = np.asarray(queries.option).tolist()
     for i, (stance, capture) in enumerate(zip(queries.standing, queries.capture)):
-        option, x = encode_query(standing_foot(stance), capture, queries.com[i], queries.linear_momentum[i])
-        if option != options[i]:
+        key = (id(stance), id(capture))
+        pair = pairs.get(key)
+        if pair is None:
+            foot = standing_foot(stance)
+            moving = None if capture is None else capture.end_effector
+            option = capture_option(foot.end_effector, moving)
+            mirror = mirrored(foot.end_effector, moving)
+            origin, rotation = foot_frame(foot, mirror)
+            poses = [pose_features(foot, origin, rotation, mirror)]
+            if capture is not None:
+                poses.append(pose_features(capture, origin, rotation, mirror))
+            pair = pairs[key] = (option, np.concatenate(poses), origin, rotation, [])
+        if pair[0] != options[i]:
             raise ValueError(f"capture query {i}: option {CaptureOption(options[i]).name} but its contacts make "
-                             f"{option.name}")
+                             f"{pair[0].name}")
+        pair[4].append(i)
+    rows: dict[CaptureOption, tuple[list[np.ndarray], list[np.ndarray]]] = {}
+    com = np.asarray(queries.com, dtype=float)
+    momentum = np.asarray(queries.linear_momentum, dtype=float)
+    for option, poses, origin, rotation, members in pairs.values():
+        index = np.array(members, dtype=np.int64)
+        x = np.hstack([np.repeat(poses[None], len(index), axis=0), (com[index] - origin) @ rotation.T,
+                       momentum[index] @ rotation.T])
         ids, xs = rows.setdefault(option, ([], []))
-        ids.append(i)
+        ids.append(index)
         xs.append(x)
-    return {option: (np.array(ids, dtype=np.int64), np.array(xs, dtype=np.float64).reshape(len(ids), DIMENSIONS[option]))
-            for option, (ids, xs) in rows.items()}
+    out = {}
+    for option, (ids, xs) in rows.items():
+        index = np.concatenate(ids)
+        order = np.argsort(index, kind="stable")
+        out[option] = (index[order], np.vstack(xs)[order].reshape(len(index), DIMENSIONS[option]))
+    return out
 
 
 def duplicate_wrapped(x: np.ndarray, y: np.ndarray, margin: float = DUPLICATE_MARGIN) -> tuple[np.ndarray, np.ndarray]:

@@ -251,7 +251,7 @@ def environment_from_document(document: Mapping[str, Any], source: str = "<envir
     for i, entry in enumerate(_list(document.get("disturbances"), "disturbances", source)):
         field = f"disturbances[{i}]"
         entry = _mapping(entry, field, source)
-        _known(entry, {"region", "samples", "probability"}, field, source)
+        _known(entry, {"region", "samples", "probability", "distribution"}, field, source)
         region = _mapping(entry.get("region"), f"{field}.region", source)
         _known(region, {"center", "size"}, f"{field}.region", source)
         samples = entry.get("samples")
@@ -263,10 +263,19 @@ def environment_from_document(document: Mapping[str, Any], source: str = "<envir
         size = _vector(region.get("size"), 3, f"{field}.region.size", source)
         if np.any(size <= 0):
             raise InputError(f"{field}.region.size must be positive", source)
+        distribution = None
+        if entry.get("distribution") is not None:
+            spread = _mapping(entry["distribution"], f"{field}.distribution", source)
+            _known(spread, {"center", "size"}, f"{field}.distribution", source)
+            spread_size = _vector(spread.get("size"), 3, f"{field}.distribution.size", source)
+            if np.any(spread_size < 0) or not np.any(spread_size > 0):
+                raise InputError(f"{field}.distribution.size must be >= 0 with at least one positive side",
+                                 source)
+            distribution = (_vector(spread.get("center"), 3, f"{field}.distribution.center", source), spread_size)
         disturbances.append(Disturbance(
             _vector(region.get("center"), 3, f"{field}.region.center", source), size,
             np.array([_vector(s, 3, f"{field}.samples[{j}]", source) for j, s in enumerate(samples)]),
-            probability))
+            probability, distribution))
 
     embedded = dict(document)
     if meshes:   # file meshes embedded inline: the document (and a plan embedding it) is self-contained

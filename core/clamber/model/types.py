@@ -178,12 +178,19 @@ class MeshObstacle:
 
 @dataclass(frozen=True)
 class Disturbance:
-    """A region of CoM positions where pushes are sampled (Ch. VII, Eq. 7.2)."""
+    """A region of CoM positions where pushes are sampled (Ch. VII, Eq. 7.2).
+
+    ``distribution`` is the optional ``(center, size)`` box of momentum
+    changes the samples represent (uniform); each sample then weighs the
+    probability of its Voronoi cell (``clamber_capturability.disturbances``).
+    Without it the samples share ``probability`` evenly.
+    """
 
     center: FloatArray
     size: FloatArray
     samples: FloatArray
     probability: float
+    distribution: tuple[FloatArray, FloatArray] | None = None
 
 
 @dataclass(frozen=True)
