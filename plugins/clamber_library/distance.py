@@ -27,7 +27,8 @@ def contact_distances(positions_a: np.ndarray, quaternions_a: np.ndarray, effect
 
     η = |X_i − X_j| + w_r (1 − |Q_i · Q_j|), ∞ where the end effectors differ.
     """
-    translation = np.linalg.norm(positions_a[:, None, :] - positions_b[None, :, :], axis=-1)
+    difference = positions_a[:, None, :] - positions_b[None, :, :]
+    translation = np.sqrt(np.einsum("ijk,ijk->ij", difference, difference))
     alignment = np.abs(quaternions_a @ quaternions_b.T)
     alignment[alignment > 1.0 - ROUNDING] = 1.0  # a unit quaternion with itself: 1 up to rounding
     eta = translation + w_rotation * (1.0 - alignment)
@@ -59,35 +60,38 @@ class SequenceStack:
     """
 
     def __init__(self, sequences: Sequence[ContactSequence] = ()) -> None:
-        self._positions = [s.positions for s in sequences]
-        self._quaternions = [s.quaternions for s in sequences]
-        self._effectors = [s.effectors for s in sequences]
-        self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._positions = np.zeros((0, 3))
+        self._quaternions = np.zeros((0, 4))
+        self._effectors = np.zeros(0, dtype=np.int64)
+        self._rows = 0
+        self._starts: list[int] = []
+        for sequence in sequences:
+            self.append(sequence)
 
     def __len__(self) -> int:
-        return len(self._positions)
+        return len(self._starts)
 
     def append(self, sequence: ContactSequence) -> None:
-        self._positions.append(sequence.positions)
-        self._quaternions.append(sequence.quaternions)
-        self._effectors.append(sequence.effectors)
-        self._arrays = None
-
-    def _stacked(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        if self._arrays is None:
-            sizes = np.array([len(p) for p in self._positions], dtype=np.int64)
-            starts = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
-            self._arrays = (np.concatenate(self._positions), np.concatenate(self._quaternions),
-                            np.concatenate(self._effectors), starts)
-        return self._arrays
+        """Add one sequence's contacts (the arrays grow by doubling: amortised O(its contacts))."""
+        rows = self._rows + len(sequence)
+        if rows > len(self._positions):
+            capacity = max(rows, 2 * len(self._positions), 64)
+            self._positions = np.resize(self._positions, (capacity, 3))
+            self._quaternions = np.resize(self._quaternions, (capacity, 4))
+            self._effectors = np.resize(self._effectors, capacity)
+        self._positions[self._rows:rows] = sequence.positions
+        self._quaternions[self._rows:rows] = sequence.quaternions
+        self._effectors[self._rows:rows] = sequence.effectors
+        self._starts.append(self._rows)
+        self._rows = rows
 
     def distances(self, sequence: ContactSequence, w_rotation: float = W_ROTATION) -> np.ndarray:
         """Eq. 4.3 from ``sequence`` to every stacked sequence (m,), all contact pairs in one array."""
-        if not self._positions:
+        if not self._starts:
             return np.zeros(0)
-        positions, quaternions, effectors, starts = self._stacked()
+        rows, starts = self._rows, np.array(self._starts, dtype=np.int64)
         eta = contact_distances(sequence.positions, sequence.quaternions, sequence.effectors,
-                                positions, quaternions, effectors, w_rotation)
+                                self._positions[:rows], self._quaternions[:rows], self._effectors[:rows], w_rotation)
         forward = np.minimum.reduceat(eta, starts, axis=1).max(axis=0)
         backward = np.maximum.reduceat(eta.min(axis=0), starts)
         return np.maximum(forward, backward)

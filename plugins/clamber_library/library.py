@@ -51,6 +51,10 @@ class SqliteConfig(StrategyConfig):
     clustering
         ``complete`` (complete linkage cut at d_max) or ``kmeans`` (the text's
         K = 1, 2, … schedule of k-medoids); docs/plugins/library.md compares them.
+    limit
+        Use only the first ``limit`` stored plans (by id) for :meth:`~SqlitePlanLibrary.candidates`,
+        ``len`` and the clusters: Fig. 4.6's libraries of 20, 40, … plans out of one file. Adding
+        still tests novelty against the whole file. ``null``: every plan.
     """
 
     name: str = "sqlite"
@@ -58,6 +62,7 @@ class SqliteConfig(StrategyConfig):
     d_min: float = option(D_MIN, ge=0)
     d_max: float = option(D_MAX, gt=0)
     clustering: str = option(METHODS[0], choices=METHODS)
+    limit: int | None = option(None, ge=1)
 
 
 class SqlitePlanLibrary(PlanLibrary):
@@ -102,10 +107,10 @@ class SqlitePlanLibrary(PlanLibrary):
 
     def __len__(self) -> int:
         self.store.refresh()
-        return len(self.store)
+        return len(self.store) if self.config.limit is None else min(len(self.store), self.config.limit)
 
     def clusters(self) -> list[PlanCluster]:
-        return self.store.clusters(self.config.clustering, self.config.d_max)
+        return self.store.clusters(self.config.clustering, self.config.d_max, self.config.limit)
 
     def candidates(self, environment: Environment) -> list[RetrievedPlan]:
         """Alg. 3's candidates: :func:`~clamber_library.retrieval.retrieve` on the stored aligned sequences.
@@ -126,8 +131,8 @@ class SqlitePlanLibrary(PlanLibrary):
         by_index = [PlanCluster(g.cluster, position[g.representative], tuple(position[m] for m in g.members),
                                 g.diameter) for g in groups]
         out = []
-        for index, cluster_id, score, transform in retrieve(environment, self.context.robot, store.sequences,
-                                                            by_index):
+        sequences = store.sequences[:sum(len(g.members) for g in groups)]  # the plans the clusters cover
+        for index, cluster_id, score, transform in retrieve(environment, self.context.robot, sequences, by_index):
             plan_id = store.ids[index]
             stored, world_aligned = store.plan(plan_id)
             sequence = store.sequences[index]

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -161,14 +161,27 @@ def alignment_transform(seq: ContactSequence) -> np.ndarray:
     return yaw_transform(float(start[0]), float(start[1]), float(start[2]), theta)
 
 
+def align(world: ContactSequence) -> tuple[ContactSequence, np.ndarray]:
+    """A world-frame sequence in its aligned frame (§4.4.1), and ``T_world_aligned`` (4×4)."""
+    transform = alignment_transform(world)
+    return _apply(world, np.linalg.inv(transform)), transform
+
+
 def aligned_sequence(stances: Sequence[Stance]) -> tuple[ContactSequence, np.ndarray]:
     """The plan's contact sequence in its aligned frame (§4.4.1) and ``T_world_aligned`` (4×4).
 
     ``stances_from_sequence(seq, T_world_aligned)`` gives the stances back.
     """
-    world = world_sequence(stances)
-    transform = alignment_transform(world)
-    return _apply(world, np.linalg.inv(transform)), transform
+    return align(world_sequence(stances))
+
+
+def stance_documents(seq: ContactSequence) -> list[dict[str, Any]]:
+    """The SPEC §2 ``stances`` entries of a sequence's stances (as :func:`clamber.formats.plan.stance_document`
+    writes them), from its arrays: one batched quaternion conversion instead of one per contact."""
+    contacts = [{"position": p, "quaternion": q, "surface": int(s)}
+                for p, q, s in zip(seq.positions.tolist(), seq.quaternions.tolist(), seq.surfaces)]
+    return [{"contacts": {EFFECTORS[int(seq.effectors[k])]: contacts[k] for k in indices}}
+            for indices in seq.stance_contacts]
 
 
 def stances_from_sequence(seq: ContactSequence, transform: np.ndarray | None = None,
@@ -185,5 +198,5 @@ def stances_from_sequence(seq: ContactSequence, transform: np.ndarray | None = N
     return [Stance({contacts[k].end_effector: contacts[k] for k in indices}) for indices in moved.stance_contacts]
 
 
-__all__ = ["EFFECTORS", "ContactSequence", "aligned_sequence", "alignment_transform", "stances_from_sequence",
+__all__ = ["EFFECTORS", "ContactSequence", "align", "aligned_sequence", "stance_documents", "alignment_transform", "stances_from_sequence",
            "transform_sequence", "world_sequence", "yaw_transform"]

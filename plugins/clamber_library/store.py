@@ -38,13 +38,13 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from clamber.errors import InputError
-from clamber.formats.plan import stance_document, stance_from_document
+from clamber.formats.plan import stance_from_document
 from clamber.interfaces import LibraryPlan, PlanCluster
 from clamber.model.types import Action, ActionType
 
 from clamber_library.cluster import D_MAX, D_MIN, METHODS, cluster, is_novel
 from clamber_library.distance import SequenceStack, pairwise_hausdorff
-from clamber_library.sequence import ContactSequence, aligned_sequence
+from clamber_library.sequence import ContactSequence, align, stance_documents, world_sequence
 
 FORMAT_NAME = "clamber.library"
 FORMAT_VERSION = 1
@@ -184,7 +184,8 @@ class PlanStore:
         if plan.robot != self.robot:
             raise InputError(f"a plan of robot {plan.robot!r} for a library of {self.robot!r}", str(self.path))
         self._require_writable()
-        sequence, transform = aligned_sequence(plan.stances)
+        world = world_sequence(plan.stances)
+        sequence, transform = align(world)
         provenance = dict(plan.provenance)
         environment = dict(provenance.get("environment") or {})
         document = environment.pop("document", None)
@@ -208,7 +209,7 @@ class PlanStore:
                 (_blob(sequence.positions), _blob(sequence.rotations), _blob(sequence.effectors),
                  _blob(sequence.surfaces), json.dumps(sequence.stance_contacts), json.dumps(sequence.start_feet),
                  json.dumps(sequence.goal_feet), sequence.length, _blob(transform),
-                 json.dumps([stance_document(s) for s in plan.stances]),
+                 json.dumps(stance_documents(world)),
                  json.dumps([[a.end_effector, a.type.value] for a in plan.actions]),
                  None if plan.trajectory is None else json.dumps(plan.trajectory), json.dumps(provenance),
                  environment.get("sha256")))
@@ -235,9 +236,14 @@ class PlanStore:
         row = self.connection.execute("SELECT document FROM environments WHERE sha256 = ?", (sha256,)).fetchone()
         return None if row is None else json.loads(row[0])
 
-    def clusters(self, method: str = METHODS[0], d_max: float = D_MAX) -> list[PlanCluster]:
-        """The cluster table, recomputed (and stored, when writable) if plans were added since or the method differs."""
+    def clusters(self, method: str = METHODS[0], d_max: float = D_MAX, limit: int | None = None) -> list[PlanCluster]:
+        """The cluster table, recomputed (and stored, when writable) if plans were added since or the method differs.
+
+        With ``limit``, the clusters of the first ``limit`` plans only (computed, never stored).
+        """
         self.refresh()
+        if limit is not None and limit < len(self):
+            return self._clustered(method, d_max, limit)
         current = self.connection.execute("SELECT key, value FROM meta WHERE key LIKE 'cluster%'").fetchall()
         meta = dict(current)
         if (meta.get("clustered_plans") == str(len(self)) and meta.get("cluster_method") == method
@@ -266,9 +272,13 @@ class PlanStore:
                 self.connection.execute("INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)", (key, value))
         return groups
 
-    def _clustered(self, method: str, d_max: float) -> list[PlanCluster]:
-        result = cluster(pairwise_hausdorff(self.stack, self.sequences), method, d_max)
-        ids = np.array(self.ids, dtype=np.int64)
+    def _clustered(self, method: str, d_max: float, count: int | None = None) -> list[PlanCluster]:
+        if count is None:
+            distances = pairwise_hausdorff(self.stack, self.sequences)
+        else:
+            distances = pairwise_hausdorff(self.sequences[:count])
+        result = cluster(distances, method, d_max)
+        ids = np.array(self.ids[:len(distances)], dtype=np.int64)
         return [PlanCluster(k, int(ids[result.medoids[k]]), tuple(int(i) for i in ids[result.members(k)]),
                             float(result.diameters[k])) for k in range(len(result.medoids))]
 

@@ -13,6 +13,7 @@ from clamber_library.distance import hausdorff
 from clamber_library.sequence import (
     EFFECTORS,
     aligned_sequence,
+    stance_documents,
     stances_from_sequence,
     transform_sequence,
     world_sequence,
@@ -103,3 +104,17 @@ def test_a_stance_without_both_feet_is_refused():
     foot = Contact("left_foot", np.zeros(3), np.eye(3), 0)
     with pytest.raises(ValueError, match="both feet"):
         world_sequence([Stance({"left_foot": foot})])
+
+
+def test_stance_documents_match_the_plan_writer():
+    from clamber.formats.plan import stance_document
+
+    _, plan = stepping_problem(6, steps=5, palm=True)
+    batched = stance_documents(world_sequence(plan.stances))
+    for entry, stance in zip(batched, plan.stances):
+        expected = stance_document(stance)
+        assert entry["contacts"].keys() == expected["contacts"].keys()
+        for ee, contact in expected["contacts"].items():
+            assert entry["contacts"][ee]["surface"] == contact["surface"]
+            assert np.allclose(entry["contacts"][ee]["position"], contact["position"], atol=1e-15)
+            assert np.allclose(entry["contacts"][ee]["quaternion"], contact["quaternion"], atol=1e-12)
