@@ -17,7 +17,8 @@ Three samplers (:data:`SAMPLERS`, the ``sampler=`` option of ``clamber
 datagen dynamics``): ``walk``, the original ranges (about 6 % infeasible:
 the decision is rarely made there); ``wide``, longer and wider steps and
 every labelled branch from a perturbed CoM state (σ 8 cm, 0.6 m/s); and
-``boundary``, ``wide`` with *uncertainty sampling*: for most labelled
+``boundary``, ``wide`` with 15 % of the branches unperturbed (the CoM states
+the planner feeds) and *uncertainty sampling*: for most perturbed
 branches several CoM-state perturbations are proposed and the one a guide
 classifier finds least certain (probability nearest 0.5) is labelled, so
 the optimizer's labels fall where the feasibility decision is made.
@@ -79,7 +80,8 @@ class SamplerSettings:
 _WIDE = SamplerSettings(step_x=(-0.4, 1.0), step_y=(0.12, 0.5), step_yaw_deg=40.0, perturb_probability=1.0,
                         perturb_com=0.08, perturb_velocity=0.6)
 #: the named samplers of ``clamber datagen dynamics sampler=...`` (see the module docstring)
-SAMPLERS = {"walk": SamplerSettings(), "wide": _WIDE, "boundary": replace(_WIDE, proposals=8, guide_share=0.8)}
+SAMPLERS = {"walk": SamplerSettings(), "wide": _WIDE,
+            "boundary": replace(_WIDE, perturb_probability=0.85, proposals=8, guide_share=0.85)}
 
 #: a guide: ``guide(category, inputs (k×dim)) -> feasibility probabilities (k,)``
 Guide = Callable[[int, np.ndarray], np.ndarray]
