@@ -6,7 +6,9 @@ from it along the surface normal (``cover`` m, 0.5 m in the released code)
 meets another surface or a box obstacle (the light-grey surface covered by the
 dark-grey one of Fig. 5.4). The clearance ``δ(c_p)`` of a collision-free point
 is its distance to the closest contact point in collision (an exact Euclidean
-distance transform of the grid), and its score is Eq. 5.6: the linear ramp
+distance transform of the grid) less half a grid step (the obstacle's edge
+lies between the two points, on average half a step from the point in
+collision), and its score is Eq. 5.6: the linear ramp
 
     S(c_p) = clip((δ − r_ins) / (r_cir − r_ins), 0, 1)
 
@@ -117,7 +119,8 @@ def contact_point_grids(environment: Environment, resolution: float = 0.025,
         world = surface.origin + local @ surface.rotation[:, :2].T
         if free.any():
             free[np.flatnonzero(free)] = ~_covered(environment, surface.index, world[free], cover)
-        chunks.append((distance_transform_edt(free.reshape(counts)) * resolution).ravel())
+        steps = distance_transform_edt(free.reshape(counts))
+        chunks.append((np.maximum(steps - 0.5, 0.0) * resolution).ravel())
         offsets.append(total)
         shapes.append(counts)
         lowers.append(lo)

@@ -88,7 +88,7 @@ class WindowFeatures:
         """Eq. 5.7: ``(n, D, 1 + q)`` ``[S_f, S_p[i] for the mode's quadrants]``."""
         quadrants = self.palm[:, list(MODE_QUADRANTS[mode])]
         n, d = self.foot.shape
-        return np.concatenate([self.foot[:, :, None], np.broadcast_to(quadrants[:, None, :], (n, d, len(quadrants)))],
+        return np.concatenate([self.foot[:, :, None], np.broadcast_to(quadrants[:, None, :], (n, d, quadrants.shape[1]))],
                               axis=2)
 
     def mode_allowed(self) -> np.ndarray:
