@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from itertools import chain
 from typing import Sequence
 
 import numpy as np
@@ -160,36 +161,110 @@ def _disk_residuals(points: np.ndarray, centres: np.ndarray, radii: np.ndarray,
     return centres + planar * scale[:, None] - points, inside
 
 
+BANDS = (0.03, 0.1)
+"""Region radii (m) that split each group's k-d trees (:func:`nearest_regions`)."""
+NEAREST_CENTRES = 4
+
+
 def nearest_regions(points: np.ndarray, normals: np.ndarray, effectors: np.ndarray, regions: ContactRegions,
-           w_r: float) -> tuple[np.ndarray, np.ndarray]:
-    """The nearest region in range (Eq. 4.4) of each contact and its ξ: (N,) indices (−1: none) and ξ (inf)."""
+                    w_r: float = W_R) -> tuple[np.ndarray, np.ndarray]:
+    """The nearest region in range (Eq. 4.4) of each contact and its ξ: (N,) indices (−1: none) and ξ (inf).
+
+    A region is in range of a contact its end effector may use when the
+    translation part of ξ is below :data:`ATTRACTIVE_RANGE` and d_ori below
+    :data:`ATTRACTIVE_ORIENTATION`. Exact, in two k-d tree passes per group of
+    end effectors (feet, palms): the regions of the nearest centres give each
+    contact an upper bound U on its least ξ; since ξ ≥ |p − c| − r, only
+    regions with ``|p − c| < r + min(U, 0.3)`` can do better, which one ball
+    query per band of radii finds (radius ``min(U, 0.3)`` + the band's largest r).
+    """
     nearest = np.full(len(points), -1, dtype=np.int64)
     xi = np.full(len(points), np.inf)
-    if not len(points) or not len(regions):
-        return nearest, xi
-    lists = cKDTree(points).query_ball_point(regions.centres, regions.radii + ATTRACTIVE_RANGE, return_sorted=False)
-    sizes = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
-    if not sizes.sum():
-        return nearest, xi
-    contact = np.concatenate([np.asarray(x, dtype=np.int64) for x in lists if len(x)])
-    region = np.repeat(np.arange(len(lists)), sizes)
-    usable = regions.effectors[region, effectors[contact]]
-    contact, region = contact[usable], region[usable]
-    region_normals = regions.rotations[region, :, 2]
+    prepared = _prepare(regions)
+    for rows, tree, bands in prepared.groups:
+        candidates = np.flatnonzero(regions.effectors[rows[0], effectors])
+        if not len(candidates):
+            continue
+        here = points[candidates]
+        k = min(NEAREST_CENTRES, len(rows))
+        _, first = tree.query(here, k=k)
+        contact = np.repeat(np.arange(len(candidates)), k)
+        region = rows[np.asarray(first).reshape(-1)]
+        bound = np.full(len(candidates), np.inf)
+        _best_of(here, normals[candidates], contact, region, regions, prepared.normals, w_r, bound, None)
+        reach = np.minimum(bound, ATTRACTIVE_RANGE)
+        contacts, found = [contact], [region]
+        for band_rows, band_tree, band_radius in bands:
+            lists = band_tree.query_ball_point(here, reach + band_radius, return_sorted=False)
+            sizes = np.fromiter(map(len, lists), dtype=np.int64, count=len(lists))
+            contacts.append(np.repeat(np.arange(len(candidates)), sizes))
+            found.append(band_rows[np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=sizes.sum())])
+        local_xi = np.full(len(candidates), np.inf)
+        local_nearest = np.full(len(candidates), -1, dtype=np.int64)
+        _best_of(here, normals[candidates], np.concatenate(contacts), np.concatenate(found), regions,
+                 prepared.normals, w_r, local_xi, local_nearest)
+        better = local_xi < xi[candidates]
+        xi[candidates[better]] = local_xi[better]
+        nearest[candidates[better]] = local_nearest[better]
+    return nearest, xi
+
+
+def _best_of(points: np.ndarray, normals: np.ndarray, contact: np.ndarray, region: np.ndarray,
+             regions: ContactRegions, region_normals: np.ndarray, w_r: float, xi: np.ndarray,
+             nearest: np.ndarray | None) -> None:
+    """Lower ``xi[i]`` (and set ``nearest[i]``) to the least in-range ξ over the pairs ``(contact, region)``."""
+    axis = region_normals[region]
     offset = points[contact] - regions.centres[region]
-    z = np.einsum("nd,nd->n", offset, region_normals)
+    z = np.einsum("nd,nd->n", offset, axis)
     planar = np.sqrt(np.maximum(np.einsum("nd,nd->n", offset, offset) - z * z, 0.0))
     translation = np.hypot(np.maximum(0.0, planar - regions.radii[region]), z)
-    d_ori = 1.0 - np.einsum("nd,nd->n", normals[contact], region_normals)
+    d_ori = 1.0 - np.einsum("nd,nd->n", normals[contact], axis)
     keep = (translation < ATTRACTIVE_RANGE) & (d_ori < ATTRACTIVE_ORIENTATION)
     contact, region, distance = contact[keep], region[keep], (translation + w_r * d_ori)[keep]
-    order = np.lexsort((region, distance, contact))
-    contact, region, distance = contact[order], region[order], distance[order]
-    first = np.ones(len(contact), dtype=bool)
-    first[1:] = contact[1:] != contact[:-1]
-    nearest[contact[first]] = region[first]
-    xi[contact[first]] = distance[first]
-    return nearest, xi
+    np.minimum.at(xi, contact, distance)
+    if nearest is not None:
+        best = distance == xi[contact]
+        # the lowest region index among equally near ones: written in decreasing order, the last write wins
+        order = np.argsort(-region[best], kind="stable")
+        nearest[contact[best][order]] = region[best][order]
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """Per regions object: for each group of regions sharing an end-effector mask, its rows, k-d tree of
+    centres and ``(rows, tree, largest radius)`` per band of radii; and the region normals."""
+
+    regions: ContactRegions
+    groups: list[tuple[np.ndarray, cKDTree, list[tuple[np.ndarray, cKDTree, float]]]]
+    normals: np.ndarray
+
+
+_PREPARED: dict[int, _Prepared] = {}
+
+
+def _prepare(regions: ContactRegions) -> _Prepared:
+    """The k-d trees of :func:`nearest_regions` for ``regions``, built once (the last 8 regions objects)."""
+    entry = _PREPARED.get(id(regions))
+    if entry is not None and entry.regions is regions:
+        return entry
+    groups = []
+    if len(regions):
+        masks, inverse = np.unique(regions.effectors, axis=0, return_inverse=True)
+        inverse = np.asarray(inverse).reshape(-1)
+        edges = (0.0, *BANDS, math.inf)
+        for k in range(len(masks)):
+            rows = np.flatnonzero(inverse == k)
+            bands = []
+            for low, high in zip(edges, edges[1:]):
+                band = rows[(regions.radii[rows] >= low) & (regions.radii[rows] < high)]
+                if len(band):
+                    bands.append((band, cKDTree(regions.centres[band]), float(regions.radii[band].max())))
+            groups.append((rows, cKDTree(regions.centres[rows]), bands))
+    entry = _Prepared(regions, groups, np.ascontiguousarray(regions.rotations[:, :, 2]))
+    if len(_PREPARED) >= 8:
+        _PREPARED.clear()
+    _PREPARED[id(regions)] = entry
+    return entry
 
 
 def align_plans(sequences: Sequence[ContactSequence], regions: ContactRegions, w_r: float = W_R,

@@ -123,7 +123,6 @@ def test_a_plan_moved_rigidly_with_its_environment_is_found_with_that_transform(
     plan = {**document, "environment": {"name": environment.name, "sha256": environment.sha256,
                                         "document": env_doc},
             "stances": [stance_document(s) for s in new_stances]}
-    plan.pop("joint_trajectory", None)
     report = validate_plan(plan, environment, ROBOT)
     assert report.ok, report.summary()
 
@@ -183,3 +182,56 @@ def test_plan_actions_and_normal_alignment(flat) -> None:
     heading = aligned[1][:, 0]
     assert math.atan2(heading[1], heading[0]) == pytest.approx(0.3, abs=0.03)   # the yaw is kept
     assert np.allclose(aligned[1].T @ aligned[1], np.eye(3))
+
+
+def test_nearest_regions_is_the_least_eq_4_4_distance_in_range() -> None:
+    from clamber.scenes import load_scene
+    from clamber_library.retrieval import ATTRACTIVE_ORIENTATION, ATTRACTIVE_RANGE, nearest_regions
+
+    regions = compute_regions(load_scene("rubble_field", 0), ROBOT)
+    rng = np.random.default_rng(11)
+    picked = rng.integers(0, len(regions), 1000)
+    points = regions.centres[picked] + rng.normal(0.0, 0.15, (1000, 3)) * [1.0, 1.0, 0.1]
+    normals = regions.normals[rng.permutation(picked)]
+    effectors = rng.integers(0, 4, 1000)
+    nearest, xi = nearest_regions(points, normals, effectors, regions)
+    dense, translation, d_ori = pose_region_distance(points, normals, regions.centres, regions.radii, regions.normals)
+    dense[~((translation < ATTRACTIVE_RANGE) & (d_ori < ATTRACTIVE_ORIENTATION) & regions.effectors[:, effectors].T)] \
+        = np.inf
+    best = dense.min(axis=1)
+    assert 200 < np.isfinite(best).sum() < 1000          # both outcomes occur
+    assert np.array_equal(np.isfinite(xi), np.isfinite(best)) and np.array_equal(nearest >= 0, np.isfinite(best))
+    hit = nearest >= 0
+    assert xi[hit] == pytest.approx(best[hit], abs=1e-12)
+    assert dense[np.flatnonzero(hit), nearest[hit]] == pytest.approx(best[hit], abs=1e-12)
+
+
+def test_a_plan_retrieved_into_a_rolled_copy_of_its_environment_adapts_onto_the_floor(flat) -> None:
+    document, stances = flat
+    sequence, _ = aligned_sequence(stances)
+    roll = Rotation.from_euler("x", 3.0, degrees=True)
+    env_doc = copy.deepcopy(document["environment"]["document"])
+    for surface in env_doc["surfaces"]:
+        surface["vertices"] = roll.apply(np.array(surface["vertices"])).tolist()
+    for contact in env_doc["start"].values():
+        contact["position"] = roll.apply(np.array(contact["position"])).tolist()
+        contact["quaternion"] = (roll * Rotation.from_quat(contact["quaternion"])).as_quat().tolist()
+    env_doc["goal"]["position"] = roll.apply(np.array(env_doc["goal"]["position"])).tolist()
+    environment = environment_from_document(env_doc)
+    found = retrieve(environment, ROBOT, [sequence], [PlanCluster(0, 0, (0,), 0.0)])
+    assert len(found) == 1 and 0.0 < found[0][2] < 0.05        # the plan is level, the floor is not
+    adapted = adapt(transform_sequence(sequence, *found[0][3]), compute_regions(environment, ROBOT), environment)
+    assert adapted is not None
+    new_stances, _ = adapted
+    floor = environment.surfaces[0]
+    normal = floor.normal
+    assert new_stances[0].key() == environment.start.key() and environment.reached_goal(new_stances[-1])
+    for stance in new_stances:
+        for contact in stance:
+            assert float(floor.signed_distance(contact.position)) == pytest.approx(0.0, abs=1e-9)
+            assert contact.normal == pytest.approx(normal, abs=1e-9)
+    plan = {**document, "environment": {"name": environment.name, "sha256": environment.sha256,
+                                        "document": env_doc},
+            "stances": [stance_document(s) for s in new_stances]}
+    report = validate_plan(plan, environment, ROBOT)
+    assert report.ok, report.summary()
