@@ -553,6 +553,9 @@ class CentroidalProblem:
         integrated exactly, satisfies every constraint but its objective is not
         optimized (``k`` is not penalised during the solve): status
         ``certified``; else ``infeasible``, ``time_limit`` or ``solver_error``.
+        With ``terminal_rest`` the rows ``k_{T-1} = k_T = 0`` constrain the
+        forces, so a ``certified`` problem may still fail :meth:`solve`
+        (an infeasible one never succeeds).
         """
         started = time.perf_counter()
         status, x = self._solve(_Coo(), None, 0.0, deadline)
