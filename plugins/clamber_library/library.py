@@ -7,9 +7,10 @@ diameter ≤ d_max, medoid representatives) current; :meth:`candidates` asks
 regions §4.5.1, Eqs. 4.4–4.8) and moves each stored plan by its transform.
 
 The default file is the shipped library of the context's robot,
-``clamber_library/libraries/<robot>/library.sqlite``; ``plan_library.path=``
-names another, which is made (empty) when it does not exist yet, so a race
-(``planner=pfs_ra``) can grow a library of its own.
+``clamber_library/libraries/<robot>/library.sqlite``, opened read-only (the
+package's file is never written); ``plan_library.path=`` names another, which
+is made (empty) when it does not exist yet, so a race (``planner=pfs_ra``) can
+grow a library of its own.
 """
 from __future__ import annotations
 
@@ -93,7 +94,7 @@ class SqlitePlanLibrary(PlanLibrary):
                 if not path.is_file():
                     raise InputError(f"plan_library.path: no shipped library for robot {robot!r} at {path}; "
                                      "give plan_library.path=LIB.sqlite")
-                self._store = PlanStore(path, robot=robot)
+                self._store = PlanStore(path, robot=robot, read_only=True)
         return self._store
 
     def close(self) -> None:

@@ -88,6 +88,9 @@ class PlanStore:
         :class:`InputError`. Required with ``create``.
     create
         Make the file (and its tables) when it does not exist or is empty.
+    read_only
+        Open the file immutable (as for a file in a read-only place): nothing
+        is written, not even the cluster table; :meth:`add` is an error.
 
     Raises
     ------
@@ -96,14 +99,15 @@ class PlanStore:
         newer format, or another robot's library.
     """
 
-    def __init__(self, path: str | Path, robot: str | None = None, create: bool = False) -> None:
+    def __init__(self, path: str | Path, robot: str | None = None, create: bool = False,
+                 read_only: bool = False) -> None:
         self.path = Path(path)
         if not self.path.is_file() and not (create and self.path.parent.is_dir()):
             where = "no such library file" if self.path.parent.is_dir() else f"folder {self.path.parent} does not exist"
             raise InputError(where, str(self.path))
         folder = self.path.parent if str(self.path.parent) else Path(".")
         exists = self.path.is_file()
-        self.writable = (not exists or os.access(self.path, os.W_OK)) and os.access(folder, os.W_OK)
+        self.writable = not read_only and (not exists or os.access(self.path, os.W_OK)) and os.access(folder, os.W_OK)
         self.ids: list[int] = []
         self.sequences: list[ContactSequence] = []
         self.stack = SequenceStack()
@@ -173,6 +177,9 @@ class PlanStore:
         return len(self.ids)
 
     def close(self) -> None:
+        """Close the file; a writer folds the write-ahead log into it first (so immutable readers see every plan)."""
+        if self.writable:
+            self.connection.execute("PRAGMA wal_checkpoint(PASSIVE)")
         self.connection.close()
 
     def _require_writable(self) -> None:

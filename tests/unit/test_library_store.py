@@ -245,3 +245,36 @@ def test_build_info_and_add_commands(tmp_path, capsys):
     store = PlanStore(library)
     assert store.meta["robot"] == "talos" and len(store) == 5
     assert time.time() - float(store.meta["created"]) < 600
+
+
+def test_read_only_store_writes_nothing(tmp_path):
+    path = tmp_path / "lib.sqlite"
+    store = PlanStore(path, robot="talos", create=True)
+    for plan in stepping_plans(3):
+        store.add(plan, d_min=0.0)
+    store.close()
+    before = path.read_bytes()
+    reader = PlanStore(path, robot="talos", read_only=True)
+    assert len(reader) == 3
+    assert sum(len(c.members) for c in reader.clusters("kmeans")) == 3
+    with pytest.raises(Exception, match="read-only") as error:
+        reader.add(stepping_plans(1, 10)[0])
+    assert type(error.value).__name__ == "InputError"
+    reader.close()
+    assert path.read_bytes() == before
+    assert not (tmp_path / "lib.sqlite-wal").exists() or (tmp_path / "lib.sqlite-wal").stat().st_size == 0
+
+
+def test_limit_uses_the_first_plans_only(tmp_path):
+    problems = [stepping_problem(seed, steps=4 + seed % 4, palm=seed % 5 == 2) for seed in range(8)]
+    config = SqlitePlanLibrary.Config(path=str(tmp_path / "lib.sqlite"), d_min=0.0, limit=3)
+    library = SqlitePlanLibrary(config, small_context())
+    ids = library.add([plan for _, plan in problems])
+    assert ids == list(range(1, 9)) and len(library) == 3
+    assert sorted(m for c in library.clusters() for m in c.members) == [1, 2, 3]
+    inside = library.candidates(environment_from_document(problems[1][0]))
+    assert inside[0].plan_id == 2 and {c.plan_id for c in inside} <= {1, 2, 3}
+    outside = library.candidates(environment_from_document(problems[6][0]))
+    assert 7 not in {c.plan_id for c in outside}
+    full = SqlitePlanLibrary(SqlitePlanLibrary.Config(path=config.path), small_context())
+    assert len(full) == 8 and full.candidates(environment_from_document(problems[6][0]))[0].plan_id == 7
