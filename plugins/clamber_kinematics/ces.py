@@ -66,6 +66,7 @@ class CESSettings:
     smoothing_weight: float = 0.01
     path_weight: float = 10.0
     push_weight: float = 100.0
+    push_margin: float = 0.02
 
 
 def pelvis_yaw(q: np.ndarray) -> float:
@@ -202,16 +203,40 @@ class ElasticStrip:
         return np.asarray(self.pin.interpolate(self.body.model, q, result.q, alpha), dtype=float)
 
     def _pushes(self, q: np.ndarray, targets: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Collision avoidance: where to push the links in environment or self collision at ``q``."""
+        """Collision avoidance: ``{URDF frame: world target}`` of the links in collision at ``q``.
+
+        A robot body in environment collision moves its own link (the end-effector
+        frame for a hand or foot not held), ``push_margin`` beyond the penetration
+        along the separating normal; the two bodies of a self-collision move
+        apart (:meth:`CollisionScene.pushes`). Pushes of one frame add up.
+        """
         motion = self.interpolation.settings
-        pushes: dict[str, np.ndarray] = {}
-        for kind, enabled, collides in (("env", motion.env_collision, self.scene.env_collides),
-                                         ("self", motion.self_collision, self.scene.self_collides)):
-            if enabled and collides(q):
-                for frame, target in self.scene.pushes(q, keep=targets, self_collision=kind == "self").items():
-                    current = self.scene.frame_position(frame)
-                    pushes[frame] = pushes.get(frame, current) + (target - current)
-        return pushes
+        scene, pin = self.scene, self.pin
+        moves: dict[str, np.ndarray] = {}
+        if motion.env_collision and scene.env_collides(q):
+            skip = {i for ee in targets for i in scene.distal.get(ee, ())}
+            geometry, data = scene.env_geometry, scene.env_data
+            pin.computeCollisions(scene.model, scene.data, geometry, data, q, False)
+            pin.updateFramePlacements(scene.model, scene.data)
+            objects = geometry.geometryObjects
+            for k, pair in enumerate(geometry.collisionPairs):
+                if pair.first in skip or not data.collisionResults[k].isCollision():
+                    continue
+                result = pin.computeDistance(geometry, data, k)
+                normal = np.asarray(result.normal, dtype=float)          # from the robot body to the obstacle
+                length = float(np.linalg.norm(normal))
+                if length < 1e-9:
+                    continue
+                frame = scene._distal_frame.get(pair.first, int(objects[pair.first].parentFrame))
+                name = str(scene.model.frames[frame].name)
+                step = -normal / length * (max(0.0, -float(result.min_distance)) + self.settings.push_margin)
+                moves[name] = moves.get(name, np.asarray(scene.data.oMf[frame].translation, dtype=float)) + step
+        if motion.self_collision and scene.self_collides(q):
+            for frame, target in scene.pushes(q, keep=targets, margin=self.settings.push_margin,
+                                              self_collision=True).items():
+                current = scene.frame_position(frame)
+                moves[frame] = moves.get(frame, current) + (target - current)
+        return moves
 
     def _set_posture_weight(self, weight: float) -> None:
         if weight != self._posture_weight:

@@ -19,3 +19,25 @@ def context():  # type: ignore[no-untyped-def]
 def test_state_extensions_contract(group: str, name: str, context) -> None:  # type: ignore[no-untyped-def]
     """A strategy attaches exactly the extensions it declares (none for most), typed and documentable."""
     testing.check_state_extensions(REGISTRY.get(group, name).cls, context)
+
+
+def short_walk(context):  # type: ignore[no-untyped-def]
+    """The scene's start stance and two steps forward (0.2 m, then 0.4 m ahead of the start)."""
+    import numpy as np
+
+    from clamber.model.types import Action, ActionType, Contact
+
+    stances, actions = [context.environment.start], []
+    for ee, ahead in (("right_foot", 0.2), ("left_foot", 0.4)):
+        contact = context.environment.start[ee]
+        moved = Contact(ee, contact.position + np.array([ahead, 0.0, 0.0]), contact.rotation, contact.surface)
+        stances.append(stances[-1].replace(moved))
+        actions.append(Action(ee, ActionType.MOVE))
+    return stances, actions
+
+
+@pytest.mark.parametrize("name", REGISTRY.names("motion_generator"))
+def test_motion_generator_contract(name: str, context) -> None:  # type: ignore[no-untyped-def]
+    """Every registered motion generator keeps clamber.testing.check_motion_generator's contract on a short walk."""
+    generator = REGISTRY.build("motion_generator", {"name": name}, context)
+    testing.check_motion_generator(generator, *short_walk(context))
