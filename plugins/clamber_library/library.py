@@ -131,17 +131,19 @@ class SqlitePlanLibrary(PlanLibrary):
         position = {plan_id: index for index, plan_id in enumerate(store.ids)}
         by_index = [PlanCluster(g.cluster, position[g.representative], tuple(position[m] for m in g.members),
                                 g.diameter) for g in groups]
-        out = []
         sequences = store.sequences[:sum(len(g.members) for g in groups)]  # the plans the clusters cover
-        for index, cluster_id, score, transform in retrieve(environment, self.context.robot, sequences, by_index):
+        ordered = retrieve(environment, self.context.robot, sequences, by_index)
+        records = store.records(store.ids[index] for index, *_ in ordered)
+        out = []
+        for index, cluster_id, score, transform in ordered:
             plan_id = store.ids[index]
-            stored, world_aligned = store.plan(plan_id)
+            record = records[plan_id]
             sequence = store.sequences[index]
-            moved = transform_sequence(sequence, *transform)
-            stances = stances_from_sequence(moved, surfaces=np.full(len(sequence), -1))
-            motion = yaw_transform(*transform) @ np.linalg.inv(world_aligned)
-            provenance = {**dict(stored.provenance), "retrieved": {"plan_id": plan_id, "motion": motion.tolist()}}
-            plan = LibraryPlan(tuple(stances), stored.actions, stored.robot, provenance, stored.trajectory)
+            stances = stances_from_sequence(transform_sequence(sequence, *transform),
+                                            surfaces=np.full(len(sequence), -1))
+            motion = yaw_transform(*transform) @ np.linalg.inv(record.transform)
+            provenance = {**record.provenance, "retrieved": {"plan_id": plan_id, "motion": motion.tolist()}}
+            plan = LibraryPlan(tuple(stances), record.actions, store.robot, provenance, record.trajectory)
             out.append(RetrievedPlan(plan_id, int(cluster_id), float(score),
                                      tuple(float(v) for v in transform), plan))  # type: ignore[arg-type]
         return out

@@ -15,7 +15,8 @@ stance's heading as its x axis instead (still covariant under rigid motions).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Sequence
 
 import numpy as np
@@ -39,8 +40,7 @@ class ContactSequence:
     positions
         ``X_k`` (n×3, m).
     rotations
-        ``R_frame_contact`` (n×3×3); ``quaternions`` (n×4, ``[x, y, z, w]``,
-        ``w ≥ 0``) is derived from them.
+        ``R_frame_contact`` (n×3×3); :attr:`quaternions` is derived from them.
     effectors
         ``e_k`` (n,), indices into :data:`EFFECTORS`.
     stance_contacts
@@ -63,12 +63,12 @@ class ContactSequence:
     goal_feet: tuple[int, int]
     length: float
     surfaces: np.ndarray
-    quaternions: np.ndarray = field(init=False, repr=False)
 
-    def __post_init__(self) -> None:
+    @cached_property
+    def quaternions(self) -> np.ndarray:
+        """``Q_k`` (n×4, ``[x, y, z, w]``, ``w ≥ 0``) of the rotations, computed once."""
         quaternions = Rotation.from_matrix(self.rotations).as_quat() if len(self.rotations) else np.zeros((0, 4))
-        quaternions = np.where(quaternions[:, 3:4] < 0, -quaternions, quaternions)
-        object.__setattr__(self, "quaternions", quaternions)
+        return np.where(quaternions[:, 3:4] < 0, -quaternions, quaternions)
 
     def __len__(self) -> int:
         return len(self.positions)

@@ -76,6 +76,16 @@ def _array(blob: bytes) -> np.ndarray:
     return np.load(io.BytesIO(blob), allow_pickle=False)
 
 
+@dataclass(frozen=True)
+class PlanRecord:
+    """A stored plan's actions, provenance, optional joint trajectory and ``T_world_aligned`` (4×4)."""
+
+    actions: tuple[Action, ...]
+    provenance: dict[str, Any]
+    trajectory: dict[str, Any] | None
+    transform: np.ndarray
+
+
 class PlanStore:
     """An open library file for one robot.
 
@@ -111,6 +121,7 @@ class PlanStore:
         self.ids: list[int] = []
         self.sequences: list[ContactSequence] = []
         self.stack = SequenceStack()
+        self._records: dict[int, PlanRecord] = {}
         try:
             if self.writable:
                 self.connection = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_MS / 1000, isolation_level=None)
@@ -238,6 +249,22 @@ class PlanStore:
                            json.loads(provenance), None if trajectory is None else json.loads(trajectory))
         return plan, _array(transform)
 
+    def records(self, plan_ids: Iterable[int]) -> dict[int, PlanRecord]:
+        """What a retrieved plan needs besides its sequence (actions, provenance, trajectory, ``T_world_aligned``),
+        read in one query and kept in memory."""
+        plan_ids = [int(i) for i in plan_ids]
+        wanted = [i for i in plan_ids if i not in self._records]
+        for start in range(0, len(wanted), 500):
+            chunk = wanted[start:start + 500]
+            rows = self.connection.execute(
+                f"SELECT id, actions, provenance, trajectory, transform FROM plans WHERE id IN "
+                f"({', '.join('?' * len(chunk))})", chunk)
+            for plan_id, actions, provenance, trajectory, transform in rows:
+                self._records[int(plan_id)] = PlanRecord(
+                    tuple(Action(ee, ActionType(kind)) for ee, kind in json.loads(actions)), json.loads(provenance),
+                    None if trajectory is None else json.loads(trajectory), _array(transform))
+        return {i: self._records[i] for i in plan_ids}
+
     def environment_document(self, sha256: str | None) -> dict[str, Any] | None:
         """The stored environment document of that hash, or None."""
         row = self.connection.execute("SELECT document FROM environments WHERE sha256 = ?", (sha256,)).fetchone()
@@ -348,4 +375,4 @@ class BuildSummary:
                 f"-> {self.path}")
 
 
-__all__ = ["BUSY_TIMEOUT_MS", "FORMAT", "BuildSummary", "PlanStore", "build_library"]
+__all__ = ["BUSY_TIMEOUT_MS", "FORMAT", "BuildSummary", "PlanRecord", "PlanStore", "build_library"]
