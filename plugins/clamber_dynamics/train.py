@@ -3,7 +3,7 @@
 Usage::
 
     clamber train dynamics [data=data/dynamics] [out=models/dynamics] [epochs=100] [seed=0]
-                           [robot=talos] [batch=128] [test_fraction=0.1] [threads=0]
+                           [robot=talos] [batch=128] [test_fraction=0.1] [threads=0] [balance=true]
 
 The core reads the data folder (:func:`clamber.data.open_dataset`: shards
 that cannot be read are reported and skipped, never mixed in) and calls
@@ -125,8 +125,14 @@ def evaluate(model: CategoryModel, x: np.ndarray, feasible: np.ndarray, y: np.nd
 
 
 def train_category(c: int, x: np.ndarray, feasible: np.ndarray, y: np.ndarray, epochs: int, batch: int,
-                   seed: int) -> CategoryModel:
-    """Fit the classifier (all rows) and the regressor (feasible rows), ±2π duplicates included."""
+                   seed: int, balance: bool = False) -> CategoryModel:
+    """Fit the classifier (all rows) and the regressor (feasible rows), ±2π duplicates included.
+
+    With ``balance`` the classifier's loss weighs the feasible rows by
+    ``n_infeasible / n_feasible``, so both classes weigh the same and the
+    0.5 threshold aims at balanced accuracy (the floors of issue #15) rather
+    than at the majority class.
+    """
     rng = np.random.default_rng([seed, c])
     torch.manual_seed(int(rng.integers(2**31)))
     rows, copies = duplicate_near_pi(x, c)
@@ -139,8 +145,11 @@ def train_category(c: int, x: np.ndarray, feasible: np.ndarray, y: np.ndarray, e
     classifier = Mlp(DIMENSIONS[c], 1, CLASSIFIER_DROPOUT)
     regressor = Mlp(DIMENSIONS[c], 7, relu_first=True)
     if len(x_all):
-        _fit(classifier, z, torch.as_tensor(f_all, dtype=torch.float32)[:, None], nn.BCEWithLogitsLoss(),
-             CLASSIFIER_LR, epochs, batch, rng)
+        n_feasible = int(f_all.sum())
+        weight = (len(f_all) - n_feasible) / n_feasible if balance and 0 < n_feasible < len(f_all) else 1.0
+        loss = nn.BCEWithLogitsLoss(pos_weight=torch.tensor([weight], dtype=torch.float32))
+        _fit(classifier, z, torch.as_tensor(f_all, dtype=torch.float32)[:, None], loss, CLASSIFIER_LR, epochs,
+             batch, rng)
     good = f_all == 1
     y_mean, y_std = (output_normalisation(y_all[good]) if good.any() else (np.zeros(7), np.ones(7)))
     if good.any():
@@ -187,7 +196,7 @@ def train(dataset: Dataset, options: Mapping[str, Any]) -> int:
         order = rng.permutation(len(x))
         n_test = min(1000, int(math.ceil(fraction * len(x)))) if len(x) >= 10 else 0
         test, train = order[:n_test], order[n_test:]
-        model = train_category(c, x[train], f[train], y[train], epochs, batch, seed)
+        model = train_category(c, x[train], f[train], y[train], epochs, batch, seed, bool(options["balance"]))
         files[f"category_{c}.pt"] = save_category(out / f"category_{c}.pt", model, robot.name, CLASSIFIER_DROPOUT)
         keep = test[:STORED_TEST]
         stored.update({f"x_{c}": x[keep], f"feasible_{c}": f[keep], f"y_{c}": y[keep]})
@@ -205,7 +214,8 @@ def train(dataset: Dataset, options: Mapping[str, Any]) -> int:
     metadata = {"format": MODEL_FORMAT, "robot": robot.name, "mass": robot.mass, "categories": list(CATEGORIES),
                 "inputs": {str(c): DIMENSIONS[c] for c in CATEGORIES}, "dataset_sha256": dataset_hash,
                 "dataset_shards": shards, "epochs": epochs, "batch": batch, "seed": seed,
-                "test_fraction": fraction, "classifier_lr": CLASSIFIER_LR, "regressor_lr": REGRESSOR_LR,
+                "test_fraction": fraction, "balance": bool(options["balance"]), "classifier_lr": CLASSIFIER_LR,
+                "regressor_lr": REGRESSOR_LR,
                 "classifier_dropout": CLASSIFIER_DROPOUT, "hidden": [256, 256, 256], "weights": "float16",
                 "files": files, "training_time_s": time.perf_counter() - started,
                 "data": data_provenance(dataset, data)}
