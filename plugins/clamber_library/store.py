@@ -26,6 +26,7 @@ uncommitted plan. Every committed plan's aligned arrays stay in memory (a
 """
 from __future__ import annotations
 
+import functools
 import io
 import json
 import os
@@ -33,7 +34,7 @@ import sqlite3
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping, TypeVar
 
 import numpy as np
 
@@ -63,6 +64,7 @@ _TABLES = (
     "CREATE TABLE IF NOT EXISTS clusters (plan_id INTEGER PRIMARY KEY REFERENCES plans(id), "
     "cluster INTEGER NOT NULL, representative INTEGER NOT NULL, diameter REAL NOT NULL)",
 )
+T = TypeVar("T")
 _SEQUENCE_COLUMNS = "id, positions, rotations, effectors, surfaces, stance_contacts, start_feet, goal_feet, length"
 
 
@@ -74,6 +76,18 @@ def _blob(array: np.ndarray) -> bytes:
 
 def _array(blob: bytes) -> np.ndarray:
     return np.load(io.BytesIO(blob), allow_pickle=False)
+
+
+def _database_errors(method: Callable[..., T]) -> Callable[..., T]:
+    """A SQLite error of the file (corrupt pages, a lock held past the busy timeout) as an InputError naming it."""
+    @functools.wraps(method)
+    def checked(self: "PlanStore", *args: Any, **kwargs: Any) -> T:
+        try:
+            return method(self, *args, **kwargs)
+        except sqlite3.DatabaseError as exc:
+            raise InputError(f"cannot use the plan library ({exc})", str(self.path)) from None
+
+    return checked
 
 
 @dataclass(frozen=True)
@@ -168,6 +182,7 @@ class PlanStore:
     def _transaction(self) -> "_Transaction":
         return _Transaction(self.connection)
 
+    @_database_errors
     def refresh(self) -> None:
         """Read the plans committed since the last read (by this or another process) into the cache."""
         last = self.ids[-1] if self.ids else 0
@@ -197,6 +212,7 @@ class PlanStore:
         if not self.writable:
             raise InputError("the library file is read-only", str(self.path))
 
+    @_database_errors
     def add(self, plan: LibraryPlan, d_min: float = D_MIN) -> int | None:
         """Add ``plan`` if it is novel (Alg. 2: Eq. 4.3 distance ≥ ``d_min`` to every stored plan): its id, or None."""
         if plan.robot != self.robot:
@@ -237,6 +253,7 @@ class PlanStore:
         self.stack.append(sequence)
         return plan_id
 
+    @_database_errors
     def plan(self, plan_id: int) -> tuple[LibraryPlan, np.ndarray]:
         """A stored plan in its own world frame, and its ``T_world_aligned``."""
         row = self.connection.execute("SELECT stances, actions, trajectory, provenance, transform FROM plans "
@@ -249,6 +266,7 @@ class PlanStore:
                            json.loads(provenance), None if trajectory is None else json.loads(trajectory))
         return plan, _array(transform)
 
+    @_database_errors
     def records(self, plan_ids: Iterable[int]) -> dict[int, PlanRecord]:
         """What a retrieved plan needs besides its sequence (actions, provenance, trajectory, ``T_world_aligned``),
         read in one query and kept in memory."""
@@ -265,11 +283,13 @@ class PlanStore:
                     None if trajectory is None else json.loads(trajectory), _array(transform))
         return {i: self._records[i] for i in plan_ids}
 
+    @_database_errors
     def environment_document(self, sha256: str | None) -> dict[str, Any] | None:
         """The stored environment document of that hash, or None."""
         row = self.connection.execute("SELECT document FROM environments WHERE sha256 = ?", (sha256,)).fetchone()
         return None if row is None else json.loads(row[0])
 
+    @_database_errors
     def clusters(self, method: str = METHODS[0], d_max: float = D_MAX, limit: int | None = None) -> list[PlanCluster]:
         """The cluster table, recomputed (and stored, when writable) if plans were added since or the method differs.
 
@@ -288,6 +308,7 @@ class PlanStore:
                 return _grouped(rows)
         return self.recluster(method, d_max)
 
+    @_database_errors
     def recluster(self, method: str = METHODS[0], d_max: float = D_MAX) -> list[PlanCluster]:
         """Cluster every stored plan (§4.4.2) and write the cluster table when the file is writable."""
         if method not in METHODS:
