@@ -9,7 +9,11 @@ is sampled again at half the spacing, down to the density bound
 d_cr,min = 0.01 m, where every remaining sample gets its disk. A region does
 not constrain the rotation about its normal, so the end effector's radius is
 its footprint's half diagonal: any yaw of a footprint centred in a disk fits
-the surface (a conservative cover, Fig. 4.2).
+the surface (a conservative cover, Fig. 4.2). A region is also kept clear of
+what would touch the end effector's link box standing on it (other surfaces
+reaching into the box's height above the surface, obstacles: the validator's
+collision check), since the text's regions cover the possible contact poses;
+``clear_of_obstacles=False`` gives the surface-only cover of the released code.
 
 Which surfaces an end effector may use follows the transition model
 (:mod:`clamber.builtin.transition`): feet are projected onto ``ground`` and
@@ -28,7 +32,10 @@ import math
 from collections import OrderedDict
 from dataclasses import dataclass
 
+from typing import Sequence
+
 import numpy as np
+import shapely
 from scipy.spatial import cKDTree
 
 from clamber.model.robot import RobotModel
@@ -46,6 +53,8 @@ PALM_KINDS = ("wall", "any")
 FOOT_TILT_MAX = math.pi / 2 - 1e-3
 """Steepest foot surface (rad): the vertical projection's bound (:meth:`SurfaceIndex.project_down_batch`)."""
 CACHE_SIZE = 8
+LINK_MARGIN = 0.005
+"""Height (m) above its footprint where an end effector's link box starts (the validator's collision margin)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,9 +117,38 @@ def palm_surface(surface: Surface) -> bool:
     return surface.kind in PALM_KINDS
 
 
-def _clearance(points: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float) -> np.ndarray:
-    """Distance (m) of 2-D points inside a convex polygon ``A p <= b`` to its boundary, minus ``radius``."""
-    return np.min(b[None, :] - points @ a.T, axis=1) - radius
+def _clearance(points: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float,
+               blocked: Sequence[np.ndarray] = (), blocked_radius: float = 0.0) -> np.ndarray:
+    """Clearance (m) of 2-D points of a convex polygon ``A p <= b``: the distance to its boundary minus ``radius``,
+    and at most the distance to each ``blocked`` convex polygon minus ``blocked_radius``."""
+    clearance = np.min(b[None, :] - points @ a.T, axis=1) - radius
+    open_ = np.flatnonzero(clearance >= 0.0)
+    if not len(open_) or not len(blocked):
+        return clearance
+    here = points[open_]
+    lower, upper = here.min(axis=0), here.max(axis=0)
+    reach = float(clearance[open_].max()) + blocked_radius
+    for hull in blocked:   # a hull farther than any open sample's clearance cannot lower it
+        if np.any(hull.min(axis=0) - upper > reach) or np.any(lower - hull.max(axis=0) > reach):
+            continue
+        clearance[open_] = np.minimum(clearance[open_], convex_distance(here, hull) - blocked_radius)
+    return clearance
+
+
+def convex_distance(points: np.ndarray, hull: np.ndarray) -> np.ndarray:
+    """Distance (m) of 2-D points to a convex polygon (k×2, either orientation; a segment or a point for k < 3)."""
+    if len(hull) == 1:
+        return np.hypot(points[:, 0] - hull[0, 0], points[:, 1] - hull[0, 1])
+    starts = hull if len(hull) > 2 else hull[:1]
+    edges = np.roll(hull, -1, axis=0)[:len(starts)] - starts
+    offset = points[:, None, :] - starts[None, :, :]                                 # (n, e, 2)
+    t = np.clip(np.einsum("ned,ed->ne", offset, edges) / np.einsum("ed,ed->e", edges, edges), 0.0, 1.0)
+    gap = offset - t[:, :, None] * edges[None, :, :]
+    distance = np.sqrt(np.min(np.einsum("ned,ned->ne", gap, gap), axis=1))
+    if len(hull) > 2:
+        cross = edges[None, :, 0] * offset[:, :, 1] - edges[None, :, 1] * offset[:, :, 0]
+        distance[np.all(cross >= 0.0, axis=1) | np.all(cross <= 0.0, axis=1)] = 0.0
+    return distance
 
 
 def _grid(lower: np.ndarray, upper: np.ndarray, spacing: float) -> np.ndarray:
@@ -124,7 +162,8 @@ def _grid(lower: np.ndarray, upper: np.ndarray, spacing: float) -> np.ndarray:
 
 
 def cover_polygon(a: np.ndarray, b: np.ndarray, vertices_2d: np.ndarray, radius: float,
-                  spacing: float = GRID_SPACING, density_min: float = DENSITY_MIN) -> np.ndarray:
+                  spacing: float = GRID_SPACING, density_min: float = DENSITY_MIN,
+                  blocked: Sequence[np.ndarray] = (), blocked_radius: float = 0.0) -> np.ndarray:
     """Greedy disk cover of a convex polygon shrunk by ``radius`` (§4.5.1): disks ``(x, y, r)`` (m×3).
 
     Samples on a ``spacing`` grid whose clearance (distance to the boundary
@@ -134,14 +173,16 @@ def cover_polygon(a: np.ndarray, b: np.ndarray, vertices_2d: np.ndarray, radius:
     samples and their neighbourhood are sampled at half the spacing (never below
     ``density_min``). At ``density_min`` the remaining samples farther than
     ``density_min`` from every disk get their own disks: the cover reaches
-    every admissible sample to within the density bound d_cr,min.
+    every admissible sample to within the density bound d_cr,min. With
+    ``blocked`` (convex polygons in the polygon's frame), a sample's
+    clearance is also at most its distance to them minus ``blocked_radius``.
     """
     disks: list[tuple[float, float, float]] = []
     lower, upper = vertices_2d.min(axis=0), vertices_2d.max(axis=0)
     samples = _grid(lower, upper, spacing)
     while True:
         finest = spacing <= density_min * (1.0 + 1e-9)
-        clearance = _clearance(samples, a, b, radius)
+        clearance = _clearance(samples, a, b, radius, blocked, blocked_radius)
         keep = clearance >= 0.0
         samples, clearance = samples[keep], clearance[keep]
         if disks and len(samples):   # samples a disk already placed covers (to d_cr,min at the finest density)
@@ -173,13 +214,77 @@ def cover_polygon(a: np.ndarray, b: np.ndarray, vertices_2d: np.ndarray, radius:
         spacing = finer
 
 
-def _surface_regions(surface: Surface, radius: float, spacing: float,
-                     density_min: float) -> tuple[np.ndarray, np.ndarray]:
+def _surface_regions(surface: Surface, radius: float, spacing: float, density_min: float,
+                     blocked: Sequence[np.ndarray], blocked_radius: float) -> tuple[np.ndarray, np.ndarray]:
     """World centres (m×3) and radii (m,) of one surface's regions."""
     a, b = surface.halfplanes
-    disks = cover_polygon(a, b, surface.vertices_2d, radius, spacing, density_min)
+    disks = cover_polygon(a, b, surface.vertices_2d, radius, spacing, density_min, blocked, blocked_radius)
     centres = surface.origin + disks[:, :2] @ surface.rotation[:, :2].T
     return centres, disks[:, 2]
+
+
+def _clip_to_slab(polygon: np.ndarray, heights: np.ndarray, low: float, high: float) -> np.ndarray:
+    """The part (k×3) of a convex 3-D polygon whose vertex ``heights`` lie in ``[low, high]`` (Sutherland–Hodgman)."""
+    for bound, sign in ((low, 1.0), (high, -1.0)):
+        if not len(polygon):
+            break
+        inside = sign * (heights - bound) >= 0.0
+        out_points, out_heights = [], []
+        for i in range(len(polygon)):
+            j = (i + 1) % len(polygon)
+            if inside[i]:
+                out_points.append(polygon[i])
+                out_heights.append(heights[i])
+            if inside[i] != inside[j]:
+                t = (bound - heights[i]) / (heights[j] - heights[i])
+                out_points.append(polygon[i] + t * (polygon[j] - polygon[i]))
+                out_heights.append(bound)
+        polygon, heights = np.array(out_points).reshape(-1, 3), np.array(out_heights)
+    return polygon
+
+
+def _box_corners(center: np.ndarray, size: np.ndarray, rotation: np.ndarray) -> np.ndarray:
+    signs = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)])
+    return center + (signs * size) @ rotation.T
+
+
+def blocked_area(environment: Environment, surface: Surface, height: float, reach: float) -> list[np.ndarray]:
+    """What blocks an end effector's link box on ``surface``: convex polygons (k×2) in the surface frame.
+
+    The link box stands on the footprint from :data:`LINK_MARGIN` to ``height``
+    above the surface (the validator's collision check); every other surface,
+    box obstacle and mesh obstacle (its bounding box) that reaches into that
+    slab blocks its footprint there: the part of it inside the slab, seen
+    along the normal (a box or mesh by the hull of all its corners). Only
+    what comes within ``reach`` (m) of the surface's bounding box is looked at.
+    """
+    low, high = LINK_MARGIN, height
+    lower, upper = surface.vertices.min(axis=0) - reach - height, surface.vertices.max(axis=0) + reach + height
+    shapes = []
+    solids = [_box_corners(np.asarray(o.center, float), np.asarray(o.size, float), o.rotation)
+              for o in environment.obstacles]
+    solids += [_box_corners(0.5 * (m.lower + m.upper), m.upper - m.lower, np.eye(3)) for m in environment.mesh_obstacles]
+    for other in environment.surfaces:
+        if other.index == surface.index or np.any(other.vertices.max(axis=0) < lower) or \
+                np.any(other.vertices.min(axis=0) > upper):
+            continue
+        heights = (other.vertices - surface.origin) @ surface.normal
+        if heights.max() < low or heights.min() > high:
+            continue
+        clipped = _clip_to_slab(other.vertices, heights, low, high)
+        if len(clipped):
+            shapes.append(_hull(surface.to_local(clipped)[:, :2]))
+    for corners in solids:
+        heights = (corners - surface.origin) @ surface.normal
+        if heights.max() >= low and heights.min() <= high:
+            shapes.append(_hull(surface.to_local(corners)[:, :2]))
+    return shapes
+
+
+def _hull(points: np.ndarray) -> np.ndarray:
+    """The vertices (k×2) of the convex hull of 2-D points (k = 2 for a segment, 1 for a point)."""
+    coordinates = shapely.get_coordinates(shapely.MultiPoint(points).convex_hull)
+    return coordinates[:-1] if len(coordinates) > 3 else coordinates
 
 
 def _obstacle_distance(environment: Environment, point: np.ndarray) -> float:
@@ -202,17 +307,26 @@ def _bounded_radius(environment: Environment, point: np.ndarray, cap: float) -> 
 
 
 def compute_regions(environment: Environment, robot: RobotModel, spacing: float = GRID_SPACING,
-                    density_min: float = DENSITY_MIN, start_radius: float = START_RADIUS) -> ContactRegions:
-    """The contact regions of ``environment`` for ``robot``'s end effectors (§4.5.1), uncached."""
+                    density_min: float = DENSITY_MIN, start_radius: float = START_RADIUS,
+                    clear_of_obstacles: bool = True) -> ContactRegions:
+    """The contact regions of ``environment`` for ``robot``'s end effectors (§4.5.1), uncached.
+
+    With ``clear_of_obstacles`` a region also keeps the end effector's link
+    box (its half diagonal) clear of what reaches into the box's height above
+    the surface (:func:`blocked_area`): other surfaces and obstacles.
+    """
     groups = ((FEET, foot_surface), (HANDS, palm_surface))
     centres, radii, rotations, surfaces, effectors = [], [], [], [], []
     for names, usable in groups:
         radius = effector_radius(robot, names)
+        box_radius = max(0.5 * math.hypot(*robot.end_effectors[name].link_box[:2]) for name in names)
+        box_height = max(robot.end_effectors[name].link_box[2] for name in names)
         mask = np.array([name in names for name in END_EFFECTORS])
         for surface in environment.surfaces:
             if not usable(surface):
                 continue
-            c, r = _surface_regions(surface, radius, spacing, density_min)
+            blocked = blocked_area(environment, surface, box_height, box_radius) if clear_of_obstacles else []
+            c, r = _surface_regions(surface, radius, spacing, density_min, blocked, box_radius)
             centres.append(c)
             radii.append(r)
             rotations.append(np.broadcast_to(surface.rotation, (len(r), 3, 3)))
@@ -234,23 +348,25 @@ def compute_regions(environment: Environment, robot: RobotModel, spacing: float 
         goal_radius=_bounded_radius(environment, goal_centre, float(environment.goal.radius)))
 
 
-_CACHE: "OrderedDict[tuple[int, str, float, float, float], tuple[Environment, ContactRegions]]" = OrderedDict()
+_CACHE: "OrderedDict[tuple[int, str, float, float, float, bool], tuple[Environment, ContactRegions]]" = \
+    OrderedDict()
 
 
 def contact_regions(environment: Environment, robot: RobotModel, spacing: float = GRID_SPACING,
-                    density_min: float = DENSITY_MIN, start_radius: float = START_RADIUS) -> ContactRegions:
+                    density_min: float = DENSITY_MIN, start_radius: float = START_RADIUS,
+                    clear_of_obstacles: bool = True) -> ContactRegions:
     """:func:`compute_regions`, cached per environment object and robot (the last :data:`CACHE_SIZE`)."""
-    key = (id(environment), robot.name, spacing, density_min, start_radius)
+    key = (id(environment), robot.name, spacing, density_min, start_radius, clear_of_obstacles)
     hit = _CACHE.get(key)
     if hit is not None and hit[0] is environment:
         _CACHE.move_to_end(key)
         return hit[1]
-    regions = compute_regions(environment, robot, spacing, density_min, start_radius)
+    regions = compute_regions(environment, robot, spacing, density_min, start_radius, clear_of_obstacles)
     _CACHE[key] = (environment, regions)
     while len(_CACHE) > CACHE_SIZE:
         _CACHE.popitem(last=False)
     return regions
 
 
-__all__ = ["ContactRegions", "DENSITY_MIN", "GRID_SPACING", "compute_regions", "contact_regions",
+__all__ = ["ContactRegions", "DENSITY_MIN", "GRID_SPACING", "blocked_area", "compute_regions", "contact_regions",
            "cover_polygon", "effector_radius", "foot_surface", "palm_surface"]

@@ -103,3 +103,24 @@ def test_cover_of_a_polygon_smaller_than_the_footprint_is_empty() -> None:
     b = np.full(4, 0.05)
     assert cover_polygon(a, b, np.array([[-0.05, -0.05], [0.05, -0.05], [0.05, 0.05], [-0.05, 0.05]]), 0.1).shape \
         == (0, 3)
+
+
+def test_regions_keep_the_link_box_clear_of_obstacles_and_surfaces_above() -> None:
+    floor = {"vertices": [[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0], [0.0, 1.0, 0.0]], "kind": "ground"}
+    shelf = _square(1.4, 0.0, 0.6, z=0.1)                        # 0.1 m above the floor's end: in the box's height
+    beside = _square(2.0, 0.0, 1.0)                              # coplanar neighbour: the box rests over it freely
+    env = environment_from_document(_document([floor, shelf, beside], boxes=[((0.7, 0.5, 0.25), (0.2, 0.2, 0.5))]))
+    regions = compute_regions(env, ROBOT)
+    on_floor = regions.surfaces == 0
+    centres, radii = regions.centres[on_floor], regions.radii[on_floor]
+    box_radius = 0.5 * math.hypot(*ROBOT.end_effectors["left_foot"].link_box[:2])
+    def to_rectangle(x0, x1, y0, y1):
+        return np.hypot(np.maximum(np.maximum(x0 - centres[:, 0], centres[:, 0] - x1), 0.0),
+                        np.maximum(np.maximum(y0 - centres[:, 1], centres[:, 1] - y1), 0.0))
+
+    # every disk keeps the link box's half diagonal clear of the box [0.6, 0.8]² and the shelf [1.4, 2] × [0, 0.6]
+    assert np.all(to_rectangle(0.6, 0.8, 0.4, 0.6) - radii >= box_radius - 1e-9)
+    assert np.all(to_rectangle(1.4, 2.0, 0.0, 0.6) - radii >= box_radius - 1e-9)
+    assert regions.radii[regions.surfaces == 2].max() >= 0.3      # the neighbour is not blocked by the floor
+    plain = compute_regions(env, ROBOT, clear_of_obstacles=False)
+    assert plain.centres[plain.surfaces == 0, 0].max() > 1.6      # the surface-only cover ignores both
