@@ -23,17 +23,18 @@ Here (:class:`ElasticStrip`):
   (:class:`~clamber_kinematics.ik.WholeBodyIK`) scaled by ``step`` × the number of
   end effectors of its group (0.1 each, at most 1), with joint limits hard
   (1); the contacts held (weight 1000) and the touch-down target, the CoM inside
-  the static-equilibrium polygon of the contacts held (hard) and the links in
-  environment or self collision pushed out along the separating normals
-  (weight ``push_weight``, :meth:`CollisionScene.pushes`) at level 2; the
+  the static-equilibrium polygon of the contacts held (hard) and collision
+  avoidance at level 2: the links in environment collision pushed out along
+  the separating normals (:meth:`CollisionScene.pushes`), self-collision hulls
+  closer than ``self_margin`` pushed apart (weight ``push_weight``); the
   internal force, a soft pull of the joints and the pelvis towards the
   neighbours' interpolation at the waypoint (``smoothing_weight``), and a
   swing frame's place on its path (``path_weight``) at level 3; damping
   ``damping`` (placo regularisation; the released code's 0.001);
 * the strip is upsampled back to every frame (configurations interpolated
   between waypoints on the configuration manifold), each frame projected onto
-  its contacts by IK from there (a moving end effector held, softly, where
-  the strip put it) and **checked as the interpolation checks**: converged
+  its contacts by IK from there (the joints and the pelvis held softly where
+  the strip put them) and **checked as the interpolation checks**: converged
   (the first and the last frame hold every contact of the first and the last
   stance), joint limits, CoM in the polygon, no environment or self
   collision (after the same local repair), plus the pelvis within ``max_yaw``
@@ -66,7 +67,8 @@ class CESSettings:
     smoothing_weight: float = 0.01
     path_weight: float = 10.0
     push_weight: float = 100.0
-    push_margin: float = 0.02
+    #: protective margin (m) between self-collision hulls
+    self_margin: float = 0.01
 
 
 def pelvis_yaw(q: np.ndarray) -> float:
@@ -109,6 +111,9 @@ class ElasticStrip:
         self.base.configure("ces_base", "soft", s.smoothing_weight)
         self._paths: dict[str, Any] = {}
         self._joint_names = self.body.joint_names
+        self._self_data = pin.GeometryData(self.scene.self_geometry)     # the hulls, with the protective margin
+        for request in self._self_data.collisionRequests:
+            request.security_margin = s.self_margin
         self._posture_weight = s.smoothing_weight
 
     # ------------------------------------------------------------------ generation
@@ -203,40 +208,46 @@ class ElasticStrip:
         return np.asarray(self.pin.interpolate(self.body.model, q, result.q, alpha), dtype=float)
 
     def _pushes(self, q: np.ndarray, targets: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Collision avoidance: ``{URDF frame: world target}`` of the links in collision at ``q``.
+        """Collision avoidance: ``{URDF frame: world target}`` of the links to move at ``q``.
 
-        A robot body in environment collision moves its own link (the end-effector
-        frame for a hand or foot not held), ``push_margin`` beyond the penetration
-        along the separating normal; the two bodies of a self-collision move
-        apart (:meth:`CollisionScene.pushes`). Pushes of one frame add up.
+        The links in environment collision as the local repair moves them
+        (:meth:`CollisionScene.pushes`); each pair of self-collision hulls closer
+        than ``self_margin`` pushed apart to ``2 · self_margin`` (half the way
+        each), the strip's protective margin: a waypoint clear of it keeps the
+        frames interpolated around it clear of each other.
         """
         motion = self.interpolation.settings
         scene, pin = self.scene, self.pin
-        moves: dict[str, np.ndarray] = {}
+        pushes: dict[str, np.ndarray] = {}
         if motion.env_collision and scene.env_collides(q):
-            skip = {i for ee in targets for i in scene.distal.get(ee, ())}
-            geometry, data = scene.env_geometry, scene.env_data
-            pin.computeCollisions(scene.model, scene.data, geometry, data, q, False)
-            pin.updateFramePlacements(scene.model, scene.data)
-            objects = geometry.geometryObjects
-            for k, pair in enumerate(geometry.collisionPairs):
-                if pair.first in skip or not data.collisionResults[k].isCollision():
-                    continue
-                result = pin.computeDistance(geometry, data, k)
-                normal = np.asarray(result.normal, dtype=float)          # from the robot body to the obstacle
-                length = float(np.linalg.norm(normal))
-                if length < 1e-9:
-                    continue
-                frame = scene._distal_frame.get(pair.first, int(objects[pair.first].parentFrame))
-                name = str(scene.model.frames[frame].name)
-                step = -normal / length * (max(0.0, -float(result.min_distance)) + self.settings.push_margin)
-                moves[name] = moves.get(name, np.asarray(scene.data.oMf[frame].translation, dtype=float)) + step
-        if motion.self_collision and scene.self_collides(q):
-            for frame, target in scene.pushes(q, keep=targets, margin=self.settings.push_margin,
-                                              self_collision=True).items():
+            for frame, target in scene.pushes(q, keep=targets).items():
                 current = scene.frame_position(frame)
-                moves[frame] = moves.get(frame, current) + (target - current)
-        return moves
+                pushes[frame] = pushes.get(frame, current) + (target - current)
+        if not motion.self_collision:
+            return pushes
+        geometry, data = scene.self_geometry, self._self_data
+        if not pin.computeCollisions(scene.model, scene.data, geometry, data, q, False):
+            return pushes
+        pin.updateFramePlacements(scene.model, scene.data)
+        skip = {i for ee in targets for i in scene.distal.get(ee, ())}
+        objects, margin = geometry.geometryObjects, self.settings.self_margin
+        for k, pair in enumerate(geometry.collisionPairs):
+            if not data.collisionResults[k].isCollision():
+                continue
+            result = pin.computeDistance(geometry, data, k)
+            normal = np.asarray(result.normal, dtype=float)               # from the first body to the second
+            length = float(np.linalg.norm(normal))
+            if length < 1e-9:
+                continue
+            step = normal / length * (2.0 * margin - float(result.min_distance))
+            for body, sign in ((pair.first, -0.5), (pair.second, 0.5)):
+                if body in skip:
+                    continue
+                frame = int(objects[body].parentFrame)
+                name = str(scene.model.frames[frame].name)
+                current = np.asarray(scene.data.oMf[frame].translation, dtype=float)
+                pushes[name] = pushes.get(name, current) + sign * step
+        return pushes
 
     def _set_posture_weight(self, weight: float) -> None:
         if weight != self._posture_weight:
@@ -266,19 +277,13 @@ class ElasticStrip:
     # ------------------------------------------------------------------ frames
 
     def project(self, q0: np.ndarray, task: FrameTask) -> IKResult:
-        """A frame from its strip configuration: IK onto its contacts, the rest held softly where it is."""
+        """A frame from its strip configuration: IK onto its contacts, the joints and the pelvis held softly
+        where they are (a moving end effector goes along with them)."""
         self._set_posture_weight(1.0)
         self._set_smoothing(q0)
-        path = None
-        if task.path and not task.touch_down:      # the moving end effector stays where the strip put it
-            self.ik.robot.state.q = np.array(q0, dtype=float)
-            self.ik.robot.update_kinematics()
-            path = {ee: np.array(self.ik.robot.get_T_world_frame(self.body.end_effectors[ee].frame))
-                    for ee in task.path}
-        self._set_paths(path)
-        targets = self._targets(task)
-        return self.ik.solve(q0, targets, task.polygon, self.solver.com_height(task.contacts), task.heading,
-                             min_iterations=1, loose=task.loose)
+        self._set_paths(None)
+        return self.ik.solve(q0, self._targets(task), task.polygon, self.solver.com_height(task.contacts),
+                             task.heading, min_iterations=1, loose=task.loose)
 
     def check(self, result: IKResult, task: FrameTask) -> str | None:
         """The interpolation's checks of a frame (after its local repair of a collision) and the yaw check."""
