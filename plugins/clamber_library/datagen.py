@@ -145,9 +145,55 @@ def train_library(dataset: Any, options: Mapping[str, Any]) -> int:
         for document in documents:
             seed = document["config"]["seed"]
             (folder / f"{seed:06d}.json").write_text(json.dumps(document) + "\n")
+    started = time.perf_counter()
     summary = build_library(documents, Path(str(options["out"])), robot=str(options["robot"]))
     print(f"clamber: train library: {summary}")
+    if options["manifest"]:
+        manifest = library_manifest(dataset, documents, summary, time.perf_counter() - started, options)
+        Path(str(options["manifest"])).write_text(json.dumps(manifest, indent=1) + "\n")
     return 0
+
+
+def library_manifest(dataset: Any, documents: list[dict[str, Any]], summary: Any, build_s: float,
+                     options: Mapping[str, Any]) -> dict[str, Any]:
+    """How a library was built: the data run (command, seeds, planner, times, machine) and the build's counts."""
+    import os
+    import platform
+    import sys
+
+    data = dataset.manifest or {}
+    shards = data.get("shards_made", {})
+    kind = dataset.options
+    first, n = int(kind["first_env"]), int(data.get("n", len(documents)))
+    seconds = [float(entry["seconds"]) for entry in shards.values()]
+    times = sorted(float(d["stats"]["planning_time_s"]) for d in documents)
+    statuses: dict[str, int] = {}
+    for _, record in dataset:
+        for status in record["meta"]["statuses"].values():
+            statuses[status] = statuses.get(status, 0) + 1
+    made = sorted(entry["made"] for entry in shards.values())
+    return {
+        "format": "clamber.library-manifest/1",
+        "library": Path(str(options["out"])).name, "robot": str(options["robot"]),
+        "bytes": Path(str(options["out"])).stat().st_size,
+        "commands": [f"clamber datagen library n={n} first_env={first} time_limit={kind['time_limit']:g} "
+                     f"scene={kind['scene']} robot={kind['robot']} workers=1 out=DATA",
+                     f"clamber train library data=DATA out={options['out']} limit={options['limit']} "
+                     f"manifest={options['manifest']}"],
+        "environments": {"scene": kind["scene"], "seeds": [first, first + n - 1],
+                         "test_seeds_reserved": [TEST_SEEDS.start, TEST_SEEDS.stop - 1]},
+        "planner": {"experiment": EXPERIMENT, "time_limit_s": kind["time_limit"],
+                    "config": {key: documents[0]["config"].get(key) for key in
+                               ("planner", "search", "heuristic", "edge_cost", "transition", "feasibility")}},
+        "counts": {"environments": sum(statuses.values()), "statuses": statuses, "plans_valid": len(documents),
+                   "plans_added_novel": summary.added, "library_size": summary.size, "clusters": summary.clusters},
+        "times": {"datagen_shard_seconds_total": sum(seconds), "planning_time_s_median":
+                  times[len(times) // 2] if times else None, "first_shard_made": made[0] if made else None,
+                  "last_shard_made": made[-1] if made else None, "build_s": build_s},
+        "data": {"format": data.get("format"), "backend": data.get("backend"), "versions": data.get("versions"),
+                 "settings": data.get("settings"), "sha256_of_shards": dataset.sha256},
+        "machine": {"platform": platform.platform(), "python": sys.version.split()[0], "cpus": os.cpu_count()},
+    }
 
 
 TRAIN_OPTIONS = {
@@ -155,6 +201,7 @@ TRAIN_OPTIONS = {
     "robot": Option("talos", str, help="robot the plans must be for"),
     "plans_dir": Option("", str, help="also write every plan as <env_seed>.json into this folder"),
     "limit": Option(0, int, ge=0, help="only the plans of the first environments (0: every plan)"),
+    "manifest": Option("", str, help="also write how the library was built as this JSON file"),
 }
 
 

@@ -2,8 +2,11 @@
 
 ``planner=ra``: the plan library's candidates for the environment come in the
 order of Alg. 3 (clusters by their representative's Ξ, then members by their
-own Ξ, Eq. 4.8); each is adapted into the environment's contact regions
-(:func:`clamber_library.adaptation.adapt`: the start stance is the environment's, the last reaches the goal), then every transition of the
+own Ξ, Eq. 4.8); each is adapted — its contacts moved into the environment's
+contact regions (§4.5.2, :func:`clamber_library.adaptation.adapt`), and when
+that plan fails a check, placed as the transition model places steps
+(:func:`clamber_library.projection.project_sequence`); the start stance is the
+environment's and the last must reach the goal — then every transition of the
 adapted plan goes through the planner's feasibility checkers — the same
 pipeline PFS uses (quasi-static balance, footprint, reach, collision; the
 kinematics checker where configured) — and, when a motion generator is
@@ -16,7 +19,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 import numpy as np
@@ -25,6 +28,7 @@ from clamber.errors import InputError
 from clamber.interfaces import (
     EdgeCost,
     FeasibilityChecker,
+    TransitionModel,
     PlanOutcome,
     Planner,
     PlanningContext,
@@ -32,9 +36,12 @@ from clamber.interfaces import (
     SearchLimits,
     StrategyConfig,
 )
+from clamber.interfaces.options import option
 from clamber.interfaces.plan_library import PlanLibrary, RetrievedPlan
 from clamber.model.types import Action, Stance, State, Transition
 
+#: the adaptations of a candidate (:attr:`RaConfig.adaptations`)
+ADAPTATIONS = ("regions", "projection")
 #: the status of a plan document when every candidate of the library failed (Alg. 3's "library exhausted")
 LIBRARY_EXHAUSTED = "library_exhausted"
 
@@ -49,42 +56,46 @@ class RaConfig(StrategyConfig):
         Registry name of the motion generator every adapted plan must pass (``ces``: the seed's
         contact-consistent elastic strips, in the kinematics plugin); ``""`` for none. When the
         named generator is not installed, RA runs without it and says so in ``stats.motion``.
+    adaptations
+        How a candidate's contacts are placed, tried in this order until one passes the checks:
+        ``regions`` (§4.5.2: each contact into its nearest contact region,
+        :func:`clamber_library.adaptation.adapt`) and ``projection`` (each contact placed as the
+        transition model places a step, :func:`clamber_library.projection.project_sequence`).
+    repair_radius
+        A step of the adapted plan that fails a check is replaced by the nearest feasible step of the
+        transition model within this contact distance (Eq. 4.2, m; :mod:`clamber_library.repair`);
+        0: no replacement, every adapted step must pass as it is.
     """
 
     name: str = "ra"
     motion: str = "ces"
+    adaptations: list[str] = field(default_factory=lambda: list(ADAPTATIONS))
+    repair_radius: float = option(0.15, ge=0)
 
-
-def plan_transitions(stances: Sequence[Stance], actions: Sequence[Action]) -> list[Transition]:
-    """The transitions ``stances[k] → stances[k + 1]`` of a contact sequence, as the search would make them."""
-    states = [State(stances[0])] + [State(s, a.end_effector) for s, a in zip(stances[1:], actions)]
-    return [Transition(parent, action, child) for parent, action, child in zip(states, actions, states[1:])]
+    def __post_init__(self) -> None:
+        unknown = [a for a in self.adaptations if a not in ADAPTATIONS]
+        if unknown or not self.adaptations:
+            raise InputError(f"planner.adaptations must be a non-empty list of {list(ADAPTATIONS)}, "
+                             f"got {self.adaptations}")
 
 
 class PlanPipeline:
-    """The checks of one candidate plan: the feasibility checkers (cheapest first), edge costs, motion.
+    """What checks and prices a candidate plan: the PFS pipeline's transition model, checkers and edge costs.
 
     Parameters
     ----------
-    checkers, edge_costs
-        The planner's ``feasibility`` and ``edge_cost`` components (those of PFS).
+    transition, checkers, edge_costs
+        The planner's ``transition``, ``feasibility`` and ``edge_cost`` components (those of PFS).
     motion
         The motion generator, or ``None``.
     """
 
-    def __init__(self, checkers: Sequence[FeasibilityChecker], edge_costs: Sequence[EdgeCost],
-                 motion: Any | None) -> None:
+    def __init__(self, transition: TransitionModel, checkers: Sequence[FeasibilityChecker],
+                 edge_costs: Sequence[EdgeCost], motion: Any | None) -> None:
+        self.transition = transition
         self.checkers = sorted(checkers, key=lambda c: c.cost_rank)
         self.edge_costs = list(edge_costs)
         self.motion = motion
-
-    def rejection(self, transitions: list[Transition]) -> str | None:
-        """The first rejection reason of any transition (checker by checker over the whole plan), or ``None``."""
-        for checker in self.checkers:
-            for reason in checker.reject(transitions):
-                if reason is not None:
-                    return str(reason)
-        return None
 
     def steps(self, transitions: list[Transition]) -> list[PlanStep]:
         """Every transition priced by the edge costs (their named terms), as a plan's steps."""
@@ -102,15 +113,18 @@ class RetrieveAndAdapt(Planner):
     """``planner=ra``: Alg. 3 — retrieve candidates, adapt each, first feasible wins."""
 
     Config = RaConfig
-    components = ("plan_library", "feasibility", "edge_cost")
+    components = ("plan_library", "transition", "feasibility", "edge_cost")
     component_defaults = {"plan_library": "sqlite"}
 
     def __init__(self, config: RaConfig, context: PlanningContext, *, plan_library: PlanLibrary,
-                 feasibility: Sequence[FeasibilityChecker], edge_cost: Sequence[EdgeCost]) -> None:
+                 transition: TransitionModel, feasibility: Sequence[FeasibilityChecker],
+                 edge_cost: Sequence[EdgeCost]) -> None:
         super().__init__(config, context)
         self.library = plan_library
         self.motion_note: dict[str, Any] = {"generator": config.motion or None}
-        self.pipeline = PlanPipeline(feasibility, edge_cost, self._motion_generator(config.motion))
+        self.pipeline = PlanPipeline(transition, feasibility, edge_cost, self._motion_generator(config.motion))
+        self.rejections: Counter[str] = Counter()   # the checkers' reasons over every step tried
+        self.adaptation: dict[str, Any] | None = None   # how the plan found was adapted
 
     def _motion_generator(self, name: str) -> Any | None:
         """The motion generator ``name`` through the registry (never by import), or ``None``."""
@@ -140,7 +154,8 @@ class RetrieveAndAdapt(Planner):
                     solutions: list[dict[str, float]], extra: dict[str, Any] | None = None) -> PlanOutcome:
             stats["planning_time_s"] = time.monotonic() - started
             stats["failures"] = dict(sorted(failures.items()))
-            stats["optimisation_failures"] = failures.get("motion", 0)
+            stats["rejections"] = dict(sorted(self.rejections.items()))
+            stats["optimisation_failures"] = sum(n for reason, n in failures.items() if reason.endswith(":motion"))
             return PlanOutcome(status, message, stances, steps, solutions, stats, extra=extra or {})
 
         start = environment.start
@@ -155,7 +170,7 @@ class RetrieveAndAdapt(Planner):
                 stances, steps, extra = found
                 cost = float(sum(sum(step.cost_terms.values()) for step in steps))
                 stats.update(plan_id=retrieved.plan_id, cluster=retrieved.cluster, score=retrieved.score,
-                             transform=list(retrieved.transform))
+                             transform=list(retrieved.transform), adaptation=self.adaptation)
                 return outcome("success", f"library plan {retrieved.plan_id} adapted (candidate {stats['tried']} "
                                f"of {len(candidates)}, Ξ = {retrieved.score:.3f})", stances, steps,
                                [{"time_s": time.monotonic() - started, "cost": cost}], extra)
@@ -164,28 +179,44 @@ class RetrieveAndAdapt(Planner):
 
     def _try(self, retrieved: RetrievedPlan, regions: Any,
              failures: Counter[str]) -> tuple[list[Stance], list[PlanStep], dict[str, Any]] | None:
-        """Adapt one candidate and check it; the plan, or ``None`` with its failure counted."""
+        """Adapt one candidate (each adaptation of ``config.adaptations`` in turn), repair and check it.
+
+        The plan of the first adaptation that passes, or ``None`` with each failure counted as
+        ``<adaptation>:<reason>``: ``unplaced`` (a contact without a place, or the goal not reached),
+        ``unrepaired`` (a step with no feasible replacement, :func:`clamber_library.repair.repair`),
+        ``motion`` (an optimisation failure of the motion generator).
+        """
         from clamber_library.adaptation import adapt
+        from clamber_library.projection import project_sequence
+        from clamber_library.repair import repair
         from clamber_library.sequence import world_sequence
 
-        adapted = adapt(world_sequence(retrieved.plan.stances), regions, self.context.environment)
-        if adapted is None:   # a contact out of every region's range, or the goal not reached
-            failures["adaptation"] += 1
-            return None
-        stances, actions = list(adapted[0]), list(adapted[1])
-        transitions = plan_transitions(stances, actions)
-        reason = self.pipeline.rejection(transitions)
-        if reason is not None:
-            failures[reason] += 1
-            return None
-        extra: dict[str, Any] = {}
-        if self.pipeline.motion is not None:
-            trajectory = self.pipeline.motion.generate(stances, actions)
-            if trajectory.status != "ok":
-                failures["motion"] += 1
-                return None
-            extra = trajectory_document(self.pipeline.motion, trajectory)
-        return stances, self.pipeline.steps(transitions), extra
+        environment = self.context.environment
+        sequence = world_sequence(retrieved.plan.stances)
+        for method in self.config.adaptations:  # type: ignore[attr-defined]
+            adapted = adapt(sequence, regions, environment) if method == "regions" else \
+                project_sequence(sequence, environment, self.context.robot)
+            if adapted is None:
+                failures[f"{method}:unplaced"] += 1
+                continue
+            repaired = repair(adapted[0], adapted[1], environment, self.pipeline.transition,
+                              self.pipeline.checkers, self.config.repair_radius,  # type: ignore[attr-defined]
+                              self.rejections)
+            if repaired is None:
+                failures[f"{method}:unrepaired"] += 1
+                continue
+            transitions, replaced = repaired
+            stances = [environment.start, *(t.child.stance for t in transitions)]
+            extra: dict[str, Any] = {}
+            if self.pipeline.motion is not None:
+                trajectory = self.pipeline.motion.generate(stances, [t.action for t in transitions])
+                if trajectory.status != "ok":
+                    failures[f"{method}:motion"] += 1
+                    continue
+                extra = trajectory_document(self.pipeline.motion, trajectory)
+            self.adaptation = {"method": method, "steps_replaced": replaced}
+            return stances, self.pipeline.steps(transitions), extra
+        return None
 
 
 def trajectory_document(generator: Any, trajectory: Any) -> dict[str, Any]:
@@ -198,4 +229,4 @@ def trajectory_document(generator: Any, trajectory: Any) -> dict[str, Any]:
                            "q": [np.asarray(q, dtype=float).tolist() for q in trajectory.q]}}
 
 
-__all__ = ["LIBRARY_EXHAUSTED", "PlanPipeline", "RaConfig", "RetrieveAndAdapt", "plan_transitions"]
+__all__ = ["ADAPTATIONS", "LIBRARY_EXHAUSTED", "PlanPipeline", "RaConfig", "RetrieveAndAdapt"]

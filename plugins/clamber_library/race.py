@@ -20,7 +20,7 @@ import os
 import signal
 import threading
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Sequence
 
 from clamber.interfaces import (
@@ -35,10 +35,11 @@ from clamber.interfaces import (
     StrategyConfig,
     TransitionModel,
 )
+from clamber.interfaces.options import option
 from clamber.interfaces.plan_library import LibraryPlan, PlanLibrary
 
 from clamber.builtin.pfs import Pfs, PfsConfig
-from clamber_library.planner import RaConfig, RetrieveAndAdapt
+from clamber_library.planner import ADAPTATIONS, RaConfig, RetrieveAndAdapt
 
 #: seconds the parent waits for the child after asking it to stop, before killing it
 JOIN_GRACE_S = 2.0
@@ -52,14 +53,17 @@ class PfsRaConfig(StrategyConfig):
 
     Attributes
     ----------
-    motion
-        RA's motion generator (``ces``; ``""`` for none), as :class:`~clamber_library.planner.RaConfig`.
+    motion, adaptations, repair_radius
+        RA's motion generator (``ces``; ``""`` for none), adaptations and repair radius, as
+        :class:`~clamber_library.planner.RaConfig`.
     grow
         Add a novel PFS plan to the library (Alg. 2). The shipped library is never written.
     """
 
     name: str = "pfs_ra"
     motion: str = "ces"
+    adaptations: list[str] = field(default_factory=lambda: list(ADAPTATIONS))
+    repair_radius: float = option(0.15, ge=0)
     grow: bool = True
 
 
@@ -93,7 +97,9 @@ class PfsRa(Planner):
         self.library = plan_library
         self.pfs = Pfs(PfsConfig(), context, search=search, transition=transition, feasibility=feasibility,
                        edge_cost=edge_cost, heuristic=heuristic)
-        self.ra = RetrieveAndAdapt(RaConfig(motion=config.motion), context, plan_library=plan_library,
+        ra_config = RaConfig(motion=config.motion, adaptations=list(config.adaptations),
+                             repair_radius=config.repair_radius)
+        self.ra = RetrieveAndAdapt(ra_config, context, plan_library=plan_library, transition=transition,
                                    feasibility=feasibility, edge_cost=edge_cost)
 
     def plan(self, limits: SearchLimits) -> PlanOutcome:
