@@ -278,3 +278,13 @@ def test_limit_uses_the_first_plans_only(tmp_path):
     assert 7 not in {c.plan_id for c in outside}
     full = SqlitePlanLibrary(SqlitePlanLibrary.Config(path=config.path), small_context())
     assert len(full) == 8 and full.candidates(environment_from_document(problems[6][0]))[0].plan_id == 7
+
+
+def test_the_stepping_plans_the_tests_store_pass_the_independent_validator():
+    from clamber.model.robot import load_robot
+
+    robot = load_robot("talos").to_document()
+    for seed in (0, 2, 5, 7):
+        environment, plan = stepping_problem(seed, steps=4 + seed % 4, palm=seed % 5 == 2)
+        report = validate_plan(plan_to_document(plan, robot, environment), source=f"stepping_{seed}")
+        assert report.ok, [str(v) for v in report.violations]

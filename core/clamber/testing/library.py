@@ -22,6 +22,8 @@ from clamber.model.types import Action, ActionType, Contact, Environment, Stance
 
 D_MIN, D_MAX, W_ROTATION = 0.1, 0.5, 0.5
 """The contract's constants: Alg. 2's d_min, §4.4.2's d_max, Eq. 4.2's w_r (m)."""
+HALF_WIDTH = 0.18
+"""Half the lateral distance (m) between the feet of :func:`stepping_problem`'s plans."""
 
 
 def _stone(center: np.ndarray, rotation: np.ndarray, half: tuple[float, float]) -> list[list[float]]:
@@ -34,24 +36,29 @@ def stepping_problem(seed: int, steps: int = 6, palm: bool = False,
                      robot: str = "talos") -> tuple[dict[str, Any], LibraryPlan]:
     """A seeded SPEC §1 environment document and a walking plan on it (world frame).
 
-    The feet alternate (right first) over ``steps`` stones tilted ≤ 8°,
-    stride 0.15–0.3 m, heading drifting a little; the last stride and the
-    closing step of the trailing foot land on one flat stone, the goal. With ``palm``, the left palm is placed on a
-    wall patch after the second step and lifted two steps later.
+    The feet (0.36 m apart) alternate, right first, over ``steps`` stones
+    tilted ≤ 8°, 0.32 m square, none touching another: strides of 0.2–0.3 m
+    (0.35–0.45 m off the start patch and onto the last stone), heights
+    changing ≤ 5 cm a step, the heading drifting a little; the last stride and
+    the closing step of the trailing foot land on one flat stone, the goal.
+    With ``palm``, the left palm is placed on a wall patch after the second
+    step and lifted two steps later. The provenance holds each transition's
+    cost (its ``distance``: how far the contact moved).
     """
     rng = np.random.default_rng(seed)
-    surfaces: list[dict[str, Any]] = [{"vertices": _stone(np.zeros(3), np.eye(3), (0.3, 0.3)), "kind": "ground"}]
-    contacts = {"left_foot": Contact("left_foot", np.array([0.0, 0.1, 0.0]), np.eye(3), 0),
-                "right_foot": Contact("right_foot", np.array([0.0, -0.1, 0.0]), np.eye(3), 0)}
+    surfaces: list[dict[str, Any]] = [{"vertices": _stone(np.zeros(3), np.eye(3), (0.16, 0.36)), "kind": "ground"}]
+    contacts = {"left_foot": Contact("left_foot", np.array([0.0, HALF_WIDTH, 0.0]), np.eye(3), 0),
+                "right_foot": Contact("right_foot", np.array([0.0, -HALF_WIDTH, 0.0]), np.eye(3), 0)}
     stances, actions = [Stance(contacts)], []
     centre, heading, height = np.zeros(2), 0.0, 0.0
     for step in range(steps + 1):
         foot = "right_foot" if step % 2 == 0 else "left_foot"
         if step < steps:
             heading += float(rng.normal(0.0, 0.1))
-            centre = centre + float(rng.uniform(0.15, 0.3)) * np.array([math.cos(heading), math.sin(heading)])
+            stride = rng.uniform(0.35, 0.45) if step in (0, steps - 1) else rng.uniform(0.2, 0.3)
+            centre = centre + float(stride) * np.array([math.cos(heading), math.sin(heading)])
             height += float(rng.uniform(-0.05, 0.05))
-        side = 0.1 if foot == "left_foot" else -0.1
+        side = HALF_WIDTH if foot == "left_foot" else -HALF_WIDTH
         xy = centre + side * np.array([-math.sin(heading), math.cos(heading)])
         tilt, azimuth = math.radians(float(rng.uniform(0.0, 8.0))), float(rng.uniform(-math.pi, math.pi))
         if step >= steps - 1:  # the last pair of feet stands on one flat stone, the goal on it
@@ -60,15 +67,15 @@ def stepping_problem(seed: int, steps: int = 6, palm: bool = False,
         rotation = frame_from_normal_and_heading(normal, heading)
         position = np.array([xy[0], xy[1], height])
         if step < steps - 1:
-            surfaces.append({"vertices": _stone(position, rotation, (0.2, 0.2)), "kind": "ground"})
+            surfaces.append({"vertices": _stone(position, rotation, (0.16, 0.16)), "kind": "ground"})
         elif step == steps - 1:
-            surfaces.append({"vertices": _stone(np.array([centre[0], centre[1], height]), rotation, (0.25, 0.3)),
+            surfaces.append({"vertices": _stone(np.array([centre[0], centre[1], height]), rotation, (0.16, 0.36)),
                              "kind": "ground"})
         stances.append(stances[-1].replace(Contact(foot, position, rotation, len(surfaces) - 1)))
         actions.append(Action(foot, ActionType.MOVE))
         if palm and step in (1, 3):
             if step == 1:
-                wall = np.array([centre[0], centre[1], height + 1.0]) + 0.5 * np.array(
+                wall = np.array([centre[0], centre[1], height + 1.0]) + 0.55 * np.array(
                     [-math.sin(heading), math.cos(heading), 0.0])
                 wall_rotation = frame_from_normal_up(np.array([math.sin(heading), -math.cos(heading), 0.0]))
                 surfaces.append({"vertices": _stone(wall, wall_rotation, (0.2, 0.2)), "kind": "wall"})
@@ -77,6 +84,11 @@ def stepping_problem(seed: int, steps: int = 6, palm: bool = False,
             else:
                 stances.append(stances[-1].without("left_hand"))
                 actions.append(Action("left_hand", ActionType.BREAK))
+    costs = []
+    for before, after, action in zip(stances, stances[1:], actions):
+        moved = 0.0 if action.type is ActionType.BREAK or action.end_effector not in before else float(
+            np.linalg.norm(after[action.end_effector].position - before[action.end_effector].position))
+        costs.append({"total": moved, "terms": {"distance": moved}})
     goal = stances[-1].feet_midpoint
     document = {"format": "clamber.environment/1", "name": f"stepping_{seed}", "friction": 0.5,
                 "surfaces": surfaces,
@@ -84,7 +96,7 @@ def stepping_problem(seed: int, steps: int = 6, palm: bool = False,
                           for ee, c in contacts.items()},
                 "goal": {"position": [float(v) for v in goal], "radius": 0.2}}
     plan = LibraryPlan(tuple(stances), tuple(actions), robot, {"environment": {"name": document["name"]},
-                                                               "seed": seed})
+                                                               "seed": seed, "costs": costs})
     return document, plan
 
 
