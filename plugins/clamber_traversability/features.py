@@ -129,6 +129,15 @@ class TraversabilityFeatures:
     def compute(self, windows: np.ndarray) -> WindowFeatures:
         """The features of ``windows`` ``(n, 3)`` ``(x, y, θ)`` (m, m, rad)."""
         windows = np.asarray(windows, dtype=float).reshape(-1, 3)
+        foot, combinations, height = self.foot_scores(windows)
+        palm, reach = self.palm_scores(windows, height)
+        return WindowFeatures(foot, palm, combinations, reach)
+
+    def foot_scores(self, windows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Alg. 5 lines 4–11: ``S_f`` ``(n, D)``, ``|Γ|`` ``(n,)`` and the ground height (m, NaN: none) ``(n,)``.
+
+        The height is the mean foot-grid height under the start feet of Γ.
+        """
         n, g, d = len(windows), len(self.tuples.combinations), len(self.tuples.directions)
         foot = np.zeros((n, d))
         combinations = np.zeros(n, dtype=np.intp)
@@ -155,11 +164,15 @@ class TraversabilityFeatures:
             seen = np.isfinite(standing)
             height[rows] = np.where(seen.any(axis=0), np.where(seen, standing, 0.0).sum(axis=0)
                                     / np.maximum(seen.sum(axis=0), 1), np.nan)
-        palm, reach = self._palm_scores(windows, height)
-        return WindowFeatures(foot, palm, combinations, reach)
+        return foot, combinations, height
 
-    def _palm_scores(self, windows: np.ndarray, height: np.ndarray, tile: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
-        """Alg. 5 lines 12–17 for every window with ground under it, the rays cast tile by tile."""
+    def palm_scores(self, windows: np.ndarray, height: np.ndarray,
+                    tile: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
+        """Alg. 5 lines 12–17: ``S_p`` ``(n, 4)`` and the palm reach ``(n, 2)``; rays cast ``tile`` m by ``tile`` m.
+
+        Only windows with a ground ``height`` cast rays, against the palm
+        surfaces whose bounds come within the rays' reach of the tile.
+        """
         settings = self.settings
         n = len(windows)
         palm = np.zeros((n, 4))

@@ -30,6 +30,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import sparse
+from scipy.sparse.csgraph import dijkstra
 
 from clamber.interfaces.segmenter import CONTACT_MODES, GuidingPath
 from clamber.interfaces.traversability_model import TraversabilityModel
@@ -41,14 +43,21 @@ from clamber_traversability.step_model import window_moves
 
 @dataclass(frozen=True)
 class GuidingPathSettings:
-    """Eq. 5.3–5.4 weights and the torso grid (the text's values as defaults)."""
+    """Eq. 5.3–5.4 weights and the torso grid (the text's values as defaults).
+
+    ``search``: ``astar`` (Eq. 5.4's heuristic, the text) or ``dijkstra``
+    (scipy's compiled Dijkstra over the explicit graph; the same optimum, the
+    cost-to-go of every state as a by-product, as Eq. 5.10's torso policy
+    needs).
+    """
 
     w_s: float = 3.0
     w_m: float = 2.0
     w_tr: float = 10.0
     resolution: float = 0.15
     angle_deg: float = 30.0
-    max_expansions: int = 500_000
+    search: str = "astar"
+    max_expansions: int = 2_000_000
 
 
 @dataclass(frozen=True)
@@ -88,7 +97,14 @@ class TorsoGrid:
 
 
 class GuidingPathPlanner:
-    """Eqs. 5.3–5.4 on one environment: the model's predictions for the whole map, then A* queries."""
+    """Eqs. 5.3–5.4 on one environment: the model's predictions for the whole map, the edge table, then queries.
+
+    Every edge cost except the mode change is tabulated once for the whole
+    map: ``successor`` ``(N, S)`` (−1: none) and ``step`` ``(N, S, M)`` =
+    ``l + w_s + w_tr Δg_tr`` (+inf where the target is invalid or the mode's
+    palms do not reach from both cells), ``N`` the windows in
+    :meth:`TorsoGrid.windows` order, ``S`` the most moves of any heading.
+    """
 
     def __init__(self, environment: Environment, model: TraversabilityModel,
                  settings: GuidingPathSettings | None = None, features: FeatureSettings | None = None) -> None:
@@ -100,20 +116,22 @@ class GuidingPathPlanner:
         self.valid = window.combinations > 0
         self.allowed = window.mode_allowed()
         self.cost = np.exp(-np.asarray(model.predict(environment, windows), dtype=float))   # Δg_tr (N, D, M)
-        self._moves = self._successors(np.asarray(model.directions, dtype=float)[:, :2])
+        self._moves = self._moves_per_heading(np.asarray(model.directions, dtype=float)[:, :2])
+        self.longest = max(float(m[4].max()) for m in self._moves)
+        self.successor, self.direction, self.step = self._edge_table()
 
-    def _successors(self, directions: np.ndarray) -> list[tuple[np.ndarray, ...]]:
+    def _moves_per_heading(self, directions: np.ndarray) -> list[tuple[np.ndarray, ...]]:
         """Per heading: the moves ``(di, dj, k', direction index, length)`` of Fig. 5.3 with ≤ 1 bin of turn."""
         grid, count = self.grid, len(self.grid.headings)
         windows = [{tuple(o) for o in window_moves(grid.resolution, h).tolist()} for h in grid.headings]
         out = []
         for k, heading in enumerate(grid.headings):
             rows = []
+            c, s = math.cos(heading), math.sin(heading)
             for turn in (-1, 0, 1):
                 target = (k + turn) % count
                 for di, dj in sorted(windows[k] & windows[target]):
                     world = np.array([di, dj]) * grid.resolution
-                    c, s = math.cos(heading), math.sin(heading)
                     local = np.array([c * world[0] + s * world[1], -s * world[0] + c * world[1]])
                     nearest = int(np.argmin(np.linalg.norm(directions - local, axis=1)))
                     rows.append((di, dj, target, nearest, float(np.hypot(*world))))
@@ -122,32 +140,69 @@ class GuidingPathPlanner:
                         table[:, 3].astype(np.intp), table[:, 4]))
         return out
 
-    def plan(self, start: tuple[float, float, float], goal: tuple[float, float]) -> GuidingPath | None:
-        """The Eq. 5.3-optimal path from the start pose to the goal cell (any heading, any mode); None if none."""
+    def _edge_table(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``successor`` (N, S), ``direction`` (N, S) and ``step`` (N, S, M) of the class docstring."""
         settings, grid = self.settings, self.grid
-        modes, count = len(CONTACT_MODES), len(grid.headings)
-        ny = grid.shape[1]
-        longest = max(float(m[4].max()) for m in self._moves)
+        count, (nx, ny) = len(grid.headings), grid.shape
+        n, modes = self.valid.size, len(CONTACT_MODES)
+        width = max(len(m[0]) for m in self._moves)
+        successor = np.full((n, width), -1, dtype=np.intp)
+        direction = np.zeros((n, width), dtype=np.intp)
+        step = np.full((n, width, modes), np.inf)
+        windows = np.arange(n)
+        cells, headings = np.divmod(windows, count)
+        i, j = np.divmod(cells, ny)
+        for k, (di, dj, target, towards, length) in enumerate(self._moves):
+            rows = windows[(headings == k) & self.valid]
+            ni, nj = i[rows, None] + di[None, :], j[rows, None] + dj[None, :]
+            inside = (ni >= 0) & (ni < nx) & (nj >= 0) & (nj < ny)
+            to = np.where(inside, (ni * ny + nj) * count + target[None, :], 0)
+            ok = inside & self.valid[to]
+            successor[rows, :len(di)] = np.where(ok, to, -1)
+            direction[rows, :len(di)] = towards[None, :]
+            cost = (length + settings.w_s)[None, :, None] + settings.w_tr * self.cost[rows[:, None], towards[None, :], :]
+            allowed = ok[:, :, None] & self.allowed[rows][:, None, :] & self.allowed[to]
+            step[rows, :len(di)] = np.where(allowed, cost, np.inf)
+        return successor, direction, step
+
+    def _heuristic(self, windows: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """Eq. 5.4 of each window: ``d + w_s d / d_t,max``."""
+        grid = self.grid
+        i, j = np.divmod(np.asarray(windows) // len(grid.headings), grid.shape[1])
+        d = np.hypot(grid.lower[0] + i * grid.resolution - goal[0], grid.lower[1] + j * grid.resolution - goal[1])
+        return d + self.settings.w_s * d / self.longest
+
+    def plan(self, start: tuple[float, float, float], goal: tuple[float, float]) -> GuidingPath | None:
+        """The Eq. 5.3-optimal path from the start pose to the goal cell (any heading, any mode); None if none.
+
+        The start cell may take any mode its palms allow (m_1 of Eq. 5.2 is free).
+        """
+        grid, modes, count = self.grid, len(CONTACT_MODES), len(self.grid.headings)
         goal_xy = np.asarray(goal, dtype=float)
         gi, gj, _ = grid.cell(goal_xy[0], goal_xy[1], 0.0)
         si, sj, sk = grid.cell(*start)
-        first = (si * ny + sj) * count + sk
+        first = (si * grid.shape[1] + sj) * count + sk
         if not self.valid[first]:
             return None
+        goal_windows = (gi * grid.shape[1] + gj) * count + np.arange(count)
+        sources = [first * modes + m for m in np.flatnonzero(self.allowed[first]).tolist()]
+        search = self._dijkstra if self.settings.search == "dijkstra" else self._astar
+        chain = search(sources, goal_windows, goal_xy)
+        return None if chain is None else self._path(chain)
+
+    def _astar(self, sources: list[int], goal_windows: np.ndarray, goal: np.ndarray) -> list[int] | None:
+        """A* with Eq. 5.4 over the states ``window · M + mode``; the state chain start → goal."""
+        settings, modes = self.settings, len(CONTACT_MODES)
         size = self.valid.size * modes
         g = np.full(size, np.inf)
         parent = np.full(size, -1, dtype=np.intp)
         closed = np.zeros(size, dtype=bool)
-        heap: list[tuple[float, int]] = []
-
-        def heuristic(i: int, j: int) -> float:
-            d = math.hypot(grid.lower[0] + i * grid.resolution - goal_xy[0], grid.lower[1] + j * grid.resolution - goal_xy[1])
-            return d + settings.w_s * d / longest
-
-        for m in np.flatnonzero(self.allowed[first]).tolist():
-            g[first * modes + m] = 0.0
-            heapq.heappush(heap, (heuristic(si, sj), first * modes + m))
-        mode_range = np.arange(modes)
+        heuristic = self._heuristic(np.arange(self.valid.size), goal)
+        targets = set(goal_windows.tolist())
+        switch = settings.w_m * (np.arange(modes)[:, None] != np.arange(modes)[None, :])   # (m, m')
+        heap = [(float(heuristic[s // modes]), s) for s in sources]
+        g[sources] = 0.0
+        heapq.heapify(heap)
         expansions = 0
         while heap and expansions < settings.max_expansions:
             _, state = heapq.heappop(heap)
@@ -155,38 +210,55 @@ class GuidingPathPlanner:
                 continue
             closed[state] = True
             window, mode = divmod(state, modes)
-            cell, k = divmod(window, count)
-            i, j = divmod(cell, ny)
-            if (i, j) == (gi, gj):
-                return self._path(state, parent)
+            if window in targets:
+                chain = [state]
+                while parent[chain[-1]] >= 0:
+                    chain.append(int(parent[chain[-1]]))
+                return chain[::-1]
             expansions += 1
-            di, dj, target, direction, length = self._moves[k]
-            ni, nj = i + di, j + dj
-            inside = (ni >= 0) & (ni < grid.shape[0]) & (nj >= 0) & (nj < ny)
-            ni, nj, target, direction, length = ni[inside], nj[inside], target[inside], direction[inside], length[inside]
-            successor = (ni * ny + nj) * count + target
-            keep = self.valid[successor]
-            successor, direction, length = successor[keep], direction[keep], length[keep]
-            step = (length + settings.w_s)[:, None] + settings.w_tr * self.cost[window, direction, :] \
-                + settings.w_m * (mode_range != mode)[None, :]
-            allowed = self.allowed[window][None, :] & self.allowed[successor]
-            states = successor[:, None] * modes + mode_range[None, :]
-            total = g[state] + step
-            better = allowed & (total < g[states]) & ~closed[states]
-            for s, value in zip(states[better].tolist(), total[better].tolist()):
-                g[s] = value
-                parent[s] = state
-                si_, sj_ = divmod(s // modes // count, ny)
-                heapq.heappush(heap, (value + heuristic(si_, sj_), s))
+            total = g[state] + self.step[window] + switch[mode]                       # (S, M)
+            states = self.successor[window][:, None] * modes + np.arange(modes)[None, :]
+            better = total < g[np.maximum(states, 0)]
+            if not better.any():
+                continue
+            improved, values = states[better], total[better]
+            g[improved] = values
+            parent[improved] = state
+            for s, f in zip(improved.tolist(), (values + heuristic[improved // modes]).tolist()):
+                heapq.heappush(heap, (f, s))
         return None
 
-    def _path(self, state: int, parent: np.ndarray) -> GuidingPath:
-        """The path ending in ``state``, with each edge's mode and Δg_tr."""
-        modes, count, grid = len(CONTACT_MODES), len(self.grid.headings), self.grid
-        chain = [state]
-        while parent[chain[-1]] >= 0:
-            chain.append(int(parent[chain[-1]]))
-        chain.reverse()
+    def _dijkstra(self, sources: list[int], goal_windows: np.ndarray, goal: np.ndarray) -> list[int] | None:
+        """scipy's Dijkstra over the explicit graph: ``arrived (w, m) → leaving (w, m')`` costs the mode change,
+        ``leaving (w, m') → arrived (w', m')`` the tabulated step; the cheapest goal state's chain."""
+        modes, n = len(CONTACT_MODES), self.valid.size
+        arrived = n * modes
+        w, s, m = np.nonzero(np.isfinite(self.step))
+        move_from = arrived + w * modes + m
+        move_to = self.successor[w, s] * modes + m
+        move_cost = self.step[w, s, m]
+        live = np.flatnonzero(self.valid)
+        a, b = np.meshgrid(np.arange(modes), np.arange(modes), indexing="ij")
+        switch_from = (live[:, None] * modes + a.ravel()[None, :]).ravel()
+        switch_to = arrived + (live[:, None] * modes + b.ravel()[None, :]).ravel()
+        switch_cost = np.tile(self.settings.w_m * (a != b).ravel() + 1e-12, len(live))
+        graph = sparse.csr_matrix((np.r_[move_cost, switch_cost], (np.r_[move_from, switch_from],
+                                                                  np.r_[move_to, switch_to])),
+                                  shape=(2 * arrived, 2 * arrived))
+        distance, predecessor, _ = dijkstra(graph, indices=sources, min_only=True, return_predecessors=True)
+        ends = (goal_windows[:, None] * modes + np.arange(modes)[None, :]).ravel()
+        best = int(ends[np.argmin(distance[ends])])
+        if not np.isfinite(distance[best]):
+            return None
+        chain = [best]
+        while predecessor[chain[-1]] >= 0:
+            chain.append(int(predecessor[chain[-1]]))
+        return [c for c in chain[::-1] if c < arrived]
+
+    def _path(self, chain: list[int]) -> GuidingPath:
+        """The guiding path of a state chain, with each edge's mode and Δg_tr."""
+        modes, grid = len(CONTACT_MODES), self.grid
+        count = len(grid.headings)
         windows = np.array([s // modes for s in chain])
         edge_modes = np.array([s % modes for s in chain[1:]], dtype=int)
         cells, headings = np.divmod(windows, count)
@@ -195,8 +267,6 @@ class GuidingPathPlanner:
                                  grid.headings[headings]])
         costs = []
         for a, b, m in zip(windows[:-1], windows[1:], edge_modes):
-            (ia, ja), (ib, jb) = np.divmod(a // count, grid.shape[1]), np.divmod(b // count, grid.shape[1])
-            moves = self._moves[a % count]
-            row = np.flatnonzero((moves[0] == ib - ia) & (moves[1] == jb - ja) & (moves[2] == b % count))[0]
-            costs.append(self.cost[a, moves[3][row], m])
+            slot = int(np.flatnonzero(self.successor[a] == b)[0])
+            costs.append(self.cost[a, self.direction[a, slot], m])
         return GuidingPath(poses, edge_modes, np.array(costs, dtype=float))

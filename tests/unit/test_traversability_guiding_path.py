@@ -87,15 +87,12 @@ def test_edges_follow_the_torso_window_and_turn_by_one_bin_at_most(with_wall) ->
 def test_the_eq_5_3_cost_beats_the_feet_only_path(with_wall, without_wall) -> None:  # type: ignore[no-untyped-def]
     planner, path = with_wall
     settings = planner.settings
-    length = np.hypot(*np.diff(path.poses[:, :2], axis=0).T)
-    cost = (length + settings.w_s + settings.w_tr * path.traversability).sum() \
-        + settings.w_m * np.count_nonzero(path.modes[1:] != path.modes[:-1])
+    cost = path_cost(path, settings)
     # the feet-only path of the wall-less corridor is a path here too, at the same cost (feet-only Δg_tr
     # does not see the wall): the optimum must be cheaper
     _, feet_only = without_wall
-    feet_length = np.hypot(*np.diff(feet_only.poses[:, :2], axis=0).T)
-    feet_cost = (feet_length + settings.w_s + settings.w_tr * feet_only.traversability).sum()
-    assert cost < feet_cost
+    assert np.all(feet_only.modes == 0)
+    assert cost < path_cost(feet_only, settings)
 
 
 def test_the_path_segments_at_its_mode_changes(with_wall) -> None:  # type: ignore[no-untyped-def]
@@ -110,3 +107,17 @@ def test_the_torso_grid_covers_the_foot_surfaces() -> None:
     grid = TorsoGrid.of(corridor(True).environment, 0.15, math.radians(30))
     assert np.allclose(grid.lower, [-0.6, -0.9]) and grid.shape == (55, 12) and len(grid.headings) == 12
     assert grid.cell(7.0, 0.0, math.radians(-30)) == (51, 6, 11)
+
+
+def path_cost(path, settings: GuidingPathSettings) -> float:  # type: ignore[no-untyped-def]
+    length = np.hypot(*np.diff(path.poses[:, :2], axis=0).T)
+    return float((length + settings.w_s + settings.w_tr * path.traversability).sum()
+                 + settings.w_m * np.count_nonzero(path.modes[1:] != path.modes[:-1]))
+
+
+def test_astar_and_the_compiled_dijkstra_find_the_same_optimum(with_wall) -> None:  # type: ignore[no-untyped-def]
+    planner, path = with_wall
+    other, by_dijkstra = plan(corridor(True), search="dijkstra")
+    assert by_dijkstra is not None
+    assert path_cost(by_dijkstra, other.settings) == pytest.approx(path_cost(path, planner.settings), rel=1e-9)
+    assert np.count_nonzero(by_dijkstra.modes[1:] != by_dijkstra.modes[:-1]) == 2
