@@ -94,8 +94,9 @@ def adapt(retrieved_sequence: ContactSequence, regions: ContactRegions,
     Returns
     -------
     ``(stances, actions)``, or ``None`` when a contact has no region in range,
-    the first stance holds other end effectors than the start stance, or the
-    last stance does not reach the goal.
+    the first stance holds other end effectors than the start stance, the
+    last stance does not reach the goal, or a step lands (to 1 mm) on the
+    contact it left.
     """
     projected = project_contacts(retrieved_sequence, regions)
     if projected is None:
@@ -113,6 +114,8 @@ def adapt(retrieved_sequence: ContactSequence, regions: ContactRegions,
                for indices in retrieved_sequence.stance_contacts]
     if not environment.reached_goal(stances[-1]):
         return None
+    if any(before.key() == after.key() for before, after in zip(stances, stances[1:])):
+        return None   # a step projected onto the contact it left: no transition is left
     return stances, plan_actions(stances)
 
 

@@ -235,3 +235,23 @@ def test_a_plan_retrieved_into_a_rolled_copy_of_its_environment_adapts_onto_the_
             "stances": [stance_document(s) for s in new_stances]}
     report = validate_plan(plan, environment, ROBOT)
     assert report.ok, report.summary()
+
+
+def test_a_step_projected_onto_the_contact_it_left_is_not_adapted(flat) -> None:
+    document, stances = flat
+    sequence, world = aligned_sequence(stances)
+    environment = environment_from_document(document["environment"]["document"])
+    regions = compute_regions(environment, ROBOT)
+    placed = transform_sequence(sequence, *_pose(world))
+    assert adapt(placed, regions, environment) is not None
+    # the third contact (the first step) moved back onto the contact of the same foot it replaces
+    stepped = sequence.stance_contacts[1]
+    moved = next(k for k in stepped if k not in sequence.stance_contacts[0])
+    left = next(k for k in sequence.stance_contacts[0] if sequence.effectors[k] == sequence.effectors[moved])
+    positions = placed.positions.copy()
+    positions[moved] = positions[left]
+    assert adapt(_with_positions(placed, positions), regions, environment) is None
+
+
+def _pose(world: np.ndarray) -> tuple[float, float, float, float]:
+    return float(world[0, 3]), float(world[1, 3]), float(world[2, 3]), math.atan2(world[1, 0], world[0, 0])
