@@ -6,7 +6,7 @@
    text's K = 1, 2, … k-medoids schedule: time, number of clusters, largest
    diameter, and the Eq. 4.3 distance matrix's own time.
 2. ``add()`` with Alg. 2's novelty test on a library of ``--size`` plans:
-   the median and 95th percentile of one add (one SQLite transaction:
+   the median and 95th percentile of one add, wall and CPU time (one SQLite transaction:
    re-read other writers' commits, the vectorised distance to every stored
    plan, the insert and the commit), for novel and rejected plans.
 
@@ -76,20 +76,21 @@ def measure_add(store: PlanStore, count: int) -> dict[str, object]:
     for plan in synthetic_plans(10_000):
         if len(novel) >= count:
             break
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.process_time()
         added = store.add(plan)
         if added is not None:
-            novel.append(time.perf_counter() - started)
+            novel.append((time.perf_counter() - started, time.process_time() - cpu))
     for plan_id in store.ids[:count]:
         copy = jitter_plan(store.plan(plan_id)[0], 0.01)
-        started = time.perf_counter()
+        started, cpu = time.perf_counter(), time.process_time()
         assert store.add(copy) is None
-        rejected.append(time.perf_counter() - started)
+        rejected.append((time.perf_counter() - started, time.process_time() - cpu))
 
-    def summary(times: list[float]) -> dict[str, float]:
-        ordered = sorted(times)
-        return {"n": len(times), "median_ms": 1e3 * statistics.median(ordered),
-                "p95_ms": 1e3 * ordered[int(0.95 * (len(ordered) - 1))]}
+    def summary(times: list[tuple[float, float]]) -> dict[str, float]:
+        wall = sorted(t for t, _ in times)
+        cpu = sorted(c for _, c in times)
+        return {"n": len(times), "median_ms": 1e3 * statistics.median(wall),
+                "p95_ms": 1e3 * wall[int(0.95 * (len(wall) - 1))], "cpu_median_ms": 1e3 * statistics.median(cpu)}
 
     return {"library_plans": [before, len(store)], "novel": summary(novel), "rejected": summary(rejected)}
 
