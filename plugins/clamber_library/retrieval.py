@@ -29,8 +29,9 @@ Two choices of this implementation, both kept to what Eqs. 4.5–4.7 state:
   own goal height (the text's formula for a level plan, ``h_rp = 0``).
 
 All plans are aligned together: their contacts are stacked, every iteration
-finds the contact–region pairs in range for all active plans with one k-d
-tree query and solves one 4 × 4 normal-equation system per plan.
+finds the nearest region of every contact of the plans still moving at once
+(:func:`nearest_regions`: k-d trees of the region centres, exact) and solves
+one 4 × 4 normal-equation system per plan.
 """
 from __future__ import annotations
 
