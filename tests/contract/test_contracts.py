@@ -1,6 +1,7 @@
 """One contract test per interface, run against every registered implementation."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -52,6 +53,19 @@ def test_heuristic_contract(name: str, context) -> None:  # type: ignore[no-unty
 @pytest.mark.parametrize("name", _names("traversability"))
 def test_traversability_model_contract(name: str) -> None:
     testing.check_traversability_model(REGISTRY.get("traversability", name).cls)
+
+
+@pytest.mark.parametrize("name", _names("plan_library"))
+def test_plan_library_contract(name: str, context, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    cls = REGISTRY.get("plan_library", name).cls
+    made = iter(range(10))
+
+    def fresh():  # type: ignore[no-untyped-def]
+        fields = {f.name for f in dataclasses.fields(cls.Config)}
+        options = {"path": str(tmp_path / f"library_{next(made)}.sqlite")} if "path" in fields else {}
+        return cls(cls.Config(**options), context)
+
+    testing.check_plan_library(fresh, environment_from_document)
 
 
 @pytest.mark.parametrize("name", _names("segmenter"))
