@@ -31,9 +31,9 @@ def clamber_edge_costs():  # type: ignore[no-untyped-def]
 
 @hookimpl
 def clamber_evaluations():  # type: ignore[no-untyped-def]
-    from clamber_capturability.evaluate import main
+    from clamber_capturability import evaluate, experiment
 
-    return {"capturability": main}
+    return {"capturability": evaluate.main, "fig7_7": experiment.main}
 
 
 @hookimpl

@@ -20,6 +20,12 @@ exactly, and a Monte-Carlo estimate draws ``samples`` runs of the plan, one
 disturbance at most per 0.1 s window with the environment's probabilities,
 reporting the share of runs that never meet a failed pair with its 95 %
 Wilson interval.
+
+The optimiser leaves the angular momentum k free between its ends (only
+‖k_T‖ ≈ 0 is required), so a large push can be "captured" by a centroidal
+flywheel no body has. ``angular_limit=K`` adds a stricter verdict in the same
+pass: a capture also needs the peak ‖k‖ of the optimiser's trajectory ≤ K
+(kg·m²/s); both are reported.
 """
 from __future__ import annotations
 
@@ -35,7 +41,7 @@ import numpy as np
 from clamber.app.arguments import Option, parse_arguments
 from clamber.errors import InputError
 from clamber.interfaces import PlanningContext
-from clamber.interfaces.capturability_model import CaptureOption, CaptureQueries
+from clamber.interfaces.capturability_model import CaptureOption
 from clamber.model.robot import RobotModel, load_robot
 from clamber.model.types import FEET, HANDS, ActionType, Contact, Environment, Stance
 from clamber_capturability.cost import CapturabilityCostConfig, CapturePoses
@@ -48,7 +54,7 @@ from clamber_capturability.estimators import (
     step_cycle,
     support_com,
 )
-from clamber_capturability.labels import capture_feasible
+from clamber_capturability.labels import ANGULAR_TOLERANCE, capture_problems
 
 OPTIONS = {
     "env": Option(None, str, nullable=True, help="environment file (default: the plan's embedded one)"),
@@ -56,9 +62,11 @@ OPTIONS = {
     "seed": Option(0, int, ge=0, help="seed of the Monte-Carlo draws"),
     "capture_poses": Option(None, int, gt=0, nullable=True,
                             help="most one-step capture poses tried per pair (default: all)"),
+    "angular_limit": Option(None, float, gt=0, nullable=True,
+                            help="also judge captures with a peak |k| bound (kg m^2/s)"),
     "json": Option(None, str, nullable=True, help="write the report as JSON here ('-': stdout)"),
 }
-USAGE = "usage: clamber evaluate capturability PLAN.json [env=FILE] [samples=N] [seed=S] [capture_poses=K] [json=OUT]"
+USAGE = "usage: clamber evaluate capturability PLAN.json [env=FILE] [samples=N] [seed=S] [capture_poses=K] [angular_limit=K] [json=OUT]"
 
 
 @dataclass(frozen=True)
@@ -129,17 +137,33 @@ def spread(items: list[Any], limit: int | None) -> list[Any]:
     return [items[i] for i in np.linspace(0, len(items) - 1, limit).round().astype(int)]
 
 
-def captured(held: Stance, capture: Contact | None, com: np.ndarray, momentum: np.ndarray, robot: RobotModel,
-             environment: Environment) -> bool:
-    """The optimiser's verdict on one capture (zero-step when ``capture`` is None)."""
-    option = CaptureOption.ZERO_STEP if capture is None else CaptureOption.OTHER_FOOT
-    queries = CaptureQueries([held], np.array([int(option)]), [capture], com[None], momentum[None], np.zeros((1, 3)))
-    return bool(capture_feasible(queries, robot, environment)[0])
+def peak_angular_momentum(held: Stance, capture: Contact | None, com: np.ndarray, momentum: np.ndarray,
+                          robot: RobotModel, environment: Environment, bound: float) -> float:
+    """The optimiser on one capture (zero-step when ``capture`` is None): the least peak ‖k‖ (kg·m²/s) over
+    the capturable solutions of its swing durations, +inf when none is capturable (``labels``' criterion:
+    feasible, l_T = 0, ‖k_T‖ ≤ ``ANGULAR_TOLERANCE``). Stops at the first solution with a peak ≤ ``bound``."""
+    best = math.inf
+    for problem in capture_problems(held, capture, com, momentum, np.zeros(3), robot, environment):
+        result = problem.solve()
+        if not result.feasible or result.amom is None:
+            continue
+        norms = np.linalg.norm(result.amom, axis=1)
+        if np.all(norms[-2:] <= ANGULAR_TOLERANCE):
+            best = min(best, float(norms.max()))
+            if best <= bound:
+                break
+    return best
 
 
 def evaluate_plan(document: dict[str, Any], environment: Environment, robot: RobotModel, *, samples: int = 10000,
-                  seed: int = 0, capture_poses: int | None = None, registry: Any = None) -> dict[str, Any]:
-    """The report of one plan: exact and Monte-Carlo P_success, the failed pairs, their count per phase."""
+                  seed: int = 0, capture_poses: int | None = None, angular_limit: float | None = None,
+                  registry: Any = None) -> dict[str, Any]:
+    """The report of one plan: exact and Monte-Carlo P_success, the failed pairs, their count per phase.
+
+    ``angular_limit`` (kg·m²/s) adds a stricter verdict beside the optimiser's: a capture also needs the
+    peak ‖k‖ of its trajectory within the limit (the optimiser leaves k free between its ends); its
+    P_success and pairs are reported under ``bounded``.
+    """
     from clamber.formats.plan_reader import plan_stances
     from clamber.registry import build_registry
 
@@ -149,40 +173,57 @@ def evaluate_plan(document: dict[str, Any], environment: Environment, robot: Rob
     poses = CapturePoses(context, dict(CapturabilityCostConfig().capture_transition))
     field = DisturbanceField(environment)
     steps = timeline(stances, actions, robot)
-    fail = np.zeros(len(steps))
-    chances = np.zeros(len(steps))
-    failed: list[dict[str, Any]] = []
-    counts = {"swing": [0, 0], "double_support": [0, 0], "palm": [0, 0]}   # failed, pairs
+    bound = math.inf if angular_limit is None else float(angular_limit)
+    peaks: list[tuple[int, np.ndarray, float, float]] = []   # (step, δ, P(δ, 0.1), least peak ‖k‖)
     for j, step in enumerate(steps):
         found = field.at(step.com)
         if found is None:
             continue
-        chances[j] = float(found.probabilities.sum())
         candidates = None
         for delta, p in zip(found.samples, found.probabilities):
             momentum = step.momentum + delta
-            counts[step.phase][1] += 1
-            ok = captured(step.held, None, step.com, momentum, robot, environment)
-            if not ok:
+            peak = peak_angular_momentum(step.held, None, step.com, momentum, robot, environment, bound)
+            if peak > bound:
                 candidates = candidates if candidates is not None else spread(capture_candidates(step, poses),
                                                                               capture_poses)
-                ok = any(captured(held, c, step.com, momentum, robot, environment) for held, c in candidates)
-            if not ok:
-                fail[j] += p
-                counts[step.phase][0] += 1
-                failed.append({"transition": step.transition, "phase": step.phase, "time_s": round(step.time_s, 3),
-                               "disturbance": [float(v) for v in delta], "probability": float(p)})
+                for held, contact in candidates:
+                    peak = min(peak, peak_angular_momentum(held, contact, step.com, momentum, robot, environment,
+                                                           bound))
+                    if peak <= bound:
+                        break
+            peaks.append((j, delta, float(p), peak))
+    report = verdicts(steps, peaks, math.inf, samples, seed)
+    report.update(steps=len(steps), transitions=len(actions), time_step_s=TIME_STEP, window_s=WINDOW,
+                  disturbed_steps=len({j for j, *_ in peaks}))
+    if angular_limit is not None:
+        report["bounded"] = {"angular_limit": float(angular_limit), **verdicts(steps, peaks, bound, samples, seed)}
+    return report
+
+
+def verdicts(steps: Sequence[TimeStep], peaks: Sequence[tuple[int, np.ndarray, float, float]], bound: float,
+             samples: int, seed: int) -> dict[str, Any]:
+    """P_success (exact and Monte Carlo) and the failed pairs when a capture needs a peak ‖k‖ ≤ ``bound``
+    (+inf: any capturable solution)."""
+    fail = np.zeros(len(steps))
+    failed: list[dict[str, Any]] = []
+    counts = {"swing": [0, 0], "double_support": [0, 0], "palm": [0, 0]}   # failed, pairs
+    for j, delta, p, peak in peaks:
+        step = steps[j]
+        counts[step.phase][1] += 1
+        if (peak <= bound) if math.isfinite(bound) else math.isfinite(peak):
+            continue
+        fail[j] += p
+        counts[step.phase][0] += 1
+        failed.append({"transition": step.transition, "phase": step.phase, "time_s": round(step.time_s, 3),
+                       "disturbance": [float(v) for v in delta], "probability": p})
     exact = float(np.prod(1.0 - fail))
-    rng = np.random.default_rng(seed)
-    u = rng.random((samples, len(steps)))
-    survived = ~np.any(u < fail[None, :], axis=1)   # a failed pair's disturbance came in that window
-    estimate = float(survived.mean()) if len(steps) else 1.0
+    u = np.random.default_rng(seed).random((samples, len(steps)))
+    survived = ~np.any(u < fail[None, :], axis=1)   # a failed pair's disturbance came in its window
     low, high = wilson(int(survived.sum()), samples)
-    return {"p_success": exact, "monte_carlo": {"samples": samples, "seed": seed, "p_success": estimate,
-                                               "ci95": [low, high]},
-            "steps": len(steps), "transitions": len(actions), "time_step_s": TIME_STEP, "window_s": WINDOW,
+    return {"p_success": exact,
+            "monte_carlo": {"samples": samples, "seed": seed, "p_success": float(survived.mean()), "ci95": [low, high]},
             "pairs": {phase: {"failed": c[0], "total": c[1]} for phase, c in counts.items()},
-            "failed_pairs": failed, "disturbed_steps": int(np.count_nonzero(chances))}
+            "failed_pairs": failed}
 
 
 def wilson(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -208,7 +249,7 @@ def main(argv: Sequence[str]) -> int:
     robot_name = str(document.get("robot", {}).get("name", "talos"))
     robot = load_robot(robot_name)
     report = evaluate_plan(document, environment, robot, samples=o["samples"], seed=o["seed"],
-                           capture_poses=o["capture_poses"])
+                           capture_poses=o["capture_poses"], angular_limit=o["angular_limit"])
     report = {"plan": str(path), "environment": environment.name, **report}
     if o["json"] == "-":
         json.dump(report, sys.stdout, indent=1)
@@ -221,6 +262,12 @@ def main(argv: Sequence[str]) -> int:
         print(f"{path}: P_success {100 * report['p_success']:.2f} % (Monte Carlo {100 * mc['p_success']:.2f} %, "
               f"95 % CI {100 * mc['ci95'][0]:.2f}-{100 * mc['ci95'][1]:.2f} %, {mc['samples']} runs); failed pairs "
               + ", ".join(f"{phase} {c['failed']}/{c['total']}" for phase, c in pairs.items() if c["total"]))
+        if "bounded" in report:
+            b = report["bounded"]
+            print(f"  with peak |k| <= {b['angular_limit']:g} kg m^2/s: P_success {100 * b['p_success']:.2f} % "
+                  f"(Monte Carlo 95 % CI {100 * b['monte_carlo']['ci95'][0]:.2f}-{100 * b['monte_carlo']['ci95'][1]:.2f} %)"
+                  "; failed pairs " + ", ".join(f"{phase} {c['failed']}/{c['total']}"
+                                                for phase, c in b["pairs"].items() if c["total"]))
         for pair in report["failed_pairs"]:
             print(f"  transition {pair['transition']} {pair['phase']} t = {pair['time_s']:.1f} s: "
                   f"δ = {pair['disturbance']}")

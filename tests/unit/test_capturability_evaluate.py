@@ -116,3 +116,16 @@ def test_command_json_report_and_bad_input(tmp_path, capsys):
     assert result.returncode == 2
     (line,) = result.stderr.strip().splitlines()
     assert line.startswith("clamber: error:") and "missing.json" in line
+
+
+def test_an_angular_momentum_bound_only_removes_captures():
+    env = environment(0.8, [0.0, 0.0, 1.0])   # m·0.8 m/s: captured with a centroidal flywheel, not within 20
+    report = evaluate_plan(stepping_plan(env), env, ROBOT, samples=1000, capture_poses=1, angular_limit=20.0)
+    bounded = report["bounded"]
+    assert bounded["angular_limit"] == 20.0
+    loose = {(p["transition"], p["time_s"]) for p in report["failed_pairs"]}
+    strict = {(p["transition"], p["time_s"]) for p in bounded["failed_pairs"]}
+    assert loose <= strict and len(strict) > len(loose)
+    assert bounded["p_success"] == pytest.approx(0.99 ** len(strict), rel=1e-12)
+    assert bounded["p_success"] < report["p_success"]
+

@@ -1,0 +1,140 @@
+"""Fig. 7.7: P_success of the distance-only baseline, Swing Phase Discretization and Worst-case CoM (§7.8).
+
+``clamber evaluate fig7_7 [scenes=[..]] [seeds=N] [approaches=[..]] [time_limit=S] [samples=N] [models=DIR]
+[out=DIR]`` plans every scene × seed × approach with ``experiment=ch7_capturability`` (the approach
+selects the edge cost: ``baseline`` = ``[distance_ch6]``, i.e. w_cap = 0; ``swing`` =
+``[distance_ch6, capturability_ch7]``; ``worst_case`` = ``[distance_ch6, capturability_worst_case]``),
+validates each plan, evaluates it with :func:`.evaluate.evaluate_plan` (the optimiser as ground truth) and
+writes ``results.json`` and ``fig7_7.md`` (mean ± standard deviation over the seeds beside the seed's
+numbers) to ``out``. Scenes and seeds default to the preset's ``bench`` block.
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from clamber.app.arguments import Option, parse_arguments
+
+APPROACHES = {
+    "baseline": ["edge_cost=[distance_ch6]"],
+    "swing": ["edge_cost=[distance_ch6,capturability_ch7]"],
+    "worst_case": ["edge_cost=[distance_ch6,capturability_worst_case]"],
+}
+#: Fig. 7.7 of the dissertation: P_success (%) and failed step–disturbance pairs, per scene and approach
+SEED_FIGURES = {
+    "narrow_flat": {"baseline": (83.49, 36), "swing": (92.75, 15), "worst_case": (91.37, 18)},
+    "rubble_with_wall": {"baseline": (79.83, 89.8), "swing": (95.84, 17.8), "worst_case": (97.14, 11.6)},
+    "oil_platform": {"baseline": (91.99, 25), "swing": (100.0, 0), "worst_case": (99.67, 1)},
+    "oil_platform_y_wind": {"baseline": (86.02, 45), "swing": (81.54, 61), "worst_case": (86.90, 42)},
+}
+OPTIONS = {
+    "scenes": Option(None, list, nullable=True, help="scene names (default: the preset's bench.scenes)"),
+    "seeds": Option(None, int, gt=0, nullable=True, help="seeds 0..N-1 (default: the preset's bench.seeds)"),
+    "approaches": Option(list(APPROACHES), list, help="baseline, swing, worst_case"),
+    "time_limit": Option(60.0, float, gt=0, help="planning time per plan (s)"),
+    "samples": Option(10000, int, gt=0, help="Monte-Carlo runs per plan"),
+    "capture_poses": Option(None, int, gt=0, nullable=True, help="most one-step poses tried per pair"),
+    "models": Option(None, str, nullable=True, help="capturability model folder (default: shipped)"),
+    "out": Option("fig7_7", str, help="output folder"),
+}
+
+
+def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit: float, samples: int,
+        capture_poses: int | None, models: str | None, out: Path) -> list[dict[str, Any]]:
+    """Plan and evaluate every scene × seed × approach; one row per plan."""
+    from clamber.app.cli import compose, run_plan
+    from clamber.formats.plan_reader import plan_environment
+    from clamber.model.robot import load_robot
+    from clamber_capturability.evaluate import evaluate_plan
+
+    rows = []
+    robot = load_robot("talos")
+    for scene in scenes:
+        for seed in range(seeds):
+            for approach in approaches:
+                path = out / f"{scene}_{approach}_{seed}.json"
+                overrides = ["experiment=ch7_capturability", f"env={scene}", f"seed={seed}",
+                             f"time_limit={time_limit}", "progress=false", f"out={path}", "plot=null",
+                             *APPROACHES[approach]]
+                if models and approach != "baseline":
+                    overrides.append(f"+edge_cost.capturability.model_options.models={models}")
+                cfg, registry = compose(overrides)
+                status, document = run_plan(cfg, registry, quiet=True)
+                row: dict[str, Any] = {"scene": scene, "seed": seed, "approach": approach, "plan": str(path),
+                                       "status": document["status"], "validation": document["stats"]["validation"],
+                                       "steps": len(document["transitions"]),
+                                       "first_s": document["solutions"][0]["time_s"] if document["solutions"] else None,
+                                       "best_s": document["solutions"][-1]["time_s"] if document["solutions"] else None,
+                                       "predicted": document["stats"].get("capturability", {}).get("p_success")}
+                if status == 0:
+                    started = time.monotonic()
+                    report = evaluate_plan(document, plan_environment(document, str(path)), robot, samples=samples,
+                                           seed=seed, capture_poses=capture_poses, registry=registry)
+                    row.update(p_success=report["p_success"], monte_carlo=report["monte_carlo"],
+                               pairs=report["pairs"], failed=len(report["failed_pairs"]),
+                               evaluation_s=time.monotonic() - started)
+                rows.append(row)
+                print(f"fig7_7: {scene} seed {seed} {approach}: {row['status']}, {row['steps']} steps, "
+                      f"P_success {row.get('p_success')}", file=sys.stderr, flush=True)
+    return rows
+
+
+def table(rows: Sequence[dict[str, Any]]) -> str:
+    """The Fig. 7.7 table (markdown): ours (mean ± std over the seeds) beside the seed's."""
+    lines = ["| scene | approach | plans | steps | P_success (%) | failed pairs (swing / DS) | first / best "
+             "solution (s) | predicted P_success (%) | seed: P_success (%) | seed: failed pairs |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    keys = sorted({(r["scene"], r["approach"]) for r in rows},
+                  key=lambda k: (list(SEED_FIGURES).index(k[0]) if k[0] in SEED_FIGURES else 99,
+                                 list(APPROACHES).index(k[1])))
+    for scene, approach in keys:
+        mine = [r for r in rows if r["scene"] == scene and r["approach"] == approach]
+        done = [r for r in mine if "p_success" in r]
+
+        def stat(values: list[float], scale: float = 1.0, digits: int = 2) -> str:
+            if not values:
+                return "–"
+            a = np.asarray(values, dtype=float) * scale
+            return f"{a.mean():.{digits}f} ± {a.std():.{digits}f}" if len(a) > 1 else f"{a[0]:.{digits}f}"
+
+        failed = f"{stat([r['failed'] for r in done], digits=1)} ({stat([r['pairs']['swing']['failed'] for r in done], digits=1)} / " \
+                 f"{stat([r['pairs']['double_support']['failed'] for r in done], digits=1)})" if done else "–"
+        predicted = [r["predicted"] for r in done if r.get("predicted") is not None]
+        seed = SEED_FIGURES.get(scene, {}).get(approach)
+        lines.append(f"| {scene} | {approach} | {len(done)}/{len(mine)} | {stat([r['steps'] for r in done], digits=1)} | "
+                     f"{stat([r['p_success'] for r in done], 100.0)} | {failed} | "
+                     f"{stat([r['first_s'] for r in done])} / {stat([r['best_s'] for r in done])} | "
+                     f"{stat(predicted, 100.0)} | {seed[0] if seed else '–'} | {seed[1] if seed else '–'} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: Sequence[str]) -> int:
+    """Fig. 7.7: plan and evaluate the baseline and both capturability estimators on the Ch. VII scenes."""
+    from clamber.app.cli import compose
+
+    args = parse_arguments(argv, OPTIONS, command="evaluate fig7_7")
+    o = args.options
+    cfg, _ = compose(["experiment=ch7_capturability"])
+    scenes = [str(s) for s in (o["scenes"] or cfg.bench.scenes)]
+    seeds = int(o["seeds"] or cfg.bench.seeds)
+    unknown = [a for a in o["approaches"] if a not in APPROACHES]
+    if unknown:
+        from clamber.errors import InputError
+
+        raise InputError(f"evaluate fig7_7: approaches: unknown {unknown[0]!r}; available: {list(APPROACHES)}")
+    out = Path(o["out"])
+    out.mkdir(parents=True, exist_ok=True)
+    rows = run(scenes, seeds, o["approaches"], o["time_limit"], o["samples"], o["capture_poses"], o["models"], out)
+    (out / "results.json").write_text(json.dumps(rows, indent=1) + "\n")
+    text = table(rows)
+    (out / "fig7_7.md").write_text(text)
+    print(text)
+    return 0
+
+
+__all__ = ["APPROACHES", "SEED_FIGURES", "main", "run", "table"]
