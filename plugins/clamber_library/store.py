@@ -34,6 +34,7 @@ import sqlite3
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from urllib.parse import quote
 from typing import Any, Callable, Iterable, Mapping, TypeVar
 
 import numpy as np
@@ -143,20 +144,30 @@ class PlanStore:
                 self.connection.execute("PRAGMA journal_mode = WAL")
                 self.connection.execute("PRAGMA synchronous = NORMAL")
             else:
-                self.connection = sqlite3.connect(f"file:{self.path.resolve()}?mode=ro&immutable=1", uri=True,
-                                                  isolation_level=None)
+                self.connection = sqlite3.connect(f"file:{quote(str(self.path.resolve()))}?mode=ro&immutable=1",
+                                                  uri=True, isolation_level=None)
+        except sqlite3.DatabaseError as exc:
+            raise InputError(f"not a readable plan library ({exc})", str(self.path)) from None
+        try:
             if create and self.writable:
                 self._create(robot)
             self.meta = self._check_meta(robot)
             self.robot = self.meta["robot"]
             self.refresh()
         except sqlite3.DatabaseError as exc:
+            self.connection.close()
             raise InputError(f"not a readable plan library ({exc})", str(self.path)) from None
+        except BaseException:
+            self.connection.close()
+            raise
 
     def _create(self, robot: str | None) -> None:
+        """Make the tables in an empty database (one with tables already is left to :meth:`_check_meta`)."""
         if robot is None:
             raise ValueError("a new library needs the robot's name")
         with self._transaction():
+            if self.connection.execute("SELECT COUNT(*) FROM sqlite_master").fetchone()[0]:
+                return
             for statement in _TABLES:
                 self.connection.execute(statement)
             for key, value in (("format", FORMAT), ("robot", robot), ("created", f"{time.time():.3f}")):

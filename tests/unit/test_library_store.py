@@ -288,3 +288,20 @@ def test_the_stepping_plans_the_tests_store_pass_the_independent_validator():
         environment, plan = stepping_problem(seed, steps=4 + seed % 4, palm=seed % 5 == 2)
         report = validate_plan(plan_to_document(plan, robot, environment), source=f"stepping_{seed}")
         assert report.ok, [str(v) for v in report.violations]
+
+
+def test_build_never_turns_another_sqlite_file_into_a_library(tmp_path, capsys):
+    other = tmp_path / "other.sqlite"
+    connection = sqlite3.connect(other)
+    connection.execute("CREATE TABLE things (x)")
+    connection.commit()
+    connection.close()
+    plans = tmp_path / "plans"
+    plans.mkdir()
+    plan = stepping_plans(1, document=True)[0]
+    (plans / "a.json").write_text(json.dumps(plan_to_document(plan, {"name": "talos"},
+                                                              plan.provenance["environment"]["document"])))
+    assert "not a clamber plan library" in _error_line(capsys, ["library", "build", f"out={other}",
+                                                                f"plans={plans}"])
+    tables = {row[0] for row in sqlite3.connect(other).execute("SELECT name FROM sqlite_master")}
+    assert tables == {"things"}
