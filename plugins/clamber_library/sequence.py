@@ -198,5 +198,6 @@ def stances_from_sequence(seq: ContactSequence, transform: np.ndarray | None = N
     return [Stance({contacts[k].end_effector: contacts[k] for k in indices}) for indices in moved.stance_contacts]
 
 
-__all__ = ["EFFECTORS", "ContactSequence", "align", "aligned_sequence", "stance_documents", "alignment_transform", "stances_from_sequence",
+__all__ = ["EFFECTORS", "ContactSequence", "align", "aligned_sequence", "alignment_transform", "stance_documents",
+           "stances_from_sequence",
            "transform_sequence", "world_sequence", "yaw_transform"]

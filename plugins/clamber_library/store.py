@@ -225,7 +225,7 @@ class PlanStore:
 
     @_database_errors
     def add(self, plan: LibraryPlan, d_min: float = D_MIN) -> int | None:
-        """Add ``plan`` if it is novel (Alg. 2: Eq. 4.3 distance ≥ ``d_min`` to every stored plan): its id, or None."""
+        """Add ``plan`` if it is novel (Alg. 2: Eq. 4.3 distance ≥ ``d_min`` to every stored plan): its id or None."""
         if plan.robot != self.robot:
             raise InputError(f"a plan of robot {plan.robot!r} for a library of {self.robot!r}", str(self.path))
         self._require_writable()

@@ -81,7 +81,8 @@ def test_transform_sequence_is_the_rigid_motion_of_the_stances():
     _, plan = stepping_problem(5, steps=4)
     seq, _ = aligned_sequence(plan.stances)
     moved = transform_sequence(seq, 1.0, -2.0, 0.3, 0.8)
-    expected = world_sequence(move_plan(LibraryPlan(tuple(stances_from_sequence(seq)), (), "talos"), 1.0, -2.0, 0.3, 0.8).stances)
+    bare = LibraryPlan(tuple(stances_from_sequence(seq)), (), "talos")
+    expected = world_sequence(move_plan(bare, 1.0, -2.0, 0.3, 0.8).stances)
     assert np.allclose(moved.positions, expected.positions, atol=1e-12)
     assert np.allclose(moved.quaternions, expected.quaternions, atol=1e-9)
 

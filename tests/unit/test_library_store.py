@@ -196,7 +196,8 @@ def test_bad_library_files_are_one_line_and_exit_2(tmp_path, capsys):
     PlanStore(foreign, robot="atlas", create=True).close()
     plan = stepping_plans(1, document=True)[0]
     plan_file = tmp_path / "plan.json"
-    plan_file.write_text(json.dumps(plan_to_document(plan, {"name": "talos"}, plan.provenance["environment"]["document"])))
+    environment = plan.provenance["environment"]["document"]
+    plan_file.write_text(json.dumps(plan_to_document(plan, {"name": "talos"}, environment)))
     line = _error_line(capsys, ["library", "add", str(foreign), str(plan_file)])
     assert str(foreign) in line and "'talos'" in line and "'atlas'" in line
     newer = tmp_path / "newer.sqlite"

@@ -145,7 +145,8 @@ def jitter_plan(plan: LibraryPlan, amplitude: float) -> LibraryPlan:
     """
     def moved(c: Contact) -> Contact:
         x, y, _ = c.position
-        offset = amplitude * np.array([math.sin(37.0 * x + 11.0 * y), math.cos(29.0 * y - 13.0 * x), 0.0]) / math.sqrt(2)
+        direction = np.array([math.sin(37.0 * x + 11.0 * y), math.cos(29.0 * y - 13.0 * x), 0.0])
+        offset = amplitude * direction / math.sqrt(2)
         return Contact(c.end_effector, c.position + offset, c.rotation, c.surface)
 
     return LibraryPlan(tuple(Stance({c.end_effector: moved(c) for c in s}) for s in plan.stances), plan.actions,
