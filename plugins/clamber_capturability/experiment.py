@@ -39,13 +39,16 @@ OPTIONS = {
     "time_limit": Option(60.0, float, gt=0, help="planning time per plan (s)"),
     "samples": Option(10000, int, gt=0, help="Monte-Carlo runs per plan"),
     "capture_poses": Option(None, int, gt=0, nullable=True, help="most one-step poses tried per pair"),
+    "angular_limit": Option(None, float, gt=0, nullable=True,
+                            help="also judge captures with a peak |k| bound (kg m^2/s), evaluate.py"),
     "models": Option(None, str, nullable=True, help="capturability model folder (default: shipped)"),
     "out": Option("fig7_7", str, help="output folder"),
 }
 
 
 def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit: float, samples: int,
-        capture_poses: int | None, models: str | None, out: Path) -> list[dict[str, Any]]:
+        capture_poses: int | None, models: str | None, out: Path,
+        angular_limit: float | None = None) -> list[dict[str, Any]]:
     """Plan and evaluate every scene × seed × approach; one row per plan."""
     from clamber.app.cli import compose, run_plan
     from clamber.formats.plan_reader import plan_environment
@@ -74,10 +77,15 @@ def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit
                 if status == 0:
                     started = time.monotonic()
                     report = evaluate_plan(document, plan_environment(document, str(path)), robot, samples=samples,
-                                           seed=seed, capture_poses=capture_poses, registry=registry)
+                                           seed=seed, capture_poses=capture_poses, angular_limit=angular_limit,
+                                           registry=registry)
                     row.update(p_success=report["p_success"], monte_carlo=report["monte_carlo"],
                                pairs=report["pairs"], failed=len(report["failed_pairs"]),
                                evaluation_s=time.monotonic() - started)
+                    if "bounded" in report:
+                        b = report["bounded"]
+                        row["bounded"] = {"angular_limit": b["angular_limit"], "p_success": b["p_success"],
+                                          "pairs": b["pairs"], "failed": len(b["failed_pairs"])}
                 rows.append(row)
                 print(f"fig7_7: {scene} seed {seed} {approach}: {row['status']}, {row['steps']} steps, "
                       f"P_success {row.get('p_success')}", file=sys.stderr, flush=True)
@@ -86,9 +94,10 @@ def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit
 
 def table(rows: Sequence[dict[str, Any]]) -> str:
     """The Fig. 7.7 table (markdown): ours (mean ± std over the seeds) beside the seed's."""
-    lines = ["| scene | approach | plans | steps | P_success (%) | failed pairs (swing / DS) | first / best "
-             "solution (s) | predicted P_success (%) | seed: P_success (%) | seed: failed pairs |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| scene | approach | plans | steps | P_success (%) | failed pairs (swing / DS) | P_success, peak "
+             "‖k‖ bounded (%) | failed pairs, bounded | first / best solution (s) | predicted P_success (%) | "
+             "seed: P_success (%) | seed: failed pairs |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     keys = sorted({(r["scene"], r["approach"]) for r in rows},
                   key=lambda k: (list(SEED_FIGURES).index(k[0]) if k[0] in SEED_FIGURES else 99,
                                  list(APPROACHES).index(k[1])))
@@ -105,9 +114,11 @@ def table(rows: Sequence[dict[str, Any]]) -> str:
         failed = f"{stat([r['failed'] for r in done], digits=1)} ({stat([r['pairs']['swing']['failed'] for r in done], digits=1)} / " \
                  f"{stat([r['pairs']['double_support']['failed'] for r in done], digits=1)})" if done else "–"
         predicted = [r["predicted"] for r in done if r.get("predicted") is not None]
+        bounded = [r["bounded"] for r in done if "bounded" in r]
         seed = SEED_FIGURES.get(scene, {}).get(approach)
         lines.append(f"| {scene} | {approach} | {len(done)}/{len(mine)} | {stat([r['steps'] for r in done], digits=1)} | "
                      f"{stat([r['p_success'] for r in done], 100.0)} | {failed} | "
+                     f"{stat([b['p_success'] for b in bounded], 100.0)} | {stat([b['failed'] for b in bounded], digits=1)} | "
                      f"{stat([r['first_s'] for r in done])} / {stat([r['best_s'] for r in done])} | "
                      f"{stat(predicted, 100.0)} | {seed[0] if seed else '–'} | {seed[1] if seed else '–'} |")
     return "\n".join(lines) + "\n"
@@ -129,7 +140,8 @@ def main(argv: Sequence[str]) -> int:
         raise InputError(f"evaluate fig7_7: approaches: unknown {unknown[0]!r}; available: {list(APPROACHES)}")
     out = Path(o["out"])
     out.mkdir(parents=True, exist_ok=True)
-    rows = run(scenes, seeds, o["approaches"], o["time_limit"], o["samples"], o["capture_poses"], o["models"], out)
+    rows = run(scenes, seeds, o["approaches"], o["time_limit"], o["samples"], o["capture_poses"], o["models"], out,
+               o["angular_limit"])
     (out / "results.json").write_text(json.dumps(rows, indent=1) + "\n")
     text = table(rows)
     (out / "fig7_7.md").write_text(text)
