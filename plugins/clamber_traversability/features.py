@@ -110,15 +110,20 @@ class TraversabilityFeatures:
                                                             settings.torso_resolution)
         positions = self.tuples.feet().reshape(-1, 2)
         combos = self.tuples.combinations[:, :, :2].reshape(-1, 2)
-        unique, inverse = np.unique(np.round(np.concatenate([positions, combos]), 6), axis=0, return_inverse=True)
+        # foot positions snapped to the contact-point grid in the torso frame (exact for headings at multiples
+        # of 90°, within one grid step of the turned point otherwise): 665 distinct spots instead of 1854
+        snapped = np.floor(np.concatenate([positions, combos]) / settings.contact_resolution + 0.5)
+        unique, inverse = np.unique(snapped.astype(np.intp), axis=0, return_inverse=True)
         inverse = inverse.reshape(-1)
-        self._positions = unique                                   # (U, 2) torso-frame foot positions
+        self._positions = unique * settings.contact_resolution     # (U, 2) torso-frame foot positions
         tuple_feet = inverse[:len(positions)].reshape(-1, 3)
         self._combo_feet = inverse[len(positions):].reshape(-1, 2)  # (G, 2) left, right
         g, d = len(self.tuples.combinations), len(self.tuples.directions)
         columns = self.tuples.combination * d + self.tuples.direction
-        self._sum = sparse.csr_matrix((np.ones(len(columns)), (columns, tuple_feet[:, 2])),
-                                      shape=(g * d, len(unique)))   # (combination, direction) <- moved foot
+        # (combination, direction) <- moved foot, as counts: the step yaws land one foot on one spot three times
+        self._sum = sparse.csr_matrix((np.ones(len(columns), dtype=np.float32), (columns, tuple_feet[:, 2])),
+                                      shape=(g * d, len(unique)))
+        self._sum.sum_duplicates()
         assert np.all(self._combo_feet[self.tuples.combination] == tuple_feet[:, :2])
 
     @property
@@ -143,7 +148,7 @@ class TraversabilityFeatures:
         combinations = np.zeros(n, dtype=np.intp)
         height = np.full(n, np.nan)
         grid = self.feet
-        score, heights = grid.score.ravel(), grid.height.ravel()
+        score, heights = grid.score.astype(np.float32).ravel(), grid.height.ravel()
         ny = grid.score.shape[1]
         base = grid.cell(windows[:, :2])
         on_grid = np.all((base >= grid.margin) & (base < np.array(grid.score.shape) - grid.margin), axis=1)
@@ -168,64 +173,90 @@ class TraversabilityFeatures:
 
     def palm_scores(self, windows: np.ndarray, height: np.ndarray,
                     tile: float = 0.3) -> tuple[np.ndarray, np.ndarray]:
-        """Alg. 5 lines 12–17: ``S_p`` ``(n, 4)`` and the palm reach ``(n, 2)``; rays cast ``tile`` m by ``tile`` m.
+        """Alg. 5 lines 12–17: ``S_p`` ``(n, 4)`` and the palm reach ``(n, 2)`` (left, right).
 
-        Only windows with a ground ``height`` cast rays, against the palm
-        surfaces whose bounds come within the rays' reach of the tile.
+        Where the shoulders sit on the torso's lateral axis (``(0, ±s, z)``, the
+        text's robot), the right hand of a window casts exactly the rays of the
+        left hand of the same cell turned by π, so only left hands are cast,
+        once per distinct window of the batch and its turned twin.
+        """
+        windows = np.asarray(windows, dtype=float).reshape(-1, 3)
+        n = len(windows)
+        (lx, ly, lz), (rx, ry, rz) = self.settings.shoulders
+        if lx == rx == 0.0 and ly == -ry and lz == rz and n:
+            twins = windows + np.array([0.0, 0.0, math.pi])
+            both = np.concatenate([windows, twins])
+            key = np.column_stack([both[:, :2], np.mod(both[:, 2], 2 * math.pi)])
+            _, first, inverse = np.unique(np.round(key, 6), axis=0, return_index=True, return_inverse=True)
+            inverse = inverse.reshape(-1)
+            heights = np.concatenate([height, height])
+            scores, reached = self._hand_scores(both[first], heights[first], 0, tile)
+            left, right = inverse[:n], inverse[n:]
+            palm = np.column_stack([scores[left, 0], scores[left, 1], scores[right, 0], scores[right, 1]])
+            return palm, np.column_stack([reached[left], reached[right]])
+        left_scores, left_reach = self._hand_scores(windows, height, 0, tile)
+        right_scores, right_reach = self._hand_scores(windows, height, 1, tile)
+        palm = np.column_stack([left_scores, right_scores[:, ::-1]])
+        return palm, np.column_stack([left_reach, right_reach])
+
+    def _hand_scores(self, windows: np.ndarray, height: np.ndarray, hand: int,
+                     tile: float) -> tuple[np.ndarray, np.ndarray]:
+        """One hand's palm scores ``(n, 2)`` ahead of / behind the torso and its reach ``(n,)``.
+
+        Rays are cast ``tile`` m by ``tile`` m, only from windows with a ground
+        ``height``, against the palm surfaces whose bounds come within the
+        rays' reach of the tile. A hit on the torso's lateral axis counts half
+        ahead, half behind.
         """
         settings = self.settings
         n = len(windows)
-        palm = np.zeros((n, 4))
-        reach = np.zeros((n, 2), dtype=bool)
+        scores = np.zeros((n, 2))
+        reach = np.zeros(n, dtype=bool)
         pitch = np.radians(np.asarray(settings.palm_pitch_deg, dtype=float))
         yaw = np.radians(np.asarray(settings.palm_yaw_deg, dtype=float))
         pitch, yaw = (a.ravel() for a in np.meshgrid(pitch, yaw, indexing="ij"))
         rays = len(pitch)
-        index = self.environment.index
         ground = np.flatnonzero(np.isfinite(height))
+        if not len(ground):
+            return scores, reach
         tiles = np.floor(windows[ground, :2] / tile).astype(np.intp)
         order = np.lexsort((tiles[:, 1], tiles[:, 0]))
         ground, tiles = ground[order], tiles[order]
-        if not len(ground):
-            return palm, reach
         breaks = np.flatnonzero(np.any(np.diff(tiles, axis=0) != 0, axis=1)) + 1
         r_ins, r_cir = settings.palm_clearance
         low, high = settings.palm_length
-        palms = np.array([p.kind in PALM_KINDS for p in self.environment.surfaces], dtype=bool)
-        bounds = np.array([np.r_[p.vertices.min(axis=0), p.vertices.max(axis=0)]
-                           for p in self.environment.surfaces]).reshape(-1, 6)
-        span = high + max(math.hypot(sx, sy) for sx, sy, _ in settings.shoulders)
+        sx, sy, sz = settings.shoulders[hand]
+        side = 1.0 if hand == 0 else -1.0
+        surfaces = self.environment.surfaces
+        palms = np.array([p.kind in PALM_KINDS for p in surfaces], dtype=bool)
+        bounds = np.array([np.r_[p.vertices.min(axis=0), p.vertices.max(axis=0)] for p in surfaces]).reshape(-1, 6)
+        span = high + math.hypot(sx, sy)
         for rows in np.split(ground, breaks):
             x, y, theta = windows[rows, 0], windows[rows, 1], windows[rows, 2]
-            z_low = np.min(height[rows]) + min(sz for _, _, sz in settings.shoulders) - high
-            z_high = np.max(height[rows]) + max(sz for _, _, sz in settings.shoulders) + high
+            z_low, z_high = np.min(height[rows]) + sz - high, np.max(height[rows]) + sz + high
             candidates = np.flatnonzero(palms & (bounds[:, 0] <= x.max() + span) & (bounds[:, 3] >= x.min() - span)
                                         & (bounds[:, 1] <= y.max() + span) & (bounds[:, 4] >= y.min() - span)
                                         & (bounds[:, 2] <= z_high) & (bounds[:, 5] >= z_low))
             if not len(candidates):
                 continue
             c, s = np.cos(theta), np.sin(theta)
-            for hand, (sx, sy, sz) in enumerate(settings.shoulders):
-                side = 1.0 if hand == 0 else -1.0
-                origin = np.column_stack([x + c * sx - s * sy, y + s * sx + c * sy, height[rows] + sz])
-                azimuth = theta[:, None] + side * (math.pi / 2 - pitch[None, :])          # (r, rays)
-                direction = np.stack([np.cos(azimuth) * np.cos(yaw), np.sin(azimuth) * np.cos(yaw),
-                                      np.broadcast_to(np.sin(yaw), azimuth.shape)], axis=-1)
-                found, points, distance = cast_rays(index, candidates, np.repeat(origin, rays, axis=0),
-                                                    direction.reshape(-1, 3), high)
-                valid = (found >= 0) & (distance >= low)
-                if not valid.any():
-                    continue
-                hit = np.flatnonzero(valid)
-                window = hit // rays
-                value = clearance_score(self.grids.lookup(self.environment, found[hit], points[hit]), r_ins, r_cir)
-                dx, dy = points[hit, 0] - x[window], points[hit, 1] - y[window]
-                ahead = c[window] * dx + s[window] * dy >= 0.0
-                left = -s[window] * dx + c[window] * dy >= 0.0
-                quadrant = np.where(left, np.where(ahead, 0, 1), np.where(ahead, 3, 2))
-                np.add.at(palm, (rows[window], quadrant), value)
-                reach[rows[np.unique(window)], hand] = True
-        return palm, reach
+            origin = np.column_stack([x + c * sx - s * sy, y + s * sx + c * sy, height[rows] + sz])
+            azimuth = theta[:, None] + side * (math.pi / 2 - pitch[None, :])          # (r, rays)
+            direction = np.stack([np.cos(azimuth) * np.cos(yaw), np.sin(azimuth) * np.cos(yaw),
+                                  np.broadcast_to(np.sin(yaw), azimuth.shape)], axis=-1)
+            found, points, distance = cast_rays(self.environment.index, candidates, np.repeat(origin, rays, axis=0),
+                                                direction.reshape(-1, 3), high)
+            hit = np.flatnonzero((found >= 0) & (distance >= low))
+            if not len(hit):
+                continue
+            window = hit // rays
+            value = clearance_score(self.grids.lookup(self.environment, found[hit], points[hit]), r_ins, r_cir)
+            ahead = c[window] * (points[hit, 0] - x[window]) + s[window] * (points[hit, 1] - y[window])
+            share = np.where(np.abs(ahead) <= 1e-9, 0.5, (ahead > 0.0).astype(float))
+            np.add.at(scores, (rows[window], 0), value * share)
+            np.add.at(scores, (rows[window], 1), value * (1.0 - share))
+            reach[rows[window]] = True
+        return scores, reach
 
 
 _CACHE: list[tuple[Environment, FeatureSettings, TraversabilityFeatures, bytes | None, WindowFeatures | None]] = []

@@ -147,3 +147,18 @@ def test_features_of_a_window_do_not_depend_on_the_batch() -> None:
     vectors = whole.vectors(3)
     assert vectors.shape == (30, 6, 5) and np.allclose(vectors[:, :, 0], whole.foot)
     assert whole.vectors(0).shape == (30, 6, 1) and np.allclose(whole.vectors(2)[:, 0, 1:], whole.palm[:, 2:])
+
+
+def test_the_right_hand_casts_the_turned_left_hands_rays() -> None:
+    # walls on both sides, the right one shorter; the twin shortcut against casting the right hand itself
+    env = environment(FLOOR, wall(vertical_wall(-1.0, 1.0, 0.7, 0.5, 2.5, -1.0)),
+                      wall(vertical_wall(-0.6, 1.2, -0.6, 0.9, 1.9, 1.0)))
+    features = TraversabilityFeatures(env)
+    rng = np.random.default_rng(5)
+    windows = np.column_stack([rng.uniform(-0.8, 0.8, 25), rng.uniform(-0.3, 0.3, 25),
+                               rng.choice(np.radians(np.arange(0, 360, 30)), 25)])
+    _, _, height = features.foot_scores(windows)
+    palm, reach = features.palm_scores(windows, height)
+    right, right_reach = features._hand_scores(windows, height, 1, 0.3)
+    assert np.allclose(palm[:, 2], right[:, 1]) and np.allclose(palm[:, 3], right[:, 0])
+    assert np.array_equal(reach[:, 1], right_reach) and reach.all(axis=1).any()
