@@ -50,6 +50,11 @@ def test_heuristic_contract(name: str, context) -> None:  # type: ignore[no-unty
     testing.check_heuristic(REGISTRY.get("heuristic", name).cls, context)
 
 
+@pytest.mark.parametrize("name", _names("capturability"))
+def test_capturability_model_contract(name: str, context) -> None:  # type: ignore[no-untyped-def]
+    testing.check_capturability_model(REGISTRY.get("capturability", name).cls, context)
+
+
 @pytest.mark.parametrize("name", _names("traversability"))
 def test_traversability_model_contract(name: str) -> None:
     testing.check_traversability_model(REGISTRY.get("traversability", name).cls)

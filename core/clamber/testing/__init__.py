@@ -9,6 +9,7 @@ strategies::
     def test_my_heuristic():
         check_heuristic(MyHeuristic, small_context())
 """
+from clamber.testing.capturability import check_capturability_model
 from clamber.testing.datasets import SUPPORT_POINTS, check_dataset_spec
 from clamber.testing.library import check_plan_library
 from clamber.testing.models import check_dynamics_model, check_motion_generator, check_state_extensions
@@ -27,4 +28,5 @@ __all__ = [
     "check_edge_cost", "check_feasibility_checker", "check_heuristic", "check_search_algorithm",
     "check_transition_model", "sample_transitions", "small_context",
     "SUPPORT_POINTS", "check_dataset_spec", "check_plan_library",
+    "check_capturability_model",
 ]
