@@ -24,12 +24,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from scipy import sparse
 
 from clamber.interfaces.segmenter import CONTACT_MODES
-from clamber.model.types import Environment
+from clamber.model.robot import RobotModel
+from clamber.model.types import FEET, HANDS, Environment
 from clamber_traversability.contact_points import (
     PALM_KINDS,
     ContactPointGrids,
@@ -46,7 +48,7 @@ MODE_QUADRANTS: tuple[tuple[int, ...], ...] = ((), (0, 1), (2, 3), (0, 1, 2, 3))
 
 @dataclass(frozen=True)
 class FeatureSettings:
-    """The constants of §5.5 (the dissertation's robot, ESCHER; pass the robot's own where they differ)."""
+    """The constants of §5.5: the dissertation's robot (ESCHER) by default, a robot's own by :meth:`from_robot`."""
 
     foot_clearance: tuple[float, float] = (0.0675, 0.142)
     palm_clearance: tuple[float, float] = (0.07, 0.122)
@@ -61,6 +63,21 @@ class FeatureSettings:
     foot_max_tilt_deg: float = 40.0
     steps: tuple[tuple[float, float, float], ...] = field(
         default_factory=lambda: tuple(tuple(float(v) for v in step) for step in core_step_model()))
+
+    @staticmethod
+    def from_robot(robot: RobotModel, **overrides: Any) -> "FeatureSettings":
+        """The robot's own geometry: r_ins / r_cir of its foot and palm rectangles (half width, half diagonal),
+        its shoulders above the soles (Eq. 3.1 torso frame plus ``torso_height``) and its palm reach."""
+        def radii(end_effector: str) -> tuple[float, float]:
+            length, width = robot.end_effectors[end_effector].size
+            return 0.5 * min(length, width), 0.5 * math.hypot(length, width)
+
+        shoulders = tuple((float(p[0]), float(p[1]), float(p[2]) + robot.torso_height)
+                          for p in (robot.shoulders[hand] for hand in HANDS))
+        values: dict[str, Any] = dict(foot_clearance=radii(FEET[0]), palm_clearance=radii(HANDS[0]),
+                                      shoulders=shoulders, palm_length=tuple(robot.reach.palm_distance))
+        values.update(overrides)
+        return FeatureSettings(**values)
 
 
 @dataclass(frozen=True)

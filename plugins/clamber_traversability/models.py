@@ -45,11 +45,14 @@ def _directions() -> np.ndarray:
 
 @dataclass
 class FeatureTraversabilityConfig(StrategyConfig):
-    """Options of the baseline: the contact-point grid of Eq. 5.6 and the covering test of Fig. 5.4."""
+    """Options of the baseline: the contact-point grid of Eq. 5.6, the covering test of Fig. 5.4, and whose
+    geometry the features use (``text``: the dissertation's radii and shoulders; ``robot``: the context's robot,
+    :meth:`FeatureSettings.from_robot`)."""
 
     name: str = "features"
     contact_resolution: float = option(0.025, gt=0)
     cover: float = option(0.5, gt=0)
+    geometry: str = option("text", choices=("text", "robot"))
 
 
 class FeatureTraversability(TraversabilityModel):
@@ -60,6 +63,9 @@ class FeatureTraversability(TraversabilityModel):
 
     def settings(self) -> FeatureSettings:
         config: FeatureTraversabilityConfig = self.config  # type: ignore[assignment]
+        if config.geometry == "robot":
+            return FeatureSettings.from_robot(self.context.robot, contact_resolution=config.contact_resolution,
+                                              cover=config.cover)
         return FeatureSettings(contact_resolution=config.contact_resolution, cover=config.cover)
 
     def predict(self, environment: Environment, windows: np.ndarray) -> np.ndarray:

@@ -162,3 +162,20 @@ def test_the_right_hand_casts_the_turned_left_hands_rays() -> None:
     right, right_reach = features._hand_scores(windows, height, 1, 0.3)
     assert np.allclose(palm[:, 2], right[:, 1]) and np.allclose(palm[:, 3], right[:, 0])
     assert np.array_equal(reach[:, 1], right_reach) and reach.all(axis=1).any()
+
+
+def test_settings_from_the_robot_config() -> None:
+    from clamber.model.robot import load_robot
+    from clamber_traversability.features import FeatureSettings
+
+    text = FeatureSettings()
+    assert text.foot_clearance == (0.0675, 0.142) and text.palm_clearance == (0.07, 0.122)
+    assert text.shoulders == ((0.0, 0.3, 1.45), (0.0, -0.3, 1.45)) and text.palm_length == (0.3, 0.65)
+    talos = FeatureSettings.from_robot(load_robot("talos"))
+    assert talos.foot_clearance == pytest.approx((0.06, math.hypot(0.1, 0.06)))      # 0.2 x 0.12 m soles
+    assert talos.palm_clearance == pytest.approx((0.045, math.hypot(0.045, 0.05)))   # 0.09 x 0.1 m fingertips
+    assert talos.shoulders[0] == pytest.approx((-0.019, 0.291, 1.37)) and talos.palm_length == (0.40, 0.79)
+    # no twin shortcut for shoulders off the lateral axis: both hands are cast, and a wall still reaches
+    env = environment(FLOOR, wall(vertical_wall(-1.0, 1.0, 0.7, 0.5, 2.5, -1.0)))
+    out = TraversabilityFeatures(env, talos).compute(np.array([[0.0, 0.0, 0.0], [0.0, 0.0, math.pi]]))
+    assert out.reach.tolist() == [[True, False], [False, True]]
