@@ -242,11 +242,35 @@ def _render(environment: Environment, path: str | Path, title: str,
     _draw_3d(ax3, surfaces, obstacles, footprints, midpoints, start, goal_centre, ring, extent)
     if meshes:
         _draw_meshes(top, ax3, meshes)
+    handles = _legend_handles(surfaces, obstacles or meshes, footprints, len(midpoints) > 1)
+    if environment.disturbances:
+        _draw_disturbances(top, environment.disturbances)
+        from matplotlib.patches import Patch
+
+        handles.append(Patch(facecolor=_PUSH_COLOUR, edgecolor=_PUSH_COLOUR, alpha=0.25, linestyle=":",
+                             label="disturbance region (arrow: mean push)"))
 
     fig.suptitle(title, fontsize=13)
-    fig.legend(handles=_legend_handles(surfaces, obstacles or meshes, footprints, len(midpoints) > 1),
-               loc="lower center", ncol=6, fontsize=10, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=10, frameon=False)
     return _save(fig, path)
+
+
+_PUSH_COLOUR = "#e67e22"
+
+
+def _draw_disturbances(top: Any, disturbances: Sequence[Any]) -> None:
+    """Ch. VII disturbance regions (SPEC §1 ``disturbances``) in the top view: each region's XY box, dotted,
+    with an arrow along its mean push (0.5 m per 100 kg m/s)."""
+    from matplotlib.patches import Rectangle
+
+    for d in disturbances:
+        lo = np.asarray(d.center[:2]) - np.asarray(d.size[:2]) / 2
+        top.add_patch(Rectangle(tuple(lo), float(d.size[0]), float(d.size[1]), facecolor=_PUSH_COLOUR, alpha=0.08,
+                                edgecolor=_PUSH_COLOUR, linestyle=":", linewidth=1.0, zorder=1))
+        push = np.mean(np.asarray(d.samples, dtype=float), axis=0)[:2] * 0.005
+        if np.linalg.norm(push) > 1e-9:
+            top.annotate("", xy=tuple(d.center[:2] + push), xytext=tuple(d.center[:2]), zorder=6,
+                         arrowprops={"arrowstyle": "->", "color": _PUSH_COLOUR, "linewidth": 1.5})
 
 
 def _draw_meshes(top: Any, ax3: Any, meshes: list[np.ndarray]) -> None:
