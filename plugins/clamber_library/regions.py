@@ -9,11 +9,15 @@ is sampled again at half the spacing, down to the density bound
 d_cr,min = 0.01 m, where every remaining sample gets its disk. A region does
 not constrain the rotation about its normal, so the end effector's radius is
 its footprint's half diagonal: any yaw of a footprint centred in a disk fits
-the surface (a conservative cover, Fig. 4.2). A region is also kept clear of
-what would touch the end effector's link box standing on it (other surfaces
-reaching into the box's height above the surface, obstacles: the validator's
-collision check), since the text's regions cover the possible contact poses;
-``clear_of_obstacles=False`` gives the surface-only cover of the released code.
+the surface (a conservative cover, Fig. 4.2). With ``clear_of_obstacles`` a
+region is also kept clear of what would touch the end effector's link box
+standing on it (other surfaces reaching into the box's height above the
+surface, obstacles: the validator's collision check). It is off by default,
+as in the text and the released code: on Ch. IV's intersecting quadrilaterals
+the link box's half diagonal (0.14 m for Talos' foot) leaves so little that a
+library plan's own environment scores Ξ = 0.083 instead of 0.016 and a copy
+with its surfaces moved 5 cm rejects it (random_surfaces seed 35); adapted
+plans that collide are left to the motion generator and the planner's checks.
 
 Which surfaces an end effector may use follows the transition model
 (:mod:`clamber.builtin.transition`): feet are projected onto ``ground`` and
@@ -308,7 +312,7 @@ def _bounded_radius(environment: Environment, point: np.ndarray, cap: float) -> 
 
 def compute_regions(environment: Environment, robot: RobotModel, spacing: float = GRID_SPACING,
                     density_min: float = DENSITY_MIN, start_radius: float = START_RADIUS,
-                    clear_of_obstacles: bool = True) -> ContactRegions:
+                    clear_of_obstacles: bool = False) -> ContactRegions:
     """The contact regions of ``environment`` for ``robot``'s end effectors (§4.5.1), uncached.
 
     With ``clear_of_obstacles`` a region also keeps the end effector's link
@@ -354,7 +358,7 @@ _CACHE: "OrderedDict[tuple[int, str, float, float, float, bool], tuple[Environme
 
 def contact_regions(environment: Environment, robot: RobotModel, spacing: float = GRID_SPACING,
                     density_min: float = DENSITY_MIN, start_radius: float = START_RADIUS,
-                    clear_of_obstacles: bool = True) -> ContactRegions:
+                    clear_of_obstacles: bool = False) -> ContactRegions:
     """:func:`compute_regions`, cached per environment object and robot (the last :data:`CACHE_SIZE`)."""
     key = (id(environment), robot.name, spacing, density_min, start_radius, clear_of_obstacles)
     hit = _CACHE.get(key)

@@ -110,7 +110,7 @@ def test_regions_keep_the_link_box_clear_of_obstacles_and_surfaces_above() -> No
     shelf = _square(1.4, 0.0, 0.6, z=0.1)                        # 0.1 m above the floor's end: in the box's height
     beside = _square(2.0, 0.0, 1.0)                              # coplanar neighbour: the box rests over it freely
     env = environment_from_document(_document([floor, shelf, beside], boxes=[((0.7, 0.5, 0.25), (0.2, 0.2, 0.5))]))
-    regions = compute_regions(env, ROBOT)
+    regions = compute_regions(env, ROBOT, clear_of_obstacles=True)
     on_floor = regions.surfaces == 0
     centres, radii = regions.centres[on_floor], regions.radii[on_floor]
     box_radius = 0.5 * math.hypot(*ROBOT.end_effectors["left_foot"].link_box[:2])
@@ -122,5 +122,5 @@ def test_regions_keep_the_link_box_clear_of_obstacles_and_surfaces_above() -> No
     assert np.all(to_rectangle(0.6, 0.8, 0.4, 0.6) - radii >= box_radius - 1e-9)
     assert np.all(to_rectangle(1.4, 2.0, 0.0, 0.6) - radii >= box_radius - 1e-9)
     assert regions.radii[regions.surfaces == 2].max() >= 0.3      # the neighbour is not blocked by the floor
-    plain = compute_regions(env, ROBOT, clear_of_obstacles=False)
-    assert plain.centres[plain.surfaces == 0, 0].max() > 1.6      # the surface-only cover ignores both
+    plain = compute_regions(env, ROBOT)
+    assert plain.centres[plain.surfaces == 0, 0].max() > 1.6      # the default surface-only cover ignores both
