@@ -199,7 +199,7 @@ class RetrieveAndAdapt(Planner):
             if adapted is None:
                 failures[f"{method}:unplaced"] += 1
                 continue
-            repaired = repair(adapted[0], adapted[1], environment, self.pipeline.transition,
+            repaired = repair(adapted[0], adapted[1], environment, self.context.robot, self.pipeline.transition,
                               self.pipeline.checkers, self.config.repair_radius,  # type: ignore[attr-defined]
                               self.rejections)
             if repaired is None:

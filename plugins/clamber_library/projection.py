@@ -23,6 +23,8 @@ environment's start stance and the last must reach the goal.
 """
 from __future__ import annotations
 
+from typing import Sequence
+
 import numpy as np
 
 from clamber.builtin.transition import frames_from_normals_and_headings, snap_inside
@@ -42,21 +44,40 @@ PALM_RANGE = 0.1
 """Largest distance (m) from a palm to the plane of the surface it is projected onto."""
 
 
+def place_feet(positions: np.ndarray, yaws: np.ndarray, feet: Sequence[str], environment: Environment,
+               robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Feet placed as the transition model places a step, for m points at once.
+
+    Each point is projected along world z onto the highest foot surface within
+    :data:`STEP_HEIGHT_MAX` of its height; the frame is the surface normal with
+    heading ``yaws[i]``; the footprint of ``feet[i]`` is slid inside the polygon
+    by at most :data:`SNAP_MAX`.
+
+    Returns
+    -------
+    positions (m, 3), frames (m, 3, 3) and surface indices (m,), −1 where no surface is below.
+    """
+    index = environment.index
+    found, heights = index.project_down_batch(positions[:, :2], positions[:, 2], STEP_HEIGHT_MAX)
+    frames = np.tile(np.eye(3), (len(positions), 1, 1))
+    placed = np.column_stack([positions[:, :2], np.where(found >= 0, heights, positions[:, 2])])
+    ok = np.flatnonzero(found >= 0)
+    if len(ok):
+        frames[ok] = frames_from_normals_and_headings(index.normals[found[ok]], np.cos(yaws[ok]), np.sin(yaws[ok]))
+        corners = np.stack([rectangle_corners(robot.end_effectors[foot].size) for foot in FEET])
+        which = np.array([FEET.index(feet[i]) for i in ok])
+        placed[ok] = snap_inside(index, found[ok], placed[ok], frames[ok], corners, which, SNAP_MAX)
+    return placed, frames, found
+
+
 def _feet(sequence: ContactSequence, rows: np.ndarray, environment: Environment,
           robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Positions, frames and surfaces of the foot contacts ``rows``; ``None`` when one has no surface below."""
-    index = environment.index
-    positions = sequence.positions[rows]
-    found, heights = index.project_down_batch(positions[:, :2], positions[:, 2], STEP_HEIGHT_MAX)
-    if (found < 0).any():
-        return None
     heading = sequence.rotations[rows][:, :, 0]
-    yaw = np.arctan2(heading[:, 1], heading[:, 0])
-    frames = frames_from_normals_and_headings(index.normals[found], np.cos(yaw), np.sin(yaw))
-    placed = np.column_stack([positions[:, :2], heights])
-    corners = np.stack([rectangle_corners(robot.end_effectors[foot].size) for foot in FEET])
-    which = np.array([FEET.index(EFFECTORS[int(e)]) for e in sequence.effectors[rows]])
-    return snap_inside(index, found, placed, frames, corners, which, SNAP_MAX), frames, found
+    feet = [EFFECTORS[int(e)] for e in sequence.effectors[rows]]
+    placed, frames, found = place_feet(sequence.positions[rows], np.arctan2(heading[:, 1], heading[:, 0]), feet,
+                                       environment, robot)
+    return None if (found < 0).any() else (placed, frames, found)
 
 
 def _palm(point: np.ndarray, environment: Environment) -> tuple[np.ndarray, np.ndarray, int] | None:
@@ -113,4 +134,4 @@ def project_sequence(sequence: ContactSequence, environment: Environment,
         return None
 
 
-__all__ = ["PALM_RANGE", "SNAP_MAX", "STEP_HEIGHT_MAX", "project_sequence"]
+__all__ = ["PALM_RANGE", "SNAP_MAX", "STEP_HEIGHT_MAX", "place_feet", "project_sequence"]

@@ -8,24 +8,45 @@ into a neighbouring tilted quadrilateral — and the seed repairs such plans wit
 the whole-body CES optimisation. This is the contact-space counterpart: the
 plan is replayed step by step from the environment's start stance; a step whose
 adapted contact passes the planner's feasibility checkers (the PFS pipeline) is
-kept, otherwise it is replaced by the candidate of the planner's transition
-model (the same end effector and action) that passes them and is nearest to the
-adapted contact under the contact distance η of Eq. 4.2 (w_r = 0.5), within
-``radius``. A break is kept when feasible. Every transition of a repaired plan
+kept, otherwise it is replaced by the candidate that passes them and is
+nearest to the adapted contact under the contact distance η of Eq. 4.2
+(w_r = 0.5), within ``radius``: the candidates are the planner's transition
+model's (the same end effector and action) and, for a foot, the adapted foot
+nudged by up to 6 cm and 10° (:data:`NUDGES`) and placed as a step is placed. A break is kept when feasible. Every transition of a repaired plan
 has passed the checkers; the plan must still reach the goal.
 """
 from __future__ import annotations
 
+import math
 from collections import Counter
 from typing import Any, Sequence
 
 import numpy as np
 
 from clamber.interfaces import FeasibilityChecker, TransitionModel
-from clamber.model.types import Action, ActionType, Contact, Environment, Stance, State, Transition
+from clamber.model.robot import RobotModel
+from clamber.model.types import FEET, Action, ActionType, Contact, Environment, Stance, State, Transition
 
 W_R = 0.5
 """w_r of Eq. 4.2 (m)."""
+NUDGES = np.array([(dx, dy, math.radians(dt)) for dx in (0.0, -0.03, 0.03, -0.06, 0.06)
+                   for dy in (0.0, -0.03, 0.03, -0.06, 0.06) for dt in (0.0, -10.0, 10.0)])[1:]
+"""Offsets (m, m, rad) of a foot's nearby placements in its own frame (x, y, yaw), the unchanged one left out."""
+
+
+def nudged_feet(state: State, action: Action, target: Contact, environment: Environment,
+                robot: RobotModel) -> list[Transition]:
+    """The target foot moved by each of :data:`NUDGES` and placed on the surfaces (as a step is placed)."""
+    from clamber_library.projection import place_feet
+
+    yaw = math.atan2(target.rotation[1, 0], target.rotation[0, 0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    points = target.position + np.column_stack([c * NUDGES[:, 0] - s * NUDGES[:, 1],
+                                                s * NUDGES[:, 0] + c * NUDGES[:, 1], np.zeros(len(NUDGES))])
+    ee = action.end_effector
+    placed, frames, found = place_feet(points, yaw + NUDGES[:, 2], [ee] * len(NUDGES), environment, robot)
+    return [Transition(state, action, State(state.stance.replace(Contact(ee, placed[i], frames[i], int(found[i]))), ee))
+            for i in np.flatnonzero(found >= 0)]
 
 
 def contact_distance(contacts: Sequence[Contact], target: Contact) -> np.ndarray:
@@ -52,7 +73,7 @@ def feasible(transitions: list[Transition], checkers: Sequence[FeasibilityChecke
     return alive
 
 
-def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: Environment,
+def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: Environment, robot: RobotModel,
            transition: TransitionModel, checkers: Sequence[FeasibilityChecker], radius: float,
            rejections: Counter[str]) -> tuple[list[Transition], int] | None:
     """The adapted plan with each infeasible step replaced (see the module docstring).
@@ -77,6 +98,8 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
         if not kept and action.type is not ActionType.BREAK and radius > 0.0:
             options = [t for t in transition.candidates(state)
                        if t.action.end_effector == ee and t.action.type is action.type]
+            if ee in FEET:
+                options += nudged_feet(state, action, target[ee], environment, robot)
             distance = contact_distance([t.child.stance[ee] for t in options], target[ee])
             near = [options[i] for i in np.argsort(distance, kind="stable") if distance[i] <= radius]
             kept = feasible(near, checkers, rejections)[:1]
@@ -90,4 +113,4 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
     return out, replaced
 
 
-__all__ = ["contact_distance", "feasible", "repair"]
+__all__ = ["NUDGES", "contact_distance", "feasible", "nudged_feet", "repair"]
