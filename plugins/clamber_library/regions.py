@@ -228,7 +228,7 @@ def _surface_regions(surface: Surface, radius: float, spacing: float, density_mi
 
 
 def _clip_to_slab(polygon: np.ndarray, heights: np.ndarray, low: float, high: float) -> np.ndarray:
-    """The part (k×3) of a convex 3-D polygon whose vertex ``heights`` lie in ``[low, high]`` (Sutherland–Hodgman)."""
+    """The part (k×3) of a convex 3-D polygon (vertex ``heights``) inside ``[low, high]`` (Sutherland–Hodgman)."""
     for bound, sign in ((low, 1.0), (high, -1.0)):
         if not len(polygon):
             break
@@ -267,7 +267,8 @@ def blocked_area(environment: Environment, surface: Surface, height: float, reac
     shapes = []
     solids = [_box_corners(np.asarray(o.center, float), np.asarray(o.size, float), o.rotation)
               for o in environment.obstacles]
-    solids += [_box_corners(0.5 * (m.lower + m.upper), m.upper - m.lower, np.eye(3)) for m in environment.mesh_obstacles]
+    solids += [_box_corners(0.5 * (m.lower + m.upper), m.upper - m.lower, np.eye(3))
+               for m in environment.mesh_obstacles]
     for other in environment.surfaces:
         if other.index == surface.index or np.any(other.vertices.max(axis=0) < lower) or \
                 np.any(other.vertices.min(axis=0) > upper):

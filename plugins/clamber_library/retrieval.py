@@ -74,8 +74,8 @@ class Alignment:
         Ξ of Eq. 4.8 per plan (P,); ``inf`` for a rejected plan.
     accepted
         Whether every contact of the plan has a region in range (P,).
-    regions
-        The matched region of every stacked contact (N,), −1 where none.
+    matched
+        The matched region of every stacked contact (N,, plans in order), −1 where none.
     iterations
         Iterations each plan took (P,).
     """
@@ -83,7 +83,7 @@ class Alignment:
     transforms: np.ndarray
     scores: np.ndarray
     accepted: np.ndarray
-    regions: np.ndarray
+    matched: np.ndarray
     iterations: np.ndarray
 
 
@@ -286,7 +286,8 @@ def align_plans(sequences: Sequence[ContactSequence], regions: ContactRegions, w
         theta = transforms[owner, 3]
         local = _rotate(theta, stack.points[rows])
         points = local + transforms[owner, :3]
-        nearest, _ = nearest_regions(points, _rotate(theta, stack.normals[rows]), stack.effectors[rows], regions, w_r)
+        nearest, _ = nearest_regions(points, _rotate(theta, stack.normals[rows]), stack.effectors[rows], regions,
+                                     w_r)
         hit = nearest >= 0
         region = nearest[hit]
         residual, inside = _disk_residuals(points[hit], regions.centres[region], regions.radii[region],
@@ -323,6 +324,7 @@ def align_plans(sequences: Sequence[ContactSequence], regions: ContactRegions, w
     sums = np.bincount(stack.plan, weights=np.where(nearest >= 0, xi, 0.0), minlength=stack.count)
     counts = np.bincount(stack.plan, minlength=stack.count)
     scores = np.where(accepted & (counts > 0), sums / np.maximum(counts, 1), np.inf)
+    transforms[:, 3] = np.remainder(transforms[:, 3] + math.pi, 2.0 * math.pi) - math.pi
     return Alignment(transforms, scores, accepted & (counts > 0), nearest, iterations)
 
 
