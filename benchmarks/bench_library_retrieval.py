@@ -115,7 +115,9 @@ def main(argv: list[str] | None = None) -> int:
         sequences, clusters = sequences[:args.plans], [c for c in clusters if max(c.members) < args.plans]
     else:
         originals = _data_plans(args.data) if args.data else _scene_plans()
-        source = f"{len(originals)} plans of {args.data or ', '.join(SCENES)}, filled with perturbed copies"
+        copies = max(0, args.plans - len(originals))
+        source = f"{min(len(originals), args.plans)} plans of {args.data or ', '.join(SCENES)}" + \
+            (f" and {copies} perturbed copies" if copies else "") + ", one cluster per plan and its copies"
         sequences, clusters = _fill(originals, args.plans)
     robot = load_robot("talos")
     contacts = sum(len(s) for s in sequences)
