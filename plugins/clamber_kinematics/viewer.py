@@ -102,6 +102,10 @@ def _surfaces(scene: _Scene, data: PlanData) -> None:
                                            np.asarray(mesh.triangles, dtype=np.uint32)),
                   g.MeshLambertMaterial(color=0x8C564B, opacity=0.9), None, "obstacles",
                   f"mesh_obstacle_{mesh.index}")
+    for k, region in enumerate(data.environment.disturbances):   # Ch. VII: CoM regions with pushes
+        scene.add(g.Box([float(v) for v in region.size]),
+                  g.MeshLambertMaterial(color=0xE67E22, opacity=0.12, transparent=True),
+                  _pose(np.eye(3), np.asarray(region.center, dtype=float)), "disturbances", f"region_{k}")
 
 
 def _footprints(scene: _Scene, data: PlanData) -> int:

@@ -110,3 +110,37 @@ def test_a_malformed_block_is_exit_2_naming_the_field(tmp_path):
     assert result.returncode == 2
     (line,) = result.stderr.strip().splitlines()
     assert line.startswith("clamber: error:") and "disturbances[0].probability" in line and str(path) in line
+
+
+def test_regions_are_drawn_in_plot_pictures_and_the_viewer(tmp_path):
+    import base64
+    import json
+    import re
+
+    import umsgpack
+    from PIL import Image
+
+    from clamber.app.cli import main
+    from clamber.app.plot import plot_environment
+
+    env = load_scene("oil_platform_y_wind")
+    plot_environment(env, tmp_path / "pushed.png")
+    calm = environment_from_document({k: v for k, v in env.document.items() if k != "disturbances"})
+    plot_environment(calm, tmp_path / "calm.png")
+
+    def orange(name):   # the arrows and dotted outlines: #e67e22
+        pixels = np.asarray(Image.open(tmp_path / name).convert("RGB"), dtype=int)
+        return int(np.sum(np.all(np.abs(pixels - [230, 126, 34]) < 40, axis=-1)))
+
+    assert orange("pushed.png") > 100 + orange("calm.png")
+    plan = {"format": "clamber.plan/1", "status": "no_plan", "message": "", "robot": {"name": "talos"},
+            "environment": {"name": env.name, "sha256": env.sha256, "document": env.document},
+            "stances": [{"contacts": {ee: {"position": c.position.tolist(), "quaternion": c.quaternion.tolist(),
+                                           "surface": c.surface} for ee, c in env.start.contacts.items()}}],
+            "transitions": []}
+    (tmp_path / "plan.json").write_text(json.dumps(plan))
+    page = tmp_path / "plan.html"
+    assert main(["view", str(tmp_path / "plan.json"), f"out={page}"]) == 0
+    paths = {str(umsgpack.unpackb(base64.b64decode(m)).get("path"))
+             for m in re.findall(r'"([A-Za-z0-9+/]{40,}={0,2})"', page.read_text())}
+    assert {f"/disturbances/region_{k}" for k in range(3)} <= paths
