@@ -74,6 +74,19 @@ def _library(path: Path) -> tuple[list[Any], list[Any]]:
     return list(store.sequences), clusters
 
 
+def _trimmed(clusters: list[Any], count: int) -> list[Any]:
+    """The clusters of the first ``count`` plans: members beyond are dropped, a dropped medoid replaced by the first."""
+    from clamber.interfaces.plan_library import PlanCluster
+
+    out = []
+    for c in clusters:
+        members = tuple(m for m in c.members if m < count)
+        if members:
+            out.append(PlanCluster(c.cluster, c.representative if c.representative < count else members[0], members,
+                                   c.diameter))
+    return out
+
+
 def _fill(sequences: list[Any], count: int, seed: int = 0) -> tuple[list[Any], list[Any]]:
     """``count`` plans: ``sequences`` and perturbed copies; one cluster per original and its copies."""
     from clamber.interfaces.plan_library import PlanCluster
@@ -112,7 +125,7 @@ def main(argv: list[str] | None = None) -> int:
         source = f"library {library} ({len(sequences)} plans)"
         if len(sequences) < args.plans:
             sequences, clusters = _fill(sequences, args.plans)
-        sequences, clusters = sequences[:args.plans], [c for c in clusters if max(c.members) < args.plans]
+        sequences, clusters = sequences[:args.plans], _trimmed(clusters, args.plans)
     else:
         originals = _data_plans(args.data) if args.data else _scene_plans()
         copies = max(0, args.plans - len(originals))
