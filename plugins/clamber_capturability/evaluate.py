@@ -39,11 +39,10 @@ from typing import Any, Sequence
 import numpy as np
 
 from clamber.app.arguments import Option, parse_arguments
-from clamber.errors import InputError
 from clamber.interfaces import PlanningContext
 from clamber.interfaces.capturability_model import CaptureOption
 from clamber.model.robot import RobotModel, load_robot
-from clamber.model.types import FEET, HANDS, ActionType, Contact, Environment, Stance
+from clamber.model.types import FEET, ActionType, Contact, Environment, Stance
 from clamber_capturability.cost import CapturabilityCostConfig, CapturePoses
 from clamber_capturability.disturbances import WINDOW, DisturbanceField
 from clamber_capturability.estimators import (

@@ -87,6 +87,7 @@ def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit
                         row["bounded"] = {"angular_limit": b["angular_limit"], "p_success": b["p_success"],
                                           "pairs": b["pairs"], "failed": len(b["failed_pairs"])}
                 rows.append(row)
+                (out / "results.json").write_text(json.dumps(rows, indent=1) + "\n")   # after every plan
                 print(f"fig7_7: {scene} seed {seed} {approach}: {row['status']}, {row['steps']} steps, "
                       f"P_success {row.get('p_success')}", file=sys.stderr, flush=True)
     return rows
