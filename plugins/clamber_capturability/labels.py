@@ -44,7 +44,7 @@ ANGULAR_TOLERANCE = 0.5
 #: half sizes (m) of the box about the final feet + CoM height holding the final CoM
 CAPTURE_BOX = (0.4, 0.4, 0.3)
 #: SCP iterations per capture solve (the seed runs its kino-dynamic loop three times)
-CAPTURE_ITERATIONS = 6
+CAPTURE_ITERATIONS = 10
 
 
 def capture_settings(base: OptimizerSettings | None = None) -> OptimizerSettings:

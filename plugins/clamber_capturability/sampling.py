@@ -10,9 +10,8 @@ state ``(r₀, l₀)`` with ``k₀ = 0``:
   plane. §7.5 draws ``m·[0, 1]`` for every option; with the core's centroidal
   optimiser (no whole-body kinematics, angular momentum only penalised) that
   range makes 90–97 % of the one-step samples capturable, so the one-step
-  ranges are widened to ``m·[0, 2]``, ``m·[0, 2.5]``, ``m·[0, 3]`` (other foot,
-  same-side palm, opposite-side palm), which gives 60–70 % capturable; the
-  zero-step range stays ``m·[0, 1]`` (about 45 %);
+  ranges are widened to ``m·[0, 2.5]``, ``m·[0, 3]``, ``m·[0, 3]`` (other foot,
+  same-side palm, opposite-side palm); the zero-step range stays ``m·[0, 1]``;
 * **r₀**: the released code's rule adapted to Talos: xy within
   ``±max(com_xy_min, half the foot spread)`` of the feet (the standing foot, or
   the mid-point with the capture foot), z the robot's ``com_height`` above them
@@ -53,7 +52,7 @@ class SamplerSettings:
 
     tilt_max_deg: float = 25.0
     height_range: float = 0.1
-    momentum_max: tuple[float, float, float, float] = (1.0, 2.0, 2.5, 3.0)
+    momentum_max: tuple[float, float, float, float] = (1.0, 2.5, 3.0, 3.0)
     elevation_deg: float = 45.0
     com_xy_min: float = 0.1
     com_z_range: float = 0.1

@@ -41,10 +41,10 @@ def test_a_step_captures_a_push_one_foot_cannot() -> None:
 
 
 def test_any_swing_duration_counts() -> None:
-    """2 m/s forward is captured by a step after a 0.6 s swing only: the default durations succeed, 0.2/0.4 fail."""
-    queries = _queries([2.0, 0.0, 0.0], [CaptureOption.OTHER_FOOT])
-    assert capture_feasible(queries, ROBOT, swing_durations=(0.2, 0.4)).tolist() == [False]
-    assert capture_feasible(queries, ROBOT, swing_durations=(0.6,)).tolist() == [True]
+    """2.2 m/s forward, 0.5 m/s left: a 0.2 s swing fails, a 0.4 s one captures it; the default durations succeed."""
+    queries = _queries([2.2, 0.5, 0.0], [CaptureOption.OTHER_FOOT])
+    assert capture_feasible(queries, ROBOT, swing_durations=(0.2,)).tolist() == [False]
+    assert capture_feasible(queries, ROBOT, swing_durations=(0.4,)).tolist() == [True]
     assert capture_feasible(queries, ROBOT).tolist() == [True]
 
 

@@ -137,6 +137,10 @@ class OptimizerSettings:
     trust_region
         Initial half size of the trust region on ``r`` (m); ``z`` and ``f`` use the same fraction of
         their ranges.
+    w_rest
+        With ``terminal_rest``: weight of ``‖k/M‖²`` at the last two samples in the objective, so that
+        the SCP (which judges a step by the objective with ``k`` integrated exactly) only keeps steps
+        whose true final angular momentum is near the zero its linearised rows ask for.
     """
 
     dt: float = 0.2
@@ -159,6 +163,7 @@ class OptimizerSettings:
     max_iterations: int = 10
     tolerance: float = 1e-3
     trust_region: float = 0.05
+    w_rest: float = 1e4
 
 
 @dataclass
@@ -398,6 +403,10 @@ class CentroidalProblem:
                 if t < T:
                     diff(self.v(t + 1) + axis, self.v(t) + axis, s.w_lmom_rate / dt ** 2)
                     diff(self.h(t + 1) + axis, self.h(t) + axis, s.w_amom_rate / dt ** 2)
+        if self.terminal_rest:      # merit of the linearised k_{T-1} = k_T = 0 rows: SCP steps that miss them fail
+            for t in (T - 1, T):
+                for axis in range(3):
+                    quad(self.h(t) + axis, self.h(t) + axis, s.w_rest)
         scale = 1.0 / M ** 2
         for t, contacts in enumerate(self.steps):
             for c, off in zip(contacts, self.blocks[t]):
