@@ -23,7 +23,7 @@ kinematic limits, not the box, bound where the robot may stop.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Iterable, Iterator, Sequence
 
 import numpy as np
 
@@ -61,23 +61,25 @@ def _final_center(standing: Stance, capture: Contact | None, robot: "RobotModel"
 def capture_problems(standing: Stance, capture: Contact | None, com: np.ndarray, linear_momentum: np.ndarray,
                      angular_momentum: np.ndarray, robot: "RobotModel", environment: "Environment | None" = None,
                      swing_durations: Sequence[float] = SWING_DURATIONS,
-                     settings: OptimizerSettings | None = None) -> list[CentroidalProblem]:
-    """The fixed-timing problems of one capture query (one for zero-step, one per swing duration otherwise)."""
+                     settings: OptimizerSettings | None = None) -> Iterator[CentroidalProblem]:
+    """The fixed-timing problems of one capture query (one for zero-step, one per swing duration otherwise).
+
+    Built one at a time as the iterator is advanced, so a caller that stops at
+    the first success never builds the others.
+    """
     settings = settings or capture_settings()
     held = contact_specs(standing, robot, environment)
     centre = _final_center(standing, capture, robot)
     velocity = np.asarray(linear_momentum, dtype=float) / robot.mass
     if capture is None:
-        phase_lists = [[Phase(held, SETTLE_STEPS)]]
+        phase_lists: Iterable[list[Phase]] = [[Phase(held, SETTLE_STEPS)]]
     else:
         final = held + contact_specs(Stance({capture.end_effector: capture}), robot, environment)
-        phase_lists = []
-        for duration in swing_durations:
-            swing = max(int(round(duration / settings.dt)), 1)
-            phase_lists.append([Phase(held, swing, 0), Phase(final, SETTLE_STEPS, 1)])
-    return [CentroidalProblem(phases, robot.mass, np.asarray(com, dtype=float), velocity, centre, True,
-                              settings, terminal_rest=True, initial_angular_momentum=angular_momentum)
-            for phases in phase_lists]
+        phase_lists = ([Phase(held, max(int(round(duration / settings.dt)), 1), 0), Phase(final, SETTLE_STEPS, 1)]
+                       for duration in swing_durations)
+    for phases in phase_lists:
+        yield CentroidalProblem(phases, robot.mass, np.asarray(com, dtype=float), velocity, centre, True,
+                                settings, terminal_rest=True, initial_angular_momentum=angular_momentum)
 
 
 def captured(problem: CentroidalProblem) -> bool:

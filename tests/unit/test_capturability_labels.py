@@ -50,7 +50,7 @@ def test_any_swing_duration_counts() -> None:
 
 def test_a_capture_ends_at_rest() -> None:
     """The solved capture motion has l = k = 0 at its last two samples (the last step in static equilibrium)."""
-    problem = capture_problems(STANDING, None, COM, M * np.array([0.4, 0.0, 0.0]), np.zeros(3), ROBOT)[0]
+    problem = next(capture_problems(STANDING, None, COM, M * np.array([0.4, 0.0, 0.0]), np.zeros(3), ROBOT))
     result = problem.solve()
     assert result.feasible
     assert np.allclose(result.lmom[-2:], 0.0, atol=1e-6)
