@@ -193,7 +193,8 @@ def check_plan_library(library_factory: Callable[[], PlanLibrary],
     then holds the library to Alg. 2, §4.4.2 and (with
     ``environment_loader``, which turns a SPEC §1 document into an
     :class:`Environment`) Alg. 3: a stored plan moved rigidly into a moved
-    copy of its own environment is the first candidate, with Ξ ≈ 0.
+    copy of its own environment is the first candidate, with Ξ ≈ 0, and a
+    second rigid motion retrieves the same plans with the same Ξ (± 0.005).
     """
     library = library_factory()
     assert len(library) == 0, f"a fresh library holds {len(library)} plans"
@@ -240,6 +241,11 @@ def check_plan_library(library_factory: Callable[[], PlanLibrary],
     error = max(float(np.linalg.norm(a[ee].position - b[ee].position))
                 for a, b in zip(first.plan.stances, expected.stances) for ee in a.end_effectors)
     assert error <= 0.02, f"the retrieved plan's contacts lie {error:.4f} m from the moved plan's"
+    elsewhere = {c.plan_id: c.score for c in library.candidates(environment_loader(move_environment(
+        document, -2.4, 3.1, -0.4, -0.9)))}
+    assert set(elsewhere) == {c.plan_id for c in candidates}, "another rigid motion retrieves other plans"
+    drift = max(abs(elsewhere[c.plan_id] - c.score) for c in candidates)
+    assert drift <= 0.005, f"Ξ changes by {drift:.4f} under a rigid motion of the environment"
 
 
 def _check_order(candidates: Sequence[Any], clusters: Sequence[Any]) -> None:
