@@ -67,6 +67,8 @@ class CESSettings:
     smoothing_weight: float = 0.01
     path_weight: float = 10.0
     push_weight: float = 100.0
+    #: how far (m) beyond the penetration an environment push moves a link
+    push_margin: float = 0.02
     #: protective margin (m) between self-collision hulls
     self_margin: float = 0.01
 
@@ -111,9 +113,19 @@ class ElasticStrip:
         self.base.configure("ces_base", "soft", s.smoothing_weight)
         self._paths: dict[str, Any] = {}
         self._joint_names = self.body.joint_names
+        self._problems: dict[int, tuple[FrameTask, dict[str, np.ndarray]]] = {}
         self._self_data = pin.GeometryData(self.scene.self_geometry)     # the hulls, with the protective margin
         for request in self._self_data.collisionRequests:
             request.security_margin = s.self_margin
+        self._self_pairs = [(p.first, p.second) for p in self.scene.self_geometry.collisionPairs]
+        # the environment's broad phase on data of its own (the same clearances as the scene's)
+        scene = self.scene
+        self._env_data = pin.GeometryData(scene.env_geometry)
+        for mine, theirs in zip(self._env_data.collisionRequests, scene.env_data.collisionRequests):
+            mine.security_margin = theirs.security_margin
+        self._env = (pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(scene.model, scene.env_geometry,
+                                                                           self._env_data)
+                     if scene.has_environment else None)
         self._posture_weight = s.smoothing_weight
 
     # ------------------------------------------------------------------ generation
@@ -126,6 +138,7 @@ class ElasticStrip:
             initial.time_s = time.perf_counter() - begin
             return initial
         tasks = initial.tasks
+        self._problems = {}
         waypoints = self.waypoints(tasks)
         strip = [np.array(initial.q[i], dtype=float) for i in waypoints]
         self.optimise(strip, [tasks[i] for i in waypoints], waypoints)
@@ -163,12 +176,13 @@ class ElasticStrip:
         return f"transition {k} ({action.end_effector} {action.type.value})"
 
     def waypoints(self, tasks: Sequence[FrameTask]) -> list[int]:
-        """Frame indices of the strip: every ``downsample``-th, the last, and both sides of each contact change."""
+        """Frame indices of the strip: every ``downsample``-th, the last, each touch-down and each last frame
+        before the contacts change (the frames between two waypoints hold the contacts of the later one)."""
         n = len(tasks)
         keep = {0, n - 1} | set(range(0, n, self.settings.downsample))
         for t in range(n - 1):
             if tasks[t].touch_down or tasks[t].contacts.end_effectors != tasks[t + 1].contacts.end_effectors:
-                keep.update((t, t + 1))
+                keep.add(t)
         return sorted(keep)
 
     # ------------------------------------------------------------------ the strip
@@ -188,9 +202,14 @@ class ElasticStrip:
         return self.pin.interpolate(self.body.model, strip[w - 1], strip[w + 1], (here - before) / (after - before))
 
     def _targets(self, task: FrameTask) -> dict[str, np.ndarray]:
+        """The frame's contact targets (URDF frames, 4×4), the touch-down's included; kept per task."""
+        cached = self._problems.get(id(task))
+        if cached is not None and cached[0] is task:
+            return cached[1]
         targets = self.solver.targets(task.contacts)
         if task.touch_down and task.path:
             targets.update(task.path)
+        self._problems[id(task)] = (task, targets)
         return targets
 
     def step(self, q: np.ndarray, task: FrameTask, smooth: np.ndarray) -> np.ndarray:
@@ -219,28 +238,30 @@ class ElasticStrip:
         motion = self.interpolation.settings
         scene, pin = self.scene, self.pin
         pushes: dict[str, np.ndarray] = {}
-        if motion.env_collision and scene.env_collides(q):
-            for frame, target in scene.pushes(q, keep=targets).items():
-                current = scene.frame_position(frame)
-                pushes[frame] = pushes.get(frame, current) + (target - current)
+        skip = {i for ee in targets for i in scene.distal.get(ee, ())}
+        placed = False
+        if motion.env_collision and self._env is not None and pin.computeCollisions(
+                scene.model, scene.data, self._env, q, False):
+            pin.updateFramePlacements(scene.model, scene.data)
+            placed = True
+            self._env_pushes(skip, pushes)
         if not motion.self_collision:
             return pushes
         geometry, data = scene.self_geometry, self._self_data
         if not pin.computeCollisions(scene.model, scene.data, geometry, data, q, False):
             return pushes
-        pin.updateFramePlacements(scene.model, scene.data)
-        skip = {i for ee in targets for i in scene.distal.get(ee, ())}
+        if not placed:
+            pin.updateFramePlacements(scene.model, scene.data)
         objects, margin = geometry.geometryObjects, self.settings.self_margin
-        for k, pair in enumerate(geometry.collisionPairs):
-            if not data.collisionResults[k].isCollision():
-                continue
+        for k in [k for k, result in enumerate(data.collisionResults) if result.isCollision()]:
+            first, second = self._self_pairs[k]
             result = pin.computeDistance(geometry, data, k)
             normal = np.asarray(result.normal, dtype=float)               # from the first body to the second
             length = float(np.linalg.norm(normal))
             if length < 1e-9:
                 continue
             step = normal / length * (2.0 * margin - float(result.min_distance))
-            for body, sign in ((pair.first, -0.5), (pair.second, 0.5)):
+            for body, sign in ((first, -0.5), (second, 0.5)):
                 if body in skip:
                     continue
                 frame = int(objects[body].parentFrame)
@@ -248,6 +269,33 @@ class ElasticStrip:
                 current = np.asarray(scene.data.oMf[frame].translation, dtype=float)
                 pushes[name] = pushes.get(name, current) + sign * step
         return pushes
+
+    def _env_pushes(self, skip: set[int], pushes: dict[str, np.ndarray]) -> None:
+        """Add the pushes of the environment collisions the broad phase just found (then forget them).
+
+        As :meth:`CollisionScene.pushes`: a free hand or foot moves its end-effector
+        frame, any other body the root link, by the penetration plus ``push_margin``
+        along the separating normal; the bodies of ``skip`` (held end effectors) stay.
+        """
+        scene, pin = self.scene, self.pin
+        geometry, data = scene.env_geometry, self._env_data
+        hits = [k for k, result in enumerate(data.collisionResults) if result.isCollision()]
+        for k in hits:
+            pair = geometry.collisionPairs[k]
+            if pair.first in skip:
+                continue
+            result = pin.computeDistance(geometry, data, k)
+            normal = np.asarray(result.normal, dtype=float)            # from the robot body to the obstacle
+            length = float(np.linalg.norm(normal))
+            if length < 1e-9:
+                continue
+            frame = scene._distal_frame.get(pair.first, scene.root_frame)
+            name = str(scene.model.frames[frame].name)
+            current = np.asarray(scene.data.oMf[frame].translation, dtype=float)
+            step = -normal / length * (max(0.0, -float(result.min_distance)) + self.settings.push_margin)
+            pushes[name] = pushes.get(name, current) + step
+        for k in hits:             # the broad phase sets only the pairs it tests: none stays set for the next query
+            data.collisionResults[k].clear()
 
     def _set_posture_weight(self, weight: float) -> None:
         if weight != self._posture_weight:
