@@ -158,3 +158,30 @@ def test_without_disturbances_the_plan_is_the_distance_only_plan(tmp_path):
     assert "capturability" not in baseline["stats"]
     assert aware["stances"] == baseline["stances"]
     assert [t["cost"]["total"] for t in aware["transitions"]] == [t["cost"]["total"] for t in baseline["transitions"]]
+
+
+def test_the_batched_encoding_equals_the_one_query_encoding(sharp_models):
+    from clamber_capturability.features import encode, encode_query, standing_foot
+
+    cost = cost_on("rubble_with_wall", sharp_models)
+    model = cost.context.strategies.build("transition", {"name": "contact_projection", "palms": False},
+                                          cost.context)
+    rng = np.random.default_rng(0)
+    standing, options, contacts = [], [], []
+    for t in model.candidates(State(cost.context.environment.start))[::7]:
+        found = cost.poses.of(t.parent.stance, t.action.end_effector)
+        for option, contact in zip(found.options.tolist(), found.contacts):
+            standing.append(found.support)
+            options.append(option)
+            contacts.append(contact)
+    n = len(standing)
+    queries = CaptureQueries(standing, np.array(options), contacts, rng.normal(size=(n, 3)),
+                             rng.normal(size=(n, 3)) * 50, np.zeros((n, 3)))
+    rows = encode(queries)
+    assert sum(len(ids) for ids, _ in rows.values()) == n and len(rows) >= 2
+    for option, (ids, x) in rows.items():
+        for i, row in zip(ids.tolist(), x):
+            expected_option, expected = encode_query(standing_foot(standing[i]), contacts[i], queries.com[i],
+                                                     queries.linear_momentum[i])
+            assert expected_option == option
+            np.testing.assert_allclose(row, expected, atol=1e-12)
