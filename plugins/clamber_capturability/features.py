@@ -21,7 +21,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from clamber.interfaces.capturability_model import CaptureOption, CaptureQueries
 from clamber.model.types import LEFT_FOOT, LEFT_HAND, RIGHT_FOOT, RIGHT_HAND, Contact
@@ -56,87 +55,101 @@ def mirrored(standing_foot: str, capture_effector: str | None) -> bool:
     return standing_foot == LEFT_FOOT
 
 
-def foot_frame(foot: Contact, mirror: bool) -> tuple[np.ndarray, np.ndarray]:
-    """``(origin, R)`` with ``local = R (world − origin)``: the foot's position and yaw, mirrored if asked."""
-    c, s = math.cos(foot.yaw), math.sin(foot.yaw)
-    rotation = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])      # Rz(−yaw)
-    if mirror:
-        rotation = _MIRROR @ rotation
-    return np.asarray(foot.position, dtype=float), rotation
+def foot_frames(yaw: np.ndarray, mirror: np.ndarray) -> np.ndarray:
+    """``(n, 3, 3)`` rotations ``R`` with ``local = R (world − foot)``: Rz(−yaw), then S = diag(1, −1, 1) if mirrored."""
+    c, s = np.cos(yaw), np.sin(yaw)
+    sign = np.where(mirror, -1.0, 1.0)
+    out = np.zeros((len(yaw), 3, 3))
+    out[:, 0, 0], out[:, 0, 1] = c, s
+    out[:, 1, 0], out[:, 1, 1] = -s * sign, c * sign
+    out[:, 2, 2] = 1.0
+    return out
 
 
-def pose_features(contact: Contact, origin: np.ndarray, rotation: np.ndarray, mirror: bool) -> np.ndarray:
-    """``(6,)``: the contact's position and X-Y-Z Tait–Bryan angles in the frame (mirrored: S R S)."""
-    local = rotation @ np.asarray(contact.rotation, dtype=float)
-    if mirror:
-        local = local @ _MIRROR          # (S Rz) R S: a proper rotation again
-    angles = Rotation.from_matrix(local).as_euler("XYZ")
-    return np.concatenate([rotation @ (np.asarray(contact.position, dtype=float) - origin), angles])
+def tait_bryan_xyz(rotation: np.ndarray) -> np.ndarray:
+    """``(n, 3)`` intrinsic X-Y-Z angles of ``(n, 3, 3)`` rotations, ``R = Rx(a) Ry(b) Rz(c)``, in [−π, π]."""
+    a = np.arctan2(-rotation[:, 1, 2], rotation[:, 2, 2])
+    b = np.arcsin(np.clip(rotation[:, 0, 2], -1.0, 1.0))
+    c = np.arctan2(-rotation[:, 0, 1], rotation[:, 0, 0])
+    return np.column_stack([a, b, c])
+
+
+def pose_features(position: np.ndarray, rotation: np.ndarray, origin: np.ndarray, frame: np.ndarray,
+                  mirror: np.ndarray) -> np.ndarray:
+    """``(n, 6)``: contact positions and X-Y-Z Tait–Bryan angles in the frames (mirrored: S Rz R S)."""
+    local = frame @ rotation
+    local[mirror] = local[mirror] @ _MIRROR          # S Rz R S: a proper rotation again
+    return np.concatenate([np.einsum("nij,nj->ni", frame, position - origin), tait_bryan_xyz(local)], axis=1)
+
+
+def encode_rows(standing: list[Contact], capture: list[Contact | None], com: np.ndarray,
+                linear_momentum: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Options ``(n,)`` and inputs ``(n, 18)`` (zero-step rows use their first 12 columns, the rest 0)."""
+    n = len(standing)
+    names = [None if c is None else c.end_effector for c in capture]
+    options = np.array([int(capture_option(f.end_effector, e)) for f, e in zip(standing, names)], dtype=np.int64)
+    mirror = np.array([mirrored(f.end_effector, e) for f, e in zip(standing, names)], dtype=bool)
+    origin = np.array([f.position for f in standing], dtype=float).reshape(n, 3)
+    frame = foot_frames(np.array([f.yaw for f in standing], dtype=float), mirror)
+    rotation = np.array([f.rotation for f in standing], dtype=float).reshape(n, 3, 3)
+    x = np.zeros((n, 18))
+    x[:, :6] = pose_features(origin, rotation, origin, frame, mirror)
+    one = np.flatnonzero(options != CaptureOption.ZERO_STEP)
+    zero = np.flatnonzero(options == CaptureOption.ZERO_STEP)
+    state = np.concatenate([np.einsum("nij,nj->ni", frame, np.asarray(com, dtype=float).reshape(n, 3) - origin),
+                            np.einsum("nij,nj->ni", frame, np.asarray(linear_momentum, dtype=float).reshape(n, 3))],
+                           axis=1)
+    if len(one):
+        moved = [capture[i] for i in one]
+        x[one, 6:12] = pose_features(np.array([c.position for c in moved], dtype=float).reshape(-1, 3),
+                                     np.array([c.rotation for c in moved], dtype=float).reshape(-1, 3, 3),
+                                     origin[one], frame[one], mirror[one])
+        x[one, 12:] = state[one]
+    x[zero, 6:12] = state[zero]
+    return options, x
 
 
 def encode_query(standing: Contact, capture: Contact | None, com: np.ndarray, linear_momentum: np.ndarray,
                  ) -> tuple[CaptureOption, np.ndarray]:
     """The option and the Fig. 7.3 input vector of one capture query."""
-    option = capture_option(standing.end_effector, None if capture is None else capture.end_effector)
-    mirror = mirrored(standing.end_effector, None if capture is None else capture.end_effector)
-    origin, rotation = foot_frame(standing, mirror)
-    parts = [pose_features(standing, origin, rotation, mirror)]
-    if capture is not None:
-        parts.append(pose_features(capture, origin, rotation, mirror))
-    parts += [rotation @ (np.asarray(com, dtype=float) - origin), rotation @ np.asarray(linear_momentum, dtype=float)]
-    return option, np.concatenate(parts)
+    options, x = encode_rows([standing], [capture], np.asarray(com)[None], np.asarray(linear_momentum)[None])
+    option = CaptureOption(int(options[0]))
+    return option, x[0, :DIMENSIONS[option]]
 
 
 def standing_foot(stance) -> Contact:  # type: ignore[no-untyped-def]
     """The one standing foot of a Fig. 7.3 capture query; ``ValueError`` otherwise."""
-    feet = [c for c in stance if c.end_effector in (LEFT_FOOT, RIGHT_FOOT)]
-    if len(feet) != 1 or len(stance.contacts) != 1:
-        raise ValueError(f"a Fig. 7.3 capture query stands on exactly one foot, not {list(stance.contacts)}")
-    return feet[0]
+    contacts = stance.contacts
+    if len(contacts) != 1:
+        raise ValueError(f"a Fig. 7.3 capture query stands on exactly one foot, not {list(contacts)}")
+    (foot,) = contacts.values()
+    if foot.end_effector not in (LEFT_FOOT, RIGHT_FOOT):
+        raise ValueError(f"a Fig. 7.3 capture query stands on one foot, not on {foot.end_effector}")
+    return foot
 
 
 def encode(queries: CaptureQueries) -> dict[CaptureOption, tuple[np.ndarray, np.ndarray]]:
     """Rows grouped by classifier: ``{option: (query indices, inputs (m, DIMENSIONS[option]))}``.
 
-    The option each row is encoded for is derived from its contacts and must
-    equal the query's ``option`` (``ValueError`` otherwise).
+    The whole batch is encoded at once (NumPy); the option each row is encoded
+    for is derived from its contacts and must equal the query's ``option``
+    (``ValueError`` otherwise).
     """
-    # the pose part of a row depends only on its (standing, capture) contacts: encoded once per pair,
-    # the CoM and momentum of all its rows in one matrix product (a planner's batch repeats each pair)
-    pairs: dict[tuple[int, int], tuple[CaptureOption, np.ndarray, np.ndarray, np.ndarray, list[int]]] = {}
-    options = np.asarray(queries.option).tolist()
-    for i, (stance, capture) in enumerate(zip(queries.standing, queries.capture)):
-        key = (id(stance), id(capture))
-        pair = pairs.get(key)
-        if pair is None:
-            foot = standing_foot(stance)
-            moving = None if capture is None else capture.end_effector
-            option = capture_option(foot.end_effector, moving)
-            mirror = mirrored(foot.end_effector, moving)
-            origin, rotation = foot_frame(foot, mirror)
-            poses = [pose_features(foot, origin, rotation, mirror)]
-            if capture is not None:
-                poses.append(pose_features(capture, origin, rotation, mirror))
-            pair = pairs[key] = (option, np.concatenate(poses), origin, rotation, [])
-        if pair[0] != options[i]:
-            raise ValueError(f"capture query {i}: option {CaptureOption(options[i]).name} but its contacts make "
-                             f"{pair[0].name}")
-        pair[4].append(i)
-    rows: dict[CaptureOption, tuple[list[np.ndarray], list[np.ndarray]]] = {}
-    com = np.asarray(queries.com, dtype=float)
-    momentum = np.asarray(queries.linear_momentum, dtype=float)
-    for option, poses, origin, rotation, members in pairs.values():
-        index = np.array(members, dtype=np.int64)
-        x = np.hstack([np.repeat(poses[None], len(index), axis=0), (com[index] - origin) @ rotation.T,
-                       momentum[index] @ rotation.T])
-        ids, xs = rows.setdefault(option, ([], []))
-        ids.append(index)
-        xs.append(x)
+    given = np.asarray(queries.option, dtype=np.int64)
+    if not len(given):
+        return {}
+    options, x = encode_rows([standing_foot(s) for s in queries.standing], list(queries.capture), queries.com,
+                             queries.linear_momentum)
+    wrong = np.flatnonzero(options != given)
+    if len(wrong):
+        i = int(wrong[0])
+        raise ValueError(f"capture query {i}: option {CaptureOption(int(given[i])).name} but its contacts make "
+                         f"{CaptureOption(int(options[i])).name}")
     out = {}
-    for option, (ids, xs) in rows.items():
-        index = np.concatenate(ids)
-        order = np.argsort(index, kind="stable")
-        out[option] = (index[order], np.vstack(xs)[order].reshape(len(index), DIMENSIONS[option]))
+    for option in CaptureOption:
+        rows = np.flatnonzero(options == option)
+        if len(rows):
+            out[option] = (rows, x[rows, :DIMENSIONS[option]])
     return out
 
 
@@ -153,4 +166,4 @@ def duplicate_wrapped(x: np.ndarray, y: np.ndarray, margin: float = DUPLICATE_MA
 
 
 __all__ = ["ANGLE_COLUMNS", "DIMENSIONS", "DUPLICATE_MARGIN", "capture_option", "duplicate_wrapped", "encode",
-           "encode_query", "foot_frame", "mirrored", "pose_features", "standing_foot"]
+           "encode_query", "encode_rows", "foot_frames", "mirrored", "pose_features", "standing_foot", "tait_bryan_xyz"]
