@@ -7,8 +7,10 @@ run plans each environment with:
 
 - ``pfs``: PFS alone (``experiment=ch4_library planner=pfs``: the ch4_random_surfaces strategies);
 - ``ra20``, ``ra100``, ``ra200``: RA alone on the first 20, 100, 200 plans of the shipped library
-  (``planner=ra plan_library.limit=N``);
-- ``race``: PFS ∥ RA with the whole library (``planner=pfs_ra``).
+  (``planner=ra plan_library.path=<out>/library_N.sqlite``, made at the start by
+  :func:`clamber_library.datagen.library_subset`);
+- ``race``: PFS ∥ RA with the 200-plan library (``planner=pfs_ra planner.grow=false``: the library does
+  not change during the benchmark, so every environment sees the same one).
 
 Each plan is composed as ``clamber plan experiment=ch4_library ...`` would compose it, run in this
 process (the race forks its RA child), written as a plan document and checked by the independent
@@ -39,13 +41,28 @@ import time
 from pathlib import Path
 from typing import Any
 
-PLANNERS = {
-    "pfs": ["planner=pfs"],
-    "ra20": ["planner=ra", "plan_library.limit=20"],
-    "ra100": ["planner=ra", "plan_library.limit=100"],
-    "ra200": ["planner=ra", "plan_library.limit=200"],
-    "race": ["planner=pfs_ra"],
-}
+SIZES = (20, 100, 200)
+
+
+def planners(folder: Path) -> dict[str, list[str]]:
+    """The overrides of each planner; RA(N) and the race use ``<folder>/library_N.sqlite``."""
+    out = {"pfs": ["planner=pfs"]}
+    out.update({f"ra{n}": ["planner=ra", f"plan_library.path={folder / f'library_{n}.sqlite'}"] for n in SIZES})
+    out["race"] = ["planner=pfs_ra", "planner.grow=false", f"plan_library.path={folder / 'library_200.sqlite'}"]
+    return out
+
+
+def make_libraries(source: str, folder: Path) -> dict[int, int]:
+    """``library_N.sqlite``: the first N plans of ``source`` (the shipped library when empty), N in :data:`SIZES`."""
+    from clamber_library.datagen import library_subset
+    from clamber_library.library import shipped_library
+
+    sizes = {}
+    for n in SIZES:
+        path = folder / f"library_{n}.sqlite"
+        path.unlink(missing_ok=True)
+        sizes[n] = library_subset(source or shipped_library("talos"), path, n)
+    return sizes
 
 
 def plan_once(overrides: list[str]) -> dict[str, Any]:
@@ -161,24 +178,28 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--environments", type=int, default=30)
     parser.add_argument("--time-limit", type=float, default=60.0)
-    parser.add_argument("--planners", default=",".join(PLANNERS))
+    parser.add_argument("--planners", default="pfs,ra20,ra100,ra200,race")
+    parser.add_argument("--libraries-only", action="store_true", help="make <out>/library_N.sqlite and stop")
     parser.add_argument("--motion", default="", help="RA's motion generator (ces; empty: none)")
-    parser.add_argument("--library", default="", help="plan_library.path (default: the shipped library)")
+    parser.add_argument("--library", default="", help="the library the subsets are taken from (default: shipped)")
     parser.add_argument("--out", default="bench-library")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    sizes = make_libraries(args.library, out)
+    print(f"bench_library: libraries {sizes} in {out}", file=sys.stderr)
+    if args.libraries_only:
+        return 0
+    overrides = planners(out)
     seeds = list(TEST_SEEDS)[:args.environments]
     names = args.planners.split(",")
     records: dict[str, dict[int, dict[str, Any]]] = {name: {} for name in names}
     common = ["experiment=ch4_library", f"time_limit={args.time_limit}", "plot=null", "progress=false"]
-    if args.library:
-        common.append(f"plan_library.path={args.library}")
     started = time.monotonic()
     for seed in seeds:
         for name in names:
             extra = [f"planner.motion='{args.motion}'"] if name != "pfs" else []
-            record = plan_once([*common, f"seed={seed}", *PLANNERS[name], *extra])
+            record = plan_once([*common, f"seed={seed}", *overrides[name], *extra])
             records[name][seed] = record
             print(f"bench_library: seed {seed} {name:6s} {category(record):9s} {record['time_s']:6.2f} s"
                   + (f" winner {record['winner']}" if record["winner"] else "")
@@ -186,7 +207,7 @@ def main() -> int:
                   file=sys.stderr, flush=True)
         result = {"machine": {"platform": platform.platform(), "cpus": os.cpu_count(),
                               "load_average": os.getloadavg()},
-                  "options": vars(args), "seeds": seeds, "elapsed_s": time.monotonic() - started,
+                  "options": vars(args), "libraries": sizes, "seeds": seeds, "elapsed_s": time.monotonic() - started,
                   "summary": summary(records, [s for s in seeds if s in records[names[0]]]),
                   "records": {n: {str(s): r for s, r in runs.items()} for n, runs in records.items()}}
         (out / "results.json").write_text(json.dumps(result, indent=1, default=str) + "\n")

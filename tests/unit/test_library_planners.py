@@ -1,9 +1,9 @@
-"""planner=ra (Alg. 3) and planner=pfs_ra (PFS ∥ RA, §4.3) on small libraries built in the test.
+"""planner=ra (Alg. 3) and planner=pfs_ra (PFS ∥ RA, §4.3) with the shipped Talos library and small ones.
 
-One PFS plan of ``random_surfaces`` seed 35 (experiment=ch4_random_surfaces, under a second) makes a
-one-plan library; RA must solve a perturbed copy of that environment (surfaces moved 5 cm and tilted
-5°), exhaust the library on an environment its plan cannot fit, and the race must return a valid plan,
-leave no child process, and grow a library of its own by the novel PFS plan.
+RA must solve a perturbed copy (surfaces moved 5 cm and tilted 5°) of the environment of one of the
+shipped library's plans (random_surfaces seed 35) and exhaust a one-plan library on an environment its
+plan cannot fit; the race must return a valid plan, leave no child process and grow a library of its
+own by the novel PFS plan. The ``library`` data kind keeps the core's data-kind contract.
 """
 from __future__ import annotations
 
@@ -22,13 +22,17 @@ from clamber.formats.environment import environment_from_document
 from clamber.formats.plan import plan_document
 from clamber.interfaces import SearchLimits
 from clamber.model.types import Environment
+from clamber.scenes import load_scene
+from clamber.testing import check_dataset_spec
 from clamber.validate import validate_plan
 
-from clamber_library.datagen import plan_environment
+from clamber_library.datagen import LIBRARY_DATA, TEST_SEEDS, library_subset
+from clamber_library.library import shipped_library
 from clamber_library.planner import LIBRARY_EXHAUSTED
-from clamber_library.store import PlanStore, build_library
+from clamber_library.store import PlanStore
 
 SEED = 35
+SHIPPED = shipped_library("talos")
 
 
 def _plan(overrides: list[str], environment: Environment, time_limit: float = 20.0) -> tuple[dict[str, Any], Any]:
@@ -43,23 +47,34 @@ def _plan(overrides: list[str], environment: Environment, time_limit: float = 20
 
 
 @pytest.fixture(scope="module")
-def library(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
-    """A one-plan library: PFS's plan of random_surfaces seed 35 (validated)."""
-    document, valid = plan_environment("random_surfaces", SEED, 20.0)
-    assert valid, document["message"]
+def stored() -> tuple[int, dict[str, Any]]:
+    """The shipped library's plan of random_surfaces seed 35: its id and its environment document."""
+    store = PlanStore(SHIPPED, robot="talos")
+    try:
+        for plan_id in store.ids:
+            plan, _ = store.plan(plan_id)
+            if plan.provenance.get("seed") == SEED:
+                return plan_id, store.environment_document(plan.provenance["environment"]["sha256"])
+    finally:
+        store.close()
+    raise AssertionError(f"the shipped library has no plan of seed {SEED}")
+
+
+@pytest.fixture(scope="module")
+def one_plan(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A library of the shipped library's first plan alone."""
     path = tmp_path_factory.mktemp("library") / "one.sqlite"
-    summary = build_library([document], path)
-    assert summary.size == 1
-    return path, document
+    assert library_subset(SHIPPED, path, 1) == 1
+    return path
 
 
-def perturbed(document: dict[str, Any], shift: float = 0.05, tilt_deg: float = 5.0) -> Environment:
+def perturbed(env: dict[str, Any], shift: float = 0.05, tilt_deg: float = 5.0) -> Environment:
     """The environment with every surface but the start and goal patches moved ``shift`` m and tilted.
 
     Each surface is rotated by ``tilt_deg`` about a horizontal axis through its centroid and moved
     ``shift`` horizontally, axis and direction drawn from a fixed seed.
     """
-    env = json.loads(json.dumps(document["environment"]["document"]))
+    env = json.loads(json.dumps(env))
     goal = np.asarray(env["goal"]["position"][:2])
     rng = np.random.default_rng(0)
     for index, surface in enumerate(env["surfaces"]):
@@ -80,35 +95,36 @@ def perturbed(document: dict[str, Any], shift: float = 0.05, tilt_deg: float = 5
     return environment_from_document(env, "perturbed")
 
 
-def test_ra_solves_a_perturbed_copy_of_a_library_plans_environment(library: tuple[Path, dict[str, Any]]) -> None:
-    path, document = library
-    environment = perturbed(document)
-    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
-                           f"plan_library.path={path}"], environment)
+def test_the_shipped_library_is_built_from_seeds_disjoint_from_the_test_seeds() -> None:
+    manifest = json.loads((SHIPPED.parent / "manifest.json").read_text())
+    first, last = manifest["environments"]["seeds"]
+    assert last < TEST_SEEDS.start and manifest["counts"]["library_size"] >= 200
+    store = PlanStore(SHIPPED, robot="talos")
+    assert len(store) == manifest["counts"]["library_size"]
+    store.close()
+
+
+def test_ra_solves_a_perturbed_copy_of_a_library_plans_environment(stored: tuple[int, dict[str, Any]]) -> None:
+    _, env = stored
+    environment = perturbed(env)
+    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''"], environment)
     assert outcome.status == "success", (outcome.message, outcome.stats)
     assert plan["stats"]["validation"] == "passed"
-    assert outcome.stats["plan_id"] == 1 and outcome.stats["tried"] == 1
+    assert outcome.stats["library_size"] == len(PlanStore(SHIPPED, robot="talos"))
 
 
-def test_ra_exhausts_the_library_on_a_disjoint_environment(library: tuple[Path, dict[str, Any]]) -> None:
-    from clamber.scenes import load_scene
-
-    path, _ = library
+def test_ra_exhausts_the_library_on_a_disjoint_environment(one_plan: Path) -> None:
     environment = load_scene("walk_flat_with_wall", 0)   # goal 1.2 m ahead: no 2-4 m plan fits it
     plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
-                           f"plan_library.path={path}"], environment)
+                           f"plan_library.path={one_plan}"], environment)
     assert outcome.status == LIBRARY_EXHAUSTED
     assert plan["status"] == LIBRARY_EXHAUSTED and plan["stats"]["validation"] == "passed"
     assert outcome.stats["library_size"] == 1
 
 
-def test_race_returns_a_valid_plan_leaves_no_child_and_grows_its_library(
-        library: tuple[Path, dict[str, Any]], tmp_path: Path) -> None:
-    from clamber.scenes import load_scene
-
-    path, _ = library
+def test_race_returns_a_valid_plan_leaves_no_child_and_grows_its_library(one_plan: Path, tmp_path: Path) -> None:
     grown = tmp_path / "grown.sqlite"
-    grown.write_bytes(path.read_bytes())
+    grown.write_bytes(one_plan.read_bytes())
     environment = load_scene("walk_flat_with_wall", 0)
     plan, outcome = _plan(["experiment=ch4_library", "planner=pfs_ra", "planner.motion=''",
                            f"plan_library.path={grown}"], environment, time_limit=20.0)
@@ -119,3 +135,7 @@ def test_race_returns_a_valid_plan_leaves_no_child_and_grows_its_library(
     store = PlanStore(grown, robot="talos")
     assert len(store) == 2
     store.close()
+
+
+def test_the_library_data_kind_keeps_the_contract() -> None:
+    check_dataset_spec(LIBRARY_DATA, size=1, options={"scene": "walk_flat_with_wall", "time_limit": 30.0})
