@@ -56,6 +56,10 @@ class SqliteConfig(StrategyConfig):
         Use only the first ``limit`` stored plans (by id) for :meth:`~SqlitePlanLibrary.candidates`,
         ``len`` and the clusters: Fig. 4.6's libraries of 20, 40, … plans out of one file. Adding
         still tests novelty against the whole file. ``null``: every plan.
+    cluster_order
+        How :meth:`~SqlitePlanLibrary.candidates` ranks clusters: ``best`` (by their best member's
+        Ξ: the best-fitting plan comes first) or ``representative`` (by the medoid's Ξ, Alg. 3 as
+        written; :func:`clamber_library.retrieval.alg3_order`).
     """
 
     name: str = "sqlite"
@@ -64,6 +68,7 @@ class SqliteConfig(StrategyConfig):
     d_max: float = option(D_MAX, gt=0)
     clustering: str = option(METHODS[0], choices=METHODS)
     limit: int | None = option(None, ge=1)
+    cluster_order: str = option("best", choices=("best", "representative"))
 
 
 class SqlitePlanLibrary(PlanLibrary):
@@ -132,7 +137,7 @@ class SqlitePlanLibrary(PlanLibrary):
         by_index = [PlanCluster(g.cluster, position[g.representative], tuple(position[m] for m in g.members),
                                 g.diameter) for g in groups]
         sequences = store.sequences[:sum(len(g.members) for g in groups)]  # the plans the clusters cover
-        ordered = retrieve(environment, self.context.robot, sequences, by_index)
+        ordered = retrieve(environment, self.context.robot, sequences, by_index, self.config.cluster_order)
         records = store.records(store.ids[index] for index, *_ in ordered)
         out = []
         for index, cluster_id, score, transform in ordered:

@@ -353,15 +353,31 @@ def _gauss_newton_steps(lever: np.ndarray, error: np.ndarray, over: np.ndarray, 
     return np.einsum("pij,pj->pi", np.linalg.pinv(h), g)
 
 
-def alg3_order(scores: np.ndarray, clusters: Sequence[PlanCluster]) -> list[tuple[int, int]]:
-    """Alg. 3's order: clusters by their representative's Ξ, members by their own; rejected plans left out.
+#: how :func:`alg3_order` ranks clusters: by the representative's Ξ (Alg. 3 as written), or by the best member's
+CLUSTER_ORDERS = ("best", "representative")
 
-    ``scores[i]`` is plan ``i``'s Ξ (``inf`` when rejected). A cluster whose
-    representative was rejected comes after the others (by its best member).
-    Returns ``(plan index, cluster id)`` pairs; ties go to the lower index.
+
+def alg3_order(scores: np.ndarray, clusters: Sequence[PlanCluster],
+               cluster_order: str = "best") -> list[tuple[int, int]]:
+    """Alg. 3's order: clusters one after the other, members by their own Ξ; rejected plans left out.
+
+    ``scores[i]`` is plan ``i``'s Ξ (``inf`` when rejected). Clusters are
+    ranked by their representative's Ξ (``cluster_order="representative"``,
+    the text's Alg. 3, where only the representatives are aligned first) or
+    by their best member's Ξ (``"best"``, the default: every plan is aligned
+    in the same batch anyway, so the best-fitting plan of the whole library
+    comes first — a plan moved rigidly into a moved copy of its own
+    environment leads even when it is not its cluster's medoid). A cluster
+    whose representative was rejected comes after the others (by its best
+    member). Returns ``(plan index, cluster id)`` pairs; ties go to the lower index.
     """
+    if cluster_order not in CLUSTER_ORDERS:
+        raise ValueError(f"cluster_order must be one of {CLUSTER_ORDERS}, got {cluster_order!r}")
+
     def cluster_key(cluster: PlanCluster) -> tuple[float, float, int]:
         best = min((float(scores[m]) for m in cluster.members), default=math.inf)
+        if cluster_order == "best":
+            return best, float(scores[cluster.representative]), cluster.cluster
         return float(scores[cluster.representative]), best, cluster.cluster
 
     order = []
@@ -372,7 +388,8 @@ def alg3_order(scores: np.ndarray, clusters: Sequence[PlanCluster]) -> list[tupl
 
 
 def retrieve(environment: Environment, robot: RobotModel, sequences: Sequence[ContactSequence],
-             clusters: Sequence[PlanCluster]) -> list[tuple[int, int, float, tuple[float, float, float, float]]]:
+             clusters: Sequence[PlanCluster], cluster_order: str = "best",
+             ) -> list[tuple[int, int, float, tuple[float, float, float, float]]]:
     """The stored plans that fit ``environment`` in Alg. 3 order: ``(index, cluster, Ξ, (x, y, z, θ))``.
 
     ``sequences`` are the stored plans' aligned contact sequences; cluster
@@ -384,8 +401,8 @@ def retrieve(environment: Environment, robot: RobotModel, sequences: Sequence[Co
     alignment = align_plans(sequences, contact_regions(environment, robot))
     return [(index, cluster, float(alignment.scores[index]),
              tuple(float(v) for v in alignment.transforms[index]))  # type: ignore[misc]
-            for index, cluster in alg3_order(alignment.scores, clusters)]
+            for index, cluster in alg3_order(alignment.scores, clusters, cluster_order)]
 
 
-__all__ = ["ATTRACTIVE_ORIENTATION", "ATTRACTIVE_RANGE", "Alignment", "W_R", "align_plans", "alg3_order",
+__all__ = ["ATTRACTIVE_ORIENTATION", "ATTRACTIVE_RANGE", "CLUSTER_ORDERS", "Alignment", "W_R", "align_plans", "alg3_order",
            "initial_transforms", "nearest_regions", "pose_region_distance", "retrieve"]

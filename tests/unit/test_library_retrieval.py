@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import copy
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -166,7 +167,17 @@ def test_alg3_order_clusters_by_representative_then_members() -> None:
     clusters = [PlanCluster(7, 0, (0, 1, 2), 0.4),       # representative Ξ 0.30
                 PlanCluster(3, 3, (3, 4, 5), 0.4),       # representative Ξ 0.10; plan 4 rejected
                 PlanCluster(5, 7, (6, 7), 0.4)]          # representative rejected: last
-    assert alg3_order(scores, clusters) == [(5, 3), (3, 3), (1, 7), (2, 7), (0, 7), (6, 5)]
+    expected = [(5, 3), (3, 3), (1, 7), (2, 7), (0, 7), (6, 5)]
+    assert alg3_order(scores, clusters, "representative") == expected
+    assert alg3_order(scores, clusters) == expected  # here the best members rank the clusters the same way
+
+
+def test_cluster_order_best_puts_the_best_fitting_plan_first() -> None:
+    """A non-medoid plan that fits exactly leads with ``best``; Alg. 3 as written ranks its cluster by the medoid."""
+    scores = np.array([0.30, 0.001, 0.10, 0.12])
+    clusters = [PlanCluster(0, 0, (0, 1), 0.4), PlanCluster(1, 2, (2, 3), 0.4)]
+    assert alg3_order(scores, clusters) == [(1, 0), (0, 0), (2, 1), (3, 1)]
+    assert alg3_order(scores, clusters, "representative") == [(2, 1), (3, 1), (1, 0), (0, 0)]
 
 
 def test_plan_actions_and_normal_alignment(flat) -> None:
@@ -255,3 +266,28 @@ def test_a_step_projected_onto_the_contact_it_left_is_not_adapted(flat) -> None:
 
 def _pose(world: np.ndarray) -> tuple[float, float, float, float]:
     return float(world[0, 3]), float(world[1, 3]), float(world[2, 3]), math.atan2(world[1, 0], world[0, 0])
+
+
+@pytest.mark.parametrize("plan_id", [1, 121, 271])
+def test_a_shipped_plan_moved_with_its_environment_is_retrieved_first(plan_id) -> None:
+    """Issue 11: a stored plan's own environment moved rigidly (x, y, z, yaw) retrieves that plan first,
+    with the smallest Ξ of the whole shipped library (≤ 0.03 m: contacts near stone edges lie just
+    outside the region disks, which keep the footprint's half diagonal from every edge)."""
+    import clamber_library
+    from clamber.formats.environment import environment_from_document
+    from clamber.interfaces import PlanningContext
+    from clamber.model.robot import load_robot
+    from clamber.testing.library import move_environment
+    from clamber_library.library import SqlitePlanLibrary
+    from clamber_library.store import PlanStore
+
+    path = Path(clamber_library.__file__).parent / "libraries" / "talos" / "library.sqlite"
+    store = PlanStore(path, read_only=True)
+    plan, _ = store.plan(plan_id)
+    document = store.environment_document(plan.provenance["environment"]["sha256"])
+    environment = environment_from_document(move_environment(document, 1.3, -0.7, 0.2, 0.9), "moved")
+    library = SqlitePlanLibrary(SqlitePlanLibrary.Config(path=str(path)), PlanningContext(environment, load_robot()))
+    candidates = library.candidates(environment)
+    assert candidates[0].plan_id == plan_id
+    assert candidates[0].score <= 0.03
+    assert all(c.score >= candidates[0].score for c in candidates)
