@@ -1,7 +1,8 @@
 """Ctrl-C during ``planner=pfs_ra``: the best plan so far is written, as PFS alone does, and no RA child is left.
 
 The race runs on ``walk_flat_with_wall`` with the shipped Talos library (its plans span 2–4 m, so
-RA exhausts it here) and anytime PFS (ANA*), which keeps improving until the interrupt.
+RA finds none here: it exhausts the library, or is still trying candidates at the interrupt and is
+terminated) and anytime PFS (ANA*), which keeps improving until the interrupt.
 """
 from __future__ import annotations
 
@@ -37,7 +38,9 @@ def test_sigint_during_the_race_writes_the_best_plan_and_leaves_no_child(tmp_pat
     assert document["status"] == "success" and document["stats"]["end_reason"] == "interrupted"
     assert document["stats"]["winner"] == "pfs" and document["stats"]["validation"] == "passed"
     race = document["stats"]["race"]
-    assert race["ra_status"] == "library_exhausted"
+    # RA either exhausted the library before the interrupt or was still trying its candidates then (its
+    # outcome lost with the child, which the parent terminated)
+    assert race["ra_status"] in ("library_exhausted", None)
     assert "not added" in str(document["stats"]["library_added"])   # the shipped library is never written
     seen.add(race["ra_pid"])
     assert all(not Path(f"/proc/{pid}").exists() for pid in seen), f"left running: {seen}"
