@@ -19,6 +19,9 @@ EXPECTED = {
     ("search", "astar"): ("no_plan", "expansion_limit",
                           "A* proves optimality: with the Euclidean heuristic (w_step = 10 per step, admissible) "
                           "it expands every state cheaper than the goal, more than 300 over 1.2 m"),
+    ("planner", "ra"): ("library_exhausted", None,
+                        "RA alone reuses the shipped library, whose plans cross 2-4 m of random surfaces; none "
+                        "fits a goal 1.2 m ahead (planner=pfs_ra plans it: PFS wins the race)"),
 }
 
 
