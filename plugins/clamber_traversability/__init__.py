@@ -27,3 +27,11 @@ def clamber_segmenters():  # type: ignore[no-untyped-def]
     from clamber_traversability.segmenter import Eq59Segmenter
 
     return {"eq59": Eq59Segmenter}
+
+
+@hookimpl
+def clamber_datasets():  # type: ignore[no-untyped-def]
+    """The ``traversability`` data kind of ``clamber datagen`` / ``clamber train`` (:mod:`.datagen`)."""
+    from clamber_traversability.datagen import TRAVERSABILITY_DATA
+
+    return {"traversability": TRAVERSABILITY_DATA}

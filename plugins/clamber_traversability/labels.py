@@ -11,7 +11,8 @@ For a torso window ``p_t``, a direction ``v`` and a mode ``m``:
    mode's palms, with at most ``palm_limit`` palm contacts per expansion
    (n_p,lim) and ``max_expansions`` expansions: "the planner returns failure
    only when the search tree is exhausted" within that budget;
-3. |Γ+| = how many γ succeed.
+3. |Γ+| = how many γ succeed (:class:`LabelResult`; ``max_starts`` tries an
+   evenly spaced subset and scales the count, for quick runs only).
 
 PFS is composed through the registry (``context.strategies``): search
 ``astar``, transition ``contact_projection`` (restricted to the mode's end
@@ -24,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -50,8 +51,23 @@ class LabelSettings:
     palm_limit: int = 8
     step_height_max: float = 0.3
     steps: tuple[tuple[float, float, float], ...] | None = None   # Γ's step model; None: the core's (Eq. 5.5)
+    max_starts: int = 0   # > 0: try only this many evenly spaced pairs of Γ (quick runs; 0: Alg. 4)
     strategies: tuple[tuple[str, str], ...] = (("search", "astar"), ("feasibility", "quasistatic"),
                                               ("edge_cost", "distance"), ("heuristic", "euclidean"))
+
+
+class LabelResult(NamedTuple):
+    """Alg. 4's outcome: useful start pairs among those ``tried`` of the window's ``total`` = |Γ|."""
+
+    useful: int
+    tried: int
+    total: int
+
+    @property
+    def estimate(self) -> float:
+        """|Γ+|: ``useful`` when every pair was tried, else ``total · useful / tried``."""
+        return float(self.useful) if self.tried == self.total else \
+            (self.total * self.useful / self.tried if self.tried else 0.0)
 
 
 class ModeTransitions(TransitionModel):
@@ -106,8 +122,8 @@ def feasible_combinations(context: PlanningContext, window: np.ndarray, steps: n
 
 
 def label(context: PlanningContext, window: np.ndarray, direction: np.ndarray, mode: int,
-          settings: LabelSettings | None = None, resolution: float = 0.15) -> tuple[int, int]:
-    """Alg. 4: ``(|Γ+|, |Γ|)`` of ``window`` ``(x, y, θ)``, torso-frame ``direction`` ``(dx, dy)`` and ``mode``."""
+          settings: LabelSettings | None = None, resolution: float = 0.15) -> LabelResult:
+    """Alg. 4 for ``window`` ``(x, y, θ)``, torso-frame ``direction`` ``(dx, dy)`` (m) and ``mode``."""
     settings = settings or LabelSettings()
     if context.strategies is None:
         raise ValueError("labels need the registry: PlanningContext(strategies=build_registry())")
@@ -118,15 +134,18 @@ def label(context: PlanningContext, window: np.ndarray, direction: np.ndarray, m
     found, heights = context.environment.index.project_down_batch(target[None, :], 0.0, np.inf)
     steps = None if settings.steps is None else np.asarray(settings.steps, dtype=float)
     starts = feasible_combinations(context, window, steps, settings.step_height_max)
+    total = len(starts)
+    if settings.max_starts and total > settings.max_starts:
+        starts = [starts[i] for i in np.unique(np.linspace(0, total - 1, settings.max_starts).astype(int))]
     if found[0] < 0:
-        return 0, len(starts)
+        return LabelResult(0, len(starts), total)
     goal = Goal(np.array([target[0], target[1], float(heights[0])]), resolution / 2)
     useful = 0
     for stance in starts:
         environment = dataclasses.replace(context.environment, start=stance, goal=goal)
         useful += contact_sequence_exists(PlanningContext(environment, context.robot, context.seed,
                                                           strategies=context.strategies), mode, settings)
-    return useful, len(starts)
+    return LabelResult(useful, len(starts), total)
 
 
 def contact_sequence_exists(context: PlanningContext, mode: int, settings: LabelSettings) -> bool:

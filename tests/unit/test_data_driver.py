@@ -139,8 +139,9 @@ def test_the_manifest_records_the_run(tmp_path) -> None:
 
 
 def test_unknown_kinds_and_bad_options_are_one_line(capsys) -> None:
-    for argv, message in ((["datagen", "nosuchkind"], "datagen: unknown kind 'nosuchkind'; available: dynamics"),
-                          (["train", "nosuchkind"], "train: unknown kind 'nosuchkind'; available: dynamics"),
+    # the available kinds are every installed plugin's (dynamics, library, traversability, …), in order
+    for argv, message in ((["datagen", "nosuchkind"], "datagen: unknown kind 'nosuchkind'; available: "),
+                          (["train", "nosuchkind"], "train: unknown kind 'nosuchkind'; available: "),
                           (["datagen", "dynamics", "backend=spark"], "backend must be one of"),
                           (["datagen", "dynamics", "n=0"], "datagen dynamics: n must be > 0, got 0"),
                           (["datagen", "dynamics", "n=4", "shards=5"], "need shards <= n")):

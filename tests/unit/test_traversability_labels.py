@@ -42,11 +42,11 @@ def test_feasible_combinations_are_the_eq_5_5_pairs_on_the_ground() -> None:
 
 
 def test_labels_on_an_open_floor_and_over_a_gap() -> None:
-    useful, total = label(context(FLOOR), np.zeros(3), np.array([0.15, 0.0]), 0, SMALL)
-    assert (useful, total) == (3, 3)
+    result = label(context(FLOOR), np.zeros(3), np.array([0.15, 0.0]), 0, SMALL)
+    assert result == (3, 3, 3) and result.estimate == 3.0
     # the next cell lies over a 1.1 m gap: no surface there, no useful start
     gap = context(ground(box_top(-2.0, 0.1, -2.0, 2.0)), ground(box_top(1.2, 3.0, -2.0, 2.0)))
-    assert label(gap, np.zeros(3), np.array([0.3, 0.0]), 0, SMALL) == (0, 3)
+    assert label(gap, np.zeros(3), np.array([0.3, 0.0]), 0, SMALL) == (0, 3, 3)
 
 
 def test_the_mode_restricts_the_palms() -> None:
