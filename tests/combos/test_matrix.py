@@ -36,6 +36,10 @@ DEFAULTS = {"search": "ana_star", "heuristic": "euclidean", "edge_cost": "distan
             "feasibility": "quasistatic", "transition": "contact_projection", "planner": "pfs"}
 FEASIBILITY_SETS = ["quasistatic", *(f"quasistatic,{name}" for name in REGISTRY.names("feasibility")
                                      if name != "quasistatic")]
+#: planners that reuse a plan library (planner=ra, pfs_ra) stay out of the matrix: a library of 2-4 m random-surface
+#: plans has nothing for these short walks (tests/unit/test_library_planners.py and test_library_race.py test them)
+PLANNERS = [name for name in REGISTRY.names("planner")
+            if "plan_library" not in getattr(REGISTRY.get("planner", name).cls, "components", ())]
 
 
 def _walk(tmp_path_factory, goal_x: float) -> str:  # type: ignore[no-untyped-def]
@@ -79,7 +83,8 @@ def _assert_success_and_valid(choice: dict[str, str], scene: str, tmp_path, max_
 
 
 SWAPS = [dict(DEFAULTS)] + [{**DEFAULTS, group: name} for group in DEFAULTS
-                            for name in (FEASIBILITY_SETS if group == "feasibility" else REGISTRY.names(group))
+                            for name in (FEASIBILITY_SETS if group == "feasibility" else
+                                         PLANNERS if group == "planner" else REGISTRY.names(group))
                             if name != DEFAULTS[group]]
 
 
@@ -92,7 +97,7 @@ def test_default_and_one_component_swaps_succeed_and_validate(choice: dict[str, 
 
 PRODUCT = [dict(zip(DEFAULTS, values)) for values in itertools.product(
     REGISTRY.names("search"), REGISTRY.names("heuristic"), REGISTRY.names("edge_cost"), FEASIBILITY_SETS,
-    REGISTRY.names("transition"), REGISTRY.names("planner"))]
+    REGISTRY.names("transition"), PLANNERS)]
 
 
 @functools.cache
@@ -113,7 +118,7 @@ def _structured(choice: dict[str, str]) -> dict:
 
 def test_structured_equals_composed() -> None:
     choice = {**DEFAULTS, "search": "weighted_astar", "heuristic": "dijkstra_grid",
-              "feasibility": FEASIBILITY_SETS[-1], "planner": REGISTRY.names("planner")[-1]}
+              "feasibility": FEASIBILITY_SETS[-1], "planner": PLANNERS[-1]}
     composed, _ = compose([*_overrides(choice), "plot=null", "progress=false"], registry=REGISTRY)
     assert _structured(choice) == OmegaConf.to_container(composed)
 
