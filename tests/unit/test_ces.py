@@ -140,3 +140,16 @@ def test_motion_command_methods(tmp_path: Path, capsys) -> None:  # type: ignore
     assert {"ces", "interpolation"} <= set(err.split("available: ")[1].split(", ")) and "\n" not in err
     assert main(["motion", str(path), "method=interpolation", "iterations=3"]) == 2   # a CES option
     assert main(["motion", str(path), "method=ces", "step=2"]) == 2                   # out of range
+
+
+def test_plan_motion_option_names_a_method() -> None:
+    """``clamber plan motion={method: ces, ...}`` is checked before planning, like every other option."""
+    from clamber.app.cli import compose
+    from clamber.errors import InputError
+
+    cfg, _ = compose(["motion={method: ces, iterations: 5}"])
+    assert cfg.motion.method == "ces"
+    with pytest.raises(InputError, match="motion.method='spline': unknown motion generator; available: "):
+        compose(["motion={method: spline}"])
+    with pytest.raises(InputError, match="motion_generator.step must be ≤ 1, got 3"):
+        compose(["motion={method: ces, step: 3}"])
