@@ -11,7 +11,9 @@ adapted plan goes through the planner's feasibility checkers — the same
 pipeline PFS uses (quasi-static balance, footprint, reach, collision; the
 kinematics checker where configured) — and, when a motion generator is
 configured, the whole sequence through it (the seed's CES: an optimisation
-failure rejects the candidate). The first candidate that passes wins; when
+failure rejects the candidate; the motion found is reported in ``stats.motion``
+— the motion generator interface has no plan-file form of its trajectory, which
+``clamber motion PLAN method=ces`` writes). The first candidate that passes wins; when
 none does the status is ``library_exhausted``, and ``timeout`` when the time
 limit or an interrupt comes first.
 """
@@ -148,15 +150,16 @@ class RetrieveAndAdapt(Planner):
         failures: Counter[str] = Counter()
         stats: dict[str, Any] = {"library_size": len(self.library), "candidates": len(candidates),
                                  "retrieval_time_s": retrieval_s, "tried": 0, "failures": failures,
-                                 "motion": dict(self.motion_note)}
+                                 "motion": None}
 
         def outcome(status: str, message: str, stances: list[Stance], steps: list[PlanStep],
-                    solutions: list[dict[str, float]], extra: dict[str, Any] | None = None) -> PlanOutcome:
+                    solutions: list[dict[str, float]]) -> PlanOutcome:
             stats["planning_time_s"] = time.monotonic() - started
             stats["failures"] = dict(sorted(failures.items()))
             stats["rejections"] = dict(sorted(self.rejections.items()))
             stats["optimisation_failures"] = sum(n for reason, n in failures.items() if reason.endswith(":motion"))
-            return PlanOutcome(status, message, stances, steps, solutions, stats, extra=extra or {})
+            stats["motion"] = dict(self.motion_note)
+            return PlanOutcome(status, message, stances, steps, solutions, stats)
 
         start = environment.start
         for retrieved in candidates:
@@ -167,18 +170,18 @@ class RetrieveAndAdapt(Planner):
             stats["tried"] += 1
             found = self._try(retrieved, regions, failures)
             if found is not None:
-                stances, steps, extra = found
+                stances, steps = found
                 cost = float(sum(sum(step.cost_terms.values()) for step in steps))
                 stats.update(plan_id=retrieved.plan_id, cluster=retrieved.cluster, score=retrieved.score,
                              transform=list(retrieved.transform), adaptation=self.adaptation)
                 return outcome("success", f"library plan {retrieved.plan_id} adapted (candidate {stats['tried']} "
                                f"of {len(candidates)}, Ξ = {retrieved.score:.3f})", stances, steps,
-                               [{"time_s": time.monotonic() - started, "cost": cost}], extra)
+                               [{"time_s": time.monotonic() - started, "cost": cost}])
         return outcome(LIBRARY_EXHAUSTED, f"library exhausted: none of {len(candidates)} candidates of "
                        f"{len(self.library)} plans is feasible here", [start], [], [])
 
     def _try(self, retrieved: RetrievedPlan, regions: Any,
-             failures: Counter[str]) -> tuple[list[Stance], list[PlanStep], dict[str, Any]] | None:
+             failures: Counter[str]) -> tuple[list[Stance], list[PlanStep]] | None:
         """Adapt one candidate (each adaptation of ``config.adaptations`` in turn), repair and check it.
 
         The plan of the first adaptation that passes, or ``None`` with each failure counted as
@@ -207,26 +210,15 @@ class RetrieveAndAdapt(Planner):
                 continue
             transitions, replaced = repaired
             stances = [environment.start, *(t.child.stance for t in transitions)]
-            extra: dict[str, Any] = {}
             if self.pipeline.motion is not None:
                 trajectory = self.pipeline.motion.generate(stances, [t.action for t in transitions])
                 if trajectory.status != "ok":
                     failures[f"{method}:motion"] += 1
                     continue
-                extra = trajectory_document(self.pipeline.motion, trajectory)
+                self.motion_note.update(status="ok", frames=len(trajectory.q))
             self.adaptation = {"method": method, "steps_replaced": replaced}
-            return stances, self.pipeline.steps(transitions), extra
+            return stances, self.pipeline.steps(transitions)
         return None
-
-
-def trajectory_document(generator: Any, trajectory: Any) -> dict[str, Any]:
-    """The SPEC §2 ``trajectory`` block of a generated motion (when the generator names its joints)."""
-    names = getattr(generator, "joint_names", None)
-    dt = getattr(generator.config, "dt", None)
-    if not names or dt is None:
-        return {}
-    return {"trajectory": {"dt": float(dt), "joint_names": list(names),
-                           "q": [np.asarray(q, dtype=float).tolist() for q in trajectory.q]}}
 
 
 __all__ = ["ADAPTATIONS", "LIBRARY_EXHAUSTED", "PlanPipeline", "RaConfig", "RetrieveAndAdapt"]

@@ -36,6 +36,8 @@ NUDGES = np.array([(dx, dy, math.radians(dt)) for dx in (0.0, -0.03, 0.03, -0.06
 """Offsets (m, m, rad) of a foot's nearby placements in its own frame (x, y, yaw), the unchanged one left out."""
 ALTERNATIVES = 3
 """Feasible replacements of one step kept for backtracking."""
+BUDGET = 2
+"""Steps a repair may try, per step of the plan."""
 
 
 def nudged_feet(state: State, action: Action, target: Contact, environment: Environment,
@@ -110,12 +112,14 @@ def _steps(state: State, action: Action, target: Stance, environment: Environmen
 
 def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: Environment, robot: RobotModel,
            transition: TransitionModel, checkers: Sequence[FeasibilityChecker], radius: float,
-           rejections: Counter[str], budget: int = 200) -> tuple[list[Transition], int] | None:
+           rejections: Counter[str], budget: int | None = None) -> tuple[list[Transition], int] | None:
     """The adapted plan with its infeasible steps replaced (see the module docstring).
 
     A depth-first replay: at each step the adapted step when feasible, else its nearest feasible
     replacements in turn; a dead end (no feasible way, or the goal missed at the end) backtracks to
-    the last replaced step's next alternative, for at most ``budget`` steps tried in all.
+    the last replaced step's next alternative, for at most ``budget`` steps tried in all (default:
+    :data:`BUDGET` times the plan's steps, so that a candidate that cannot be repaired fails fast
+    and the next one of Alg. 3's order is tried).
 
     Returns
     -------
@@ -125,6 +129,7 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
     """
     checkers = sorted(checkers, key=lambda c: c.cost_rank)
     targets = list(zip(actions, stances[1:]))
+    budget = BUDGET * len(targets) if budget is None else budget
     path: list[Transition] = []
     choices: list[tuple[list[Transition], bool]] = []   # per step taken: the alternatives left, replaced?
     state, tried = State(environment.start), 0
@@ -155,4 +160,4 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
         state = rest[0].child
 
 
-__all__ = ["ALTERNATIVES", "NUDGES", "contact_distance", "feasible", "nudged_feet", "repair"]
+__all__ = ["ALTERNATIVES", "BUDGET", "NUDGES", "contact_distance", "feasible", "nudged_feet", "repair"]

@@ -20,19 +20,21 @@ HEAVY = ("torch", "placo", "pin", "example-robot-data", "meshcat")
 
 
 def _build(tmp_path: Path) -> dict[str, Path]:
-    """The three wheels, from clean copies (a stale ``build/`` folder must not leak into a wheel)."""
+    """The four wheels, from clean copies (a stale ``build/`` folder must not leak into a wheel)."""
     src = tmp_path / "src"
     (src / "core").mkdir(parents=True)
     for name in ("pyproject.toml", "README.md"):
         shutil.copy2(ROOT / name, src / "core" / name)
     shutil.copytree(ROOT / "core", src / "core" / "core", ignore=IGNORE)
-    for name in ("clamber_kinematics", "clamber_dynamics"):
+    for name in ("clamber_kinematics", "clamber_dynamics", "clamber_library"):
         shutil.copytree(ROOT / "plugins" / name, src / name, ignore=IGNORE)
     dist = tmp_path / "dist"
     subprocess.run([sys.executable, "-m", "pip", "wheel", "-q", "--no-deps", "--no-build-isolation", "-w", str(dist),
-                    str(src / "core"), str(src / "clamber_kinematics"), str(src / "clamber_dynamics")],
+                    str(src / "core"), str(src / "clamber_kinematics"), str(src / "clamber_dynamics"),
+                    str(src / "clamber_library")],
                    check=True, cwd=tmp_path, capture_output=True)
-    return {name: next(dist.glob(f"{name}-*.whl")) for name in ("clamber", "clamber_kinematics", "clamber_dynamics")}
+    return {name: next(dist.glob(f"{name}-*.whl"))
+            for name in ("clamber", "clamber_kinematics", "clamber_dynamics", "clamber_library")}
 
 
 def _metadata(wheel: Path) -> tuple[set[str], str, str]:
@@ -61,6 +63,12 @@ def test_wheels_split_and_core_wheel_plans_in_clean_venv(tmp_path: Path) -> None
         assert "Requires-Dist: clamber" in metadata
     assert "clamber_dynamics/conf/experiment/ch6_dynamic.yaml" in names
     assert "Requires-Dist: torch==2.13.0" in metadata
+    names, metadata, entry_points = _metadata(wheels["clamber_library"])   # the shipped Talos plan library
+    assert {n.split("/")[0] for n in names if ".dist-info" not in n} == {"clamber_library"}
+    for required in ("clamber_library/libraries/talos/library.sqlite", "clamber_library/libraries/talos/manifest.json",
+                     "clamber_library/conf/experiment/ch4_library.yaml"):
+        assert required in names, required
+    assert "clamber_library = clamber_library" in entry_points and "Requires-Dist: clamber" in metadata
 
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", "--without-pip", str(venv)], check=True)
