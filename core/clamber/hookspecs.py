@@ -86,7 +86,7 @@ def clamber_capturability_models() -> "dict[str, type[CapturabilityModel]]":
 
 @hookspec
 def clamber_traversability_models() -> "dict[str, type[TraversabilityModel]]":
-    """Traversability models (config group ``traversability``): |Γ+| of torso windows per mode (Ch. V)."""
+    """Traversability models (config group ``traversability``): ``|Γ+|`` of torso windows per mode (Ch. V)."""
 
 
 @hookspec

@@ -1,16 +1,16 @@
 """The ``traversability`` data kind (Ch. V §5.5): Alg. 4 labels with the Alg. 5 features, and the SVR trainer.
 
 ``clamber datagen traversability [n=..] [scene=rubble_corridor] [max_expansions=200] [palm_limit=8]
-[max_starts=0] [direction=-1] [mode=any] [driver options]`` — the core driver (:mod:`clamber.data`, docs/data.md) shards,
-resumes, checks, reports and runs the shards on joblib, Ray or Slurm. One sample is one environment
-of the seeded builtin family ``scene`` (the text's random rubble corridors), one torso window in it
+[max_starts=0] [direction=-1] [mode=any] [driver options]`` — the core driver (:mod:`clamber.data`,
+docs/data.md) shards, resumes, checks, reports and runs the shards on joblib, Ray or Slurm. One sample is one
+environment of the seeded builtin family ``scene`` (the text's random rubble corridors), one torso window in it
 (XY uniform over its foot surfaces' extent, θ ∈ {0, 30, 60}°: the released code keys windows by
 θ mod 90°), one of the model's directions and one mode, uniformly (or the one ``direction`` /
 ``mode`` given, to make one regressor's data); its arrays:
 
 * ``env_seed`` (n,), ``window`` (n, 3), ``direction`` (n,), ``mode`` (n,);
 * ``features`` (n, 5): ``[S_f(v), S_p1, S_p2, S_p3, S_p4]`` of the window (Eq. 5.7 reads the mode's columns);
-* ``combinations`` (n,) |Γ| and ``label`` (n,) |Γ+| (Alg. 4, :func:`clamber_traversability.labels.label`).
+* ``combinations`` (n,) ``|Γ|`` and ``label`` (n,) ``|Γ+|`` (Alg. 4, :func:`clamber_traversability.labels.label`).
 
 ``max_starts`` > 0 tries only that many start pairs of Γ (evenly spaced) and scales the count to
 ``|Γ| · useful / tried``: for quick runs only; 0 (default) is Alg. 4.
@@ -111,7 +111,7 @@ def check_shard(arrays: Mapping[str, np.ndarray], meta: Mapping[str, Any], optio
         if name not in arrays or arrays[name].shape != shape:
             raise ValueError(f"array {name!r} missing or not of shape {shape}")
     if np.any(arrays["label"] < 0) or np.any(arrays["label"] > arrays["combinations"] + 1e-9):
-        raise ValueError("labels must lie in [0, |Γ|]")
+        raise ValueError("labels must lie in [0, ``|Γ|``]")
 
 
 #: Eq. 5.7's feature columns of each mode in the stored ``features`` (S_f, S_p1 … S_p4)

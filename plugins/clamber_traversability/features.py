@@ -31,6 +31,7 @@ from scipy import sparse
 
 from clamber.interfaces.segmenter import CONTACT_MODES
 from clamber.model.robot import RobotModel
+from clamber.model.spatial import SurfaceIndex
 from clamber.model.types import FEET, HANDS, Environment
 from clamber_traversability.contact_points import (
     PALM_KINDS,
@@ -91,7 +92,7 @@ class WindowFeatures:
     palm
         ``(n, 4)`` S_p[1..4].
     combinations
-        ``(n,)`` |Γ|: the start foot combinations (Eq. 5.5) with both feet on a non-zero score.
+        ``(n,)`` ``|Γ|``: the start foot combinations (Eq. 5.5) with both feet on a non-zero score.
     reach
         ``(n, 2)`` whether the left / right palm ray set hits a palm surface within its valid length.
     """
@@ -105,8 +106,8 @@ class WindowFeatures:
         """Eq. 5.7: ``(n, D, 1 + q)`` ``[S_f, S_p[i] for the mode's quadrants]``."""
         quadrants = self.palm[:, list(MODE_QUADRANTS[mode])]
         n, d = self.foot.shape
-        return np.concatenate([self.foot[:, :, None], np.broadcast_to(quadrants[:, None, :], (n, d, quadrants.shape[1]))],
-                              axis=2)
+        palms = np.broadcast_to(quadrants[:, None, :], (n, d, quadrants.shape[1]))
+        return np.concatenate([self.foot[:, :, None], palms], axis=2)
 
     def mode_allowed(self) -> np.ndarray:
         """``(n, M)`` whether each mode's palms can reach a surface from the window."""
@@ -303,9 +304,10 @@ def window_features(environment: Environment, windows: np.ndarray,
     return computer, result
 
 
-def cast_rays(index, candidates: np.ndarray, origins: np.ndarray, directions: np.ndarray,  # type: ignore[no-untyped-def]
+def cast_rays(index: SurfaceIndex, candidates: np.ndarray, origins: np.ndarray, directions: np.ndarray,
               length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The first of the ``candidates`` surfaces each ray (unit ``directions``) hits from its free side within ``length``.
+    """The first of the ``candidates`` surfaces each ray (unit ``directions``) hits from its free side
+    within ``length``.
 
     Returns surface indices (−1 where none), hit points (NaN where none) and
     distances (+inf where none), as :meth:`SurfaceIndex.raycast_batch` does,

@@ -10,7 +10,7 @@ code does), the move being inside the windows of both headings. The edge
 cost (Eq. 5.3) is
 
     Δg_tp = l + w_s + w_tr Δg_tr(p_i, p_j, m_j) + w_m [m_i ≠ m_j],
-    Δg_tr = exp(−|Γ+|_pred(v, m_j)),
+    Δg_tr = exp(−``|Γ+|_pred``(v, m_j)),
 
 ``l`` the XY length of the move and ``v`` the model direction nearest the move
 in the torso frame of ``p_i``; the heuristic (Eq. 5.4) is
@@ -18,7 +18,7 @@ in the torso frame of ``p_i``; the heuristic (Eq. 5.4) is
 the longest move). Defaults w_s = 3, w_m = 2, w_tr = 10.
 
 A cell is valid when its window has a feasible start foot combination
-(|Γ| > 0, Eq. 5.5); a palm mode is allowed on an edge only when the mode's
+(``|Γ|`` > 0, Eq. 5.5); a palm mode is allowed on an edge only when the mode's
 palms reach a surface from both cells (released code). The model is called
 once, for every window of the map; the A* expands one cell at a time with
 its successors' costs evaluated as arrays.
@@ -62,7 +62,7 @@ class GuidingPathSettings:
 
 @dataclass(frozen=True)
 class TorsoGrid:
-    """Cells ``(i, j, k)`` at ``lower + (i, j) · resolution`` and heading ``k · angle`` (window ``(i ny + j) K + k``)."""
+    """Cells ``(i, j, k)`` at ``lower + (i, j) · resolution``, heading ``k · angle``; window ``(i ny + j) K + k``."""
 
     lower: np.ndarray
     shape: tuple[int, int]
@@ -160,7 +160,8 @@ class GuidingPathPlanner:
             ok = inside & self.valid[to]
             successor[rows, :len(di)] = np.where(ok, to, -1)
             direction[rows, :len(di)] = towards[None, :]
-            cost = (length + settings.w_s)[None, :, None] + settings.w_tr * self.cost[rows[:, None], towards[None, :], :]
+            traversability = self.cost[rows[:, None], towards[None, :], :]
+            cost = (length + settings.w_s)[None, :, None] + settings.w_tr * traversability
             allowed = ok[:, :, None] & self.allowed[rows][:, None, :] & self.allowed[to]
             step[rows, :len(di)] = np.where(allowed, cost, np.inf)
         return successor, direction, step

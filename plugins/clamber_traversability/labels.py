@@ -1,4 +1,4 @@
-"""Traversability ground truth (Ch. V §5.5, Alg. 4): |Γ+| of a window, direction and mode.
+"""Traversability ground truth (Ch. V §5.5, Alg. 4): ``|Γ+|`` of a window, direction and mode.
 
 For a torso window ``p_t``, a direction ``v`` and a mode ``m``:
 
@@ -11,7 +11,7 @@ For a torso window ``p_t``, a direction ``v`` and a mode ``m``:
    mode's palms, with at most ``palm_limit`` palm contacts per expansion
    (n_p,lim) and ``max_expansions`` expansions: "the planner returns failure
    only when the search tree is exhausted" within that budget;
-3. |Γ+| = how many γ succeed (:class:`LabelResult`; ``max_starts`` tries an
+3. ``|Γ+|`` = how many γ succeed (:class:`LabelResult`; ``max_starts`` tries an
    evenly spaced subset and scales the count, for quick runs only).
 
 PFS is composed through the registry (``context.strategies``): search
@@ -57,7 +57,7 @@ class LabelSettings:
 
 
 class LabelResult(NamedTuple):
-    """Alg. 4's outcome: useful start pairs among those ``tried`` of the window's ``total`` = |Γ|."""
+    """Alg. 4's outcome: useful start pairs among those ``tried`` of the window's ``total`` = ``|Γ|``."""
 
     useful: int
     tried: int
@@ -65,7 +65,7 @@ class LabelResult(NamedTuple):
 
     @property
     def estimate(self) -> float:
-        """|Γ+|: ``useful`` when every pair was tried, else ``total · useful / tried``."""
+        """``|Γ+|``: ``useful`` when every pair was tried, else ``total · useful / tried``."""
         return float(self.useful) if self.tried == self.total else \
             (self.total * self.useful / self.tried if self.tried else 0.0)
 

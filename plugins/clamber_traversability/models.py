@@ -1,4 +1,4 @@
-"""The untrained traversability baseline: |Γ+| predicted directly from the window features (Eqs. 5.6–5.7).
+"""The untrained traversability baseline: ``|Γ+|`` predicted directly from the window features (Eqs. 5.6–5.7).
 
 :class:`FeatureTraversability` (registered as ``features``) is **not** the
 learned model of §5.5: it has no regressor and no labels. It is a monotone

@@ -51,7 +51,7 @@ def partition_count(length: int, n_seg: int) -> int:
 
 
 def partitions(length: int, n_seg: int) -> Iterator[tuple[int, ...]]:
-    """Every partition of ``range(length)`` into runs of ≥ ``n_seg``, as the tuple of run ends (the last is ``length``)."""
+    """Every partition of ``range(length)`` into runs of ≥ ``n_seg``, as the tuple of its run ends."""
     if length < n_seg:
         yield (length,)
         return

@@ -45,7 +45,7 @@ def without_wall():  # type: ignore[no-untyped-def]
     return plan(corridor(False))
 
 
-def test_the_path_switches_to_the_left_palm_in_the_passage_and_nowhere_else(with_wall) -> None:  # type: ignore[no-untyped-def]
+def test_the_path_switches_to_the_left_palm_in_the_passage_and_nowhere_else(with_wall) -> None:  # type: ignore
     _, path = with_wall
     assert path is not None
     assert np.allclose(path.poses[0], [0.0, 0.0, 0.0]) and np.allclose(path.poses[-1][:2], [7.05, 0.0], atol=0.08)

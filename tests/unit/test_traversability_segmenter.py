@@ -34,7 +34,8 @@ def test_partition_count_matches_the_enumeration() -> None:
         for ends in listed:
             runs = np.diff((0, *ends))
             assert len(ends) == 1 or np.all(runs >= 5)
-    assert partition_count(9, 5) == 1 and partition_count(10, 5) == 2 and partition_count(15, 5) == 8  # 15; 5+10 … 10+5; 5+5+5
+    # 15 = 15, 5+10, 6+9, 7+8, 8+7, 9+6, 10+5, 5+5+5
+    assert partition_count(9, 5) == 1 and partition_count(10, 5) == 2 and partition_count(15, 5) == 8
 
 
 @pytest.mark.parametrize("seed", range(12))
