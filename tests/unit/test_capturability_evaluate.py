@@ -2,8 +2,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -111,10 +109,11 @@ def test_command_json_report_and_bad_input(tmp_path, capsys):
         with pytest.raises(InputError) as raised:
             main(args)
         assert named in str(raised.value)
-    result = subprocess.run([sys.executable, "-m", "clamber.app.cli", "evaluate", "capturability", "missing.json"],
-                            cwd=tmp_path, capture_output=True, text=True, timeout=120)
-    assert result.returncode == 2
-    (line,) = result.stderr.strip().splitlines()
+    from clamber.app.cli import main as clamber
+
+    capsys.readouterr()
+    assert clamber(["evaluate", "capturability", str(tmp_path / "missing.json")]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
     assert line.startswith("clamber: error:") and "missing.json" in line
 
 

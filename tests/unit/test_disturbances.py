@@ -2,8 +2,6 @@
 from __future__ import annotations
 
 import copy
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -102,13 +100,13 @@ def test_malformed_disturbance_blocks_name_the_field(change, field):
     assert field in str(raised.value)
 
 
-def test_a_malformed_block_is_exit_2_naming_the_field(tmp_path):
+def test_a_malformed_block_is_exit_2_naming_the_field(tmp_path, capsys):
+    from clamber.app.cli import main
+
     path = tmp_path / "pushed.yaml"
     path.write_text(yaml.safe_dump(with_disturbance({**GOOD, "probability": -0.1})))
-    result = subprocess.run([sys.executable, "-m", "clamber.app.cli", "plan", f"env={path}", f"out={tmp_path / 'p.json'}",
-                             "plot=null"], capture_output=True, text=True, timeout=120)
-    assert result.returncode == 2
-    (line,) = result.stderr.strip().splitlines()
+    assert main(["plan", f"env={path}", f"out={tmp_path / 'p.json'}", "plot=null"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
     assert line.startswith("clamber: error:") and "disturbances[0].probability" in line and str(path) in line
 
 
