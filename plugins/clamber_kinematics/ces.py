@@ -73,6 +73,41 @@ class CESSettings:
     self_margin: float = 0.01
 
 
+class StripIK(WholeBodyIK):
+    """The whole-body IK of the strip: also single QP steps without convergence tests (the sweeps)."""
+
+    def qp_step(self, q0: np.ndarray, targets: dict[str, np.ndarray], polygon: np.ndarray, com_z: float,
+                heading: float, pushes: dict[str, np.ndarray], loose: frozenset[str]) -> np.ndarray | None:
+        """The configuration after one QP iteration from ``q0`` (the tasks of :meth:`solve`), None if it failed."""
+        robot = self.robot
+        robot.state.q = np.array(q0, dtype=float)
+        robot.update_kinematics()
+        self._set_targets(targets, loose)
+        self._set_polygon(polygon)
+        if heading != self._heading:
+            c, si = math.cos(heading), math.sin(heading)
+            self.pelvis.R_world_frame = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
+            self._heading = heading
+        if com_z != self._com_z:
+            self.com_height.target_world = np.array([0.0, 0.0, com_z])
+            self._com_z = com_z
+        self._set_com_xy(None)
+        extra = []
+        for frame, position in pushes.items():
+            task = self.solver.add_position_task(frame, np.asarray(position, dtype=float))
+            task.configure(f"push_{frame}", "soft", self.settings.push_weight)
+            extra.append(task)
+        try:
+            self.solver.solve(True)
+            q: np.ndarray | None = np.array(robot.state.q, dtype=float)
+        except RuntimeError:            # placo QPError: infeasible constraints
+            q = None
+        finally:
+            for task in extra:
+                self.solver.remove_task(task)
+        return q
+
+
 def pelvis_yaw(q: np.ndarray) -> float:
     """Yaw (rad) of the root link of a configuration (``q[3:7]`` = ``[qx, qy, qz, qw]``)."""
     x, y, z, w = (float(v) for v in q[3:7])
@@ -107,13 +142,14 @@ class ElasticStrip:
         s = self.settings
         ik = IKSettings(max_iterations=motion.max_iterations, com_margin=motion.com_margin,
                         posture_weight=s.smoothing_weight, push_weight=s.push_weight)
-        self.ik = WholeBodyIK(self.body, ik)          # its own placo solver: the posture task is retargeted
+        self.ik = StripIK(self.body, ik)              # its own placo solver: the posture task is retargeted
         self.ik.solver.add_regularization_task(s.damping)
         self.base = self.ik.solver.add_position_task(self.body.root_link, np.zeros(3))
         self.base.configure("ces_base", "soft", s.smoothing_weight)
         self._paths: dict[str, Any] = {}
         self._joint_names = self.body.joint_names
         self._problems: dict[int, tuple[FrameTask, dict[str, np.ndarray]]] = {}
+        self._heights: dict[int, tuple[FrameTask, float]] = {}
         self._self_data = pin.GeometryData(self.scene.self_geometry)     # the hulls, with the protective margin
         for request in self._self_data.collisionRequests:
             request.security_margin = s.self_margin
@@ -138,7 +174,7 @@ class ElasticStrip:
             initial.time_s = time.perf_counter() - begin
             return initial
         tasks = initial.tasks
-        self._problems = {}
+        self._problems, self._heights = {}, {}
         waypoints = self.waypoints(tasks)
         strip = [np.array(initial.q[i], dtype=float) for i in waypoints]
         self.optimise(strip, [tasks[i] for i in waypoints], waypoints)
@@ -218,13 +254,19 @@ class ElasticStrip:
         pushes = self._pushes(q, targets)
         self._set_smoothing(smooth)
         self._set_paths(None if task.touch_down else task.path)
-        result = self.ik.solve(q, targets, task.polygon, self.solver.com_height(task.contacts), task.heading,
-                               max_iterations=1, min_iterations=1, pushes=pushes, loose=task.loose)
-        if result.failed or not np.all(np.isfinite(result.q)):
+        stepped = self.ik.qp_step(q, targets, task.polygon, self._com_z(task), task.heading, pushes, task.loose)
+        if stepped is None or not np.all(np.isfinite(stepped)):
             return q
         group = len(task.contacts) + (1 if task.path else 0)
         alpha = min(1.0, self.settings.step * group)
-        return np.asarray(self.pin.interpolate(self.body.model, q, result.q, alpha), dtype=float)
+        return np.asarray(self.pin.interpolate(self.body.model, q, stepped, alpha), dtype=float)
+
+    def _com_z(self, task: FrameTask) -> float:
+        """The preferred CoM height of a frame (kept per task)."""
+        height = self._heights.get(id(task))
+        if height is None or height[0] is not task:
+            height = self._heights[id(task)] = (task, self.solver.com_height(task.contacts))
+        return height[1]
 
     def _pushes(self, q: np.ndarray, targets: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """Collision avoidance: ``{URDF frame: world target}`` of the links to move at ``q``.
@@ -354,4 +396,4 @@ class ElasticStrip:
         return reason
 
 
-__all__ = ["CESSettings", "ElasticStrip", "pelvis_yaw"]
+__all__ = ["CESSettings", "ElasticStrip", "StripIK", "pelvis_yaw"]
