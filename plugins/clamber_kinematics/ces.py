@@ -179,7 +179,6 @@ class ElasticStrip:
         strip = [np.array(initial.q[i], dtype=float) for i in waypoints]
         self.optimise(strip, [tasks[i] for i in waypoints], waypoints)
         out = MotionResult("ok")
-        started = time.perf_counter()
         for w, (i, j) in enumerate(zip(waypoints, waypoints[1:] + [None])):
             frames = [i] if j is None else range(i, j)
             for t in frames:
@@ -200,8 +199,8 @@ class ElasticStrip:
                 out.transition.append(tasks[t].transition)
                 out.in_contact.append(list(tasks[t].contacts.end_effectors))
         out.time_s = time.perf_counter() - begin
-        if actions:
-            out.transition_time_s = [(time.perf_counter() - started) / len(actions)] * len(actions)
+        if actions:     # the strip is optimised as a whole: its time, shared out
+            out.transition_time_s = [out.time_s / len(actions)] * len(actions)
         return out
 
     @staticmethod
