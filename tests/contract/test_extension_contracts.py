@@ -21,14 +21,14 @@ def test_state_extensions_contract(group: str, name: str, context) -> None:  # t
     testing.check_state_extensions(REGISTRY.get(group, name).cls, context)
 
 
-def short_walk(context):  # type: ignore[no-untyped-def]
-    """The scene's start stance and two steps forward (0.2 m, then 0.4 m ahead of the start)."""
+def short_walk(context, second: float = 0.4):  # type: ignore[no-untyped-def]
+    """The scene's start stance and two steps forward (0.2 m, then ``second`` ahead of the start)."""
     import numpy as np
 
     from clamber.model.types import Action, ActionType, Contact
 
     stances, actions = [context.environment.start], []
-    for ee, ahead in (("right_foot", 0.2), ("left_foot", 0.4)):
+    for ee, ahead in (("right_foot", 0.2), ("left_foot", second)):
         contact = context.environment.start[ee]
         moved = Contact(ee, contact.position + np.array([ahead, 0.0, 0.0]), contact.rotation, contact.surface)
         stances.append(stances[-1].replace(moved))
@@ -38,6 +38,8 @@ def short_walk(context):  # type: ignore[no-untyped-def]
 
 @pytest.mark.parametrize("name", REGISTRY.names("motion_generator"))
 def test_motion_generator_contract(name: str, context) -> None:  # type: ignore[no-untyped-def]
-    """Every registered motion generator keeps clamber.testing.check_motion_generator's contract on a short walk."""
+    """Every registered motion generator keeps clamber.testing.check_motion_generator's contract on a short walk
+    and on one whose second step lands 1.6 m ahead (out of reach: a failure with its transition and reason)."""
     generator = REGISTRY.build("motion_generator", {"name": name}, context)
     testing.check_motion_generator(generator, *short_walk(context))
+    testing.check_motion_generator(generator, *short_walk(context, second=1.6))
