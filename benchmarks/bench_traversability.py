@@ -10,7 +10,8 @@ fresh environment object (nothing cached between runs):
   window of the 0.15 m × 30° torso grid (the foot part and the palm part apart);
 * the ``features`` model's predictions for every window (one batched call, its
   features read from the same computation);
-* the A* of Eqs. 5.3–5.4 from (0.5, 0, 0) to (9.5, 0).
+* the A* of Eqs. 5.3–5.4 from (0.5, 0, 0) to (9.5, 0) (and, beside it, the same query with
+  ``search=dijkstra``, on the same tables).
 
     .venv/bin/python benchmarks/bench_traversability.py [--repeats 3] [--seed 0]
 """
@@ -27,7 +28,7 @@ from clamber.interfaces import PlanningContext
 from clamber.model.robot import load_robot
 from clamber.scenes._build import box_top, deg, document, foot_stance, goal, ground, rubble_grid, rubble_wall
 from clamber_traversability.features import TraversabilityFeatures
-from clamber_traversability.guiding_path import GuidingPathPlanner, TorsoGrid
+from clamber_traversability.guiding_path import GuidingPathPlanner, GuidingPathSettings, TorsoGrid
 from clamber_traversability.models import FeatureTraversability
 
 TARGET_S = 0.5
@@ -54,7 +55,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     document_ = scene(args.seed)
-    keys = ("features", "grids", "foot", "palm", "model+planner", "astar", "total")
+    keys = ("features", "grids", "foot", "palm", "model+planner", "astar", "dijkstra", "total")
     times: dict[str, list[float]] = {k: [] for k in keys}
     path = None
     for _ in range(args.repeats):
@@ -83,6 +84,10 @@ def main() -> None:
         times["model+planner"].append(ready - began)
         times["astar"].append(done - ready)
         times["total"].append(done - began)
+        compiled = GuidingPathPlanner(environment, model, GuidingPathSettings(search="dijkstra"))
+        began = time.perf_counter()
+        compiled.plan((0.5, 0.0, 0.0), (9.5, 0.0))
+        times["dijkstra"].append(time.perf_counter() - began)
     best = {k: min(v) for k, v in times.items() if v}
     print(f"map 10 m x 6 m, {len(document_['surfaces'])} surfaces, {len(windows)} windows (0.15 m, 30 deg)")
     print(f"features (grids + Alg. 5)        {best['features']:.3f} s")
@@ -90,7 +95,7 @@ def main() -> None:
     print(f"  foot scores S_f                {best['foot']:.3f} s")
     print(f"  palm scores S_p (rays)         {best['palm']:.3f} s")
     print(f"features + predictions + planner {best['model+planner']:.3f} s")
-    print(f"A* query                         {best['astar']:.3f} s")
+    print(f"A* query                         {best['astar']:.3f} s   (search=dijkstra: {best['dijkstra']:.3f} s)")
     print(f"features + guiding path          {best['total']:.3f} s   (target <= {TARGET_S} s: "
           f"{'met' if best['total'] <= TARGET_S else 'NOT met'})")
     if path is not None:

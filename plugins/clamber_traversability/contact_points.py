@@ -47,20 +47,20 @@ def _covered(environment: Environment, surface: int, points: np.ndarray, cover: 
     ends = points + cover * normal
     lo = np.minimum(points.min(axis=0), ends.min(axis=0))
     hi = np.maximum(points.max(axis=0), ends.max(axis=0))
-    for other in index.near_indices(lo[:2], hi[:2]).tolist():
-        if other == surface:
-            continue
-        facing = float(normal @ index.normals[other])
-        if abs(facing) < 1e-9:
-            continue
-        t = ((index.origins[other] - points) @ index.normals[other]) / facing
-        candidate = (t > 1e-3) & (t <= cover)
-        if not candidate.any():
-            continue
-        crossing = points[candidate] + t[candidate, None] * normal
-        local = (crossing - index.origins[other]) @ index.rotations_xy[other]
-        inside = np.all(local @ index.local_at[other] <= index.local_b[other] + 1e-9, axis=1)
-        hit[np.flatnonzero(candidate)[inside]] = True
+    others = index.near_indices(lo[:2], hi[:2])
+    others = others[others != surface]
+    facing = index.normals[others] @ normal                                          # (k,)
+    others, facing = others[np.abs(facing) >= 1e-9], facing[np.abs(facing) >= 1e-9]
+    if len(others):
+        normals = index.normals[others]
+        offsets = np.einsum("ij,ij->i", index.origins[others], normals)
+        t = (offsets[None, :] - points @ normals.T) / facing[None, :]                 # (p, k)
+        row, which = np.nonzero((t > 1e-3) & (t <= cover))
+        crossing = points[row] + t[row, which, None] * normal
+        other = others[which]
+        local = np.einsum("ni,nij->nj", crossing - index.origins[other], index.rotations_xy[other])
+        inside = np.all(np.einsum("nj,njw->nw", local, index.local_at[other]) <= index.local_b[other] + 1e-9, axis=1)
+        hit[row[inside]] = True
     for box in environment.obstacles:
         rotation, half = box.rotation, 0.5 * np.asarray(box.size, dtype=float)
         start = (points - box.center) @ rotation

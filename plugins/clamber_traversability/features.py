@@ -263,7 +263,7 @@ class TraversabilityFeatures:
             direction = np.stack([np.cos(azimuth) * np.cos(yaw), np.sin(azimuth) * np.cos(yaw),
                                   np.broadcast_to(np.sin(yaw), azimuth.shape)], axis=-1)
             found, points, distance = cast_rays(self.environment.index, candidates, np.repeat(origin, rays, axis=0),
-                                                direction.reshape(-1, 3), high)
+                                                direction.reshape(-1, 3), high, bounds[candidates])
             hit = np.flatnonzero((found >= 0) & (distance >= low))
             if not len(hit):
                 continue
@@ -305,9 +305,9 @@ def window_features(environment: Environment, windows: np.ndarray,
 
 
 def cast_rays(index: SurfaceIndex, candidates: np.ndarray, origins: np.ndarray, directions: np.ndarray,
-              length: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+              length: float, bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The first of the ``candidates`` surfaces each ray (unit ``directions``) hits from its free side
-    within ``length``.
+    within ``length``; ``bounds`` ``(k, 6)`` are the candidates' world bounding boxes (lower, upper).
 
     Returns surface indices (−1 where none), hit points (NaN where none) and
     distances (+inf where none), as :meth:`SurfaceIndex.raycast_batch` does,
@@ -320,6 +320,10 @@ def cast_rays(index: SurfaceIndex, candidates: np.ndarray, origins: np.ndarray, 
     ray, which = np.nonzero((facing < -1e-9) & (t >= 0.0) & (t <= length))
     distance = t[ray, which]
     points = origins[ray] + distance[:, None] * directions[ray]
+    # the polygon's bounding box first (cheap), its half-planes only for the points inside it
+    box = bounds[which]
+    near = np.all((points >= box[:, :3] - 1e-6) & (points <= box[:, 3:] + 1e-6), axis=1)
+    ray, which, distance, points = ray[near], which[near], distance[near], points[near]
     surface = candidates[which]
     local = np.einsum("ni,nij->nj", points - index.origins[surface], index.rotations_xy[surface])
     inside = np.all(np.einsum("nj,njw->nw", local, index.local_at[surface]) <= index.local_b[surface], axis=1)
