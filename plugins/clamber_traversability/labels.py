@@ -79,6 +79,10 @@ class ModeTransitions(TransitionModel):
         super().__init__(inner.config, inner.context)
         self.inner, self.hands, self.palm_limit = inner, hands, palm_limit
 
+    def stride_max(self) -> float | None:
+        """The inner model's bound: dropping candidates never lengthens a stride."""
+        return self.inner.stride_max()
+
     def candidates(self, state: State) -> list[Transition]:
         out, palms = [], 0
         for t in self.inner.candidates(state):

@@ -60,6 +60,7 @@ def test_the_mode_restricts_the_palms() -> None:
         moved = [t.action.end_effector for t in ModeTransitions(inner, hands, limit).candidates(start)]
         assert set(moved) == set(FEET) | set(hands)
         assert sum(m in HANDS for m in moved) <= limit
+        assert ModeTransitions(inner, hands, limit).stride_max() == inner.stride_max()
 
 
 def test_labels_need_the_registry() -> None:
