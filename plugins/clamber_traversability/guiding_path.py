@@ -195,13 +195,17 @@ class GuidingPathPlanner:
         """A* with Eq. 5.4 over the states ``window · M + mode``; the state chain start → goal."""
         settings, modes = self.settings, len(CONTACT_MODES)
         size = self.valid.size * modes
-        g = np.full(size, np.inf)
-        parent = np.full(size, -1, dtype=np.intp)
+        # the successor states of every state's window, a missing successor pointing past the end, where g = −inf
+        targets_of = np.where(self.successor >= 0, self.successor, self.valid.size)[:, :, None] * modes \
+            + np.arange(modes)[None, None, :]
+        g = np.full(size + modes, np.inf)
+        g[size:] = -np.inf
+        parent = np.full(size + modes, -1, dtype=np.intp)
         closed = np.zeros(size, dtype=bool)
-        heuristic = self._heuristic(np.arange(self.valid.size), goal)
+        heuristic = np.repeat(self._heuristic(np.arange(self.valid.size), goal), modes)
         targets = set(goal_windows.tolist())
         switch = settings.w_m * (np.arange(modes)[:, None] != np.arange(modes)[None, :])   # (m, m')
-        heap = [(float(heuristic[s // modes]), s) for s in sources]
+        heap = [(float(heuristic[s]), s) for s in sources]
         g[sources] = 0.0
         heapq.heapify(heap)
         expansions = 0
@@ -218,14 +222,14 @@ class GuidingPathPlanner:
                 return chain[::-1]
             expansions += 1
             total = g[state] + self.step[window] + switch[mode]                       # (S, M)
-            states = self.successor[window][:, None] * modes + np.arange(modes)[None, :]
-            better = total < g[np.maximum(states, 0)]
+            states = targets_of[window]
+            better = total < g[states]
             if not better.any():
                 continue
             improved, values = states[better], total[better]
             g[improved] = values
             parent[improved] = state
-            for s, f in zip(improved.tolist(), (values + heuristic[improved // modes]).tolist()):
+            for s, f in zip(improved.tolist(), (values + heuristic[improved]).tolist()):
                 heapq.heappush(heap, (f, s))
         return None
 
