@@ -55,7 +55,7 @@ def _covered(environment: Environment, surface: int, points: np.ndarray, cover: 
         normals = index.normals[others]
         offsets = np.einsum("ij,ij->i", index.origins[others], normals)
         t = (offsets[None, :] - points @ normals.T) / facing[None, :]                 # (p, k)
-        row, which = np.nonzero((t > 1e-3) & (t <= cover))
+        row, which = np.divmod(np.flatnonzero((t > 1e-3) & (t <= cover)), len(others))
         crossing = points[row] + t[row, which, None] * normal
         other = others[which]
         local = np.einsum("ni,nij->nj", crossing - index.origins[other], index.rotations_xy[other])

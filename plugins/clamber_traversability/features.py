@@ -314,11 +314,18 @@ def cast_rays(index: SurfaceIndex, candidates: np.ndarray, origins: np.ndarray, 
     testing the polygons only where a ray meets their plane in range.
     """
     normals = index.normals[candidates]
-    facing = directions @ normals.T                                              # (r, k)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = (np.einsum("ij,ij->i", index.origins[candidates], normals)[None, :] - origins @ normals.T) / facing
-    ray, which = np.nonzero((facing < -1e-9) & (t >= 0.0) & (t <= length))
-    distance = t[ray, which]
+    offsets = np.einsum("ij,ij->i", index.origins[candidates], normals)
+    # every (ray, plane) pair in float32 without a division: t = reach / facing ∈ [0, length] with facing < 0
+    # is reach ≤ 0 and reach ≥ length · facing (a margin of 1e-4 m each side); the pairs kept are redone exactly
+    normals32 = normals.astype(np.float32)
+    facing = directions.astype(np.float32) @ normals32.T                                     # (r, k)
+    reach = offsets.astype(np.float32)[None, :] - origins.astype(np.float32) @ normals32.T
+    ray, which = np.divmod(np.flatnonzero((facing < -1e-7) & (reach <= 1e-4) & (reach >= (length + 1e-4) * facing)),
+                           len(candidates))   # (flat indices: several times faster than a 2-D nonzero)
+    facing64 = np.einsum("ij,ij->i", directions[ray], normals[which])
+    distance = (offsets[which] - np.einsum("ij,ij->i", origins[ray], normals[which])) / facing64
+    exact = (facing64 < -1e-9) & (distance >= 0.0) & (distance <= length)
+    ray, which, distance = ray[exact], which[exact], distance[exact]
     points = origins[ray] + distance[:, None] * directions[ray]
     # the polygon's bounding box first (cheap), its half-planes only for the points inside it
     box = bounds[which]
