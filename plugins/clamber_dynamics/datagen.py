@@ -232,6 +232,7 @@ TRAIN_OPTIONS = {
     "test_fraction": Option(0.1, float, gt=0, lt=1, help="held-out share per category (at most 1000 samples)"),
     "threads": Option(0, int, ge=0, help="torch threads (0: torch's default)"),
     "balance": Option(True, bool, help="class-balanced classifier loss (both labels weigh the same)"),
+    "regressors": Option("", str, help="keep the regressors of this model folder, fit only the classifiers"),
 }
 
 DYNAMICS_DATA = DatasetSpec(

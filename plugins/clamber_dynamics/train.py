@@ -4,13 +4,17 @@ Usage::
 
     clamber train dynamics [data=data/dynamics] [out=models/dynamics] [epochs=100] [seed=0]
                            [robot=talos] [batch=128] [test_fraction=0.1] [threads=0] [balance=true]
+                           [regressors=DIR]
 
 The core reads the data folder (:func:`clamber.data.open_dataset`: shards
 that cannot be read are reported and skipped, never mixed in) and calls
 :func:`train` with the options declared in :data:`clamber_dynamics.datagen.TRAIN_OPTIONS`. Per
 category, a held-out test set (``test_fraction``, at most 1000 samples, as
 the 1000 of §6.7.5) is kept out of training; the ±2π duplicates of §6.6 are
-added to the training rows only. Writes ``category_<c>.pt``,
+added to the training rows only. ``regressors=DIR`` keeps the regressors (and
+input normalisation) of the models in ``DIR`` and fits only the classifiers:
+the boundary data teaches where the decision is made, while the regressors
+stay those fitted where the planner queries them (near-nominal CoM states). Writes ``category_<c>.pt``,
 ``metadata.json`` (format, robot, categories, dataset hash, settings, file
 hashes, and under ``data`` how the data was made: the datagen run's seed,
 sampler, split, settings, backend, versions, the shards used and the labels
@@ -45,7 +49,9 @@ from clamber_dynamics.networks import (
     MODEL_FORMAT,
     CategoryModel,
     Mlp,
+    load_models,
     output_normalisation,
+    read_metadata,
     round_to_stored,
     save_category,
 )
@@ -125,13 +131,15 @@ def evaluate(model: CategoryModel, x: np.ndarray, feasible: np.ndarray, y: np.nd
 
 
 def train_category(c: int, x: np.ndarray, feasible: np.ndarray, y: np.ndarray, epochs: int, batch: int,
-                   seed: int, balance: bool = False) -> CategoryModel:
+                   seed: int, balance: bool = False, keep: CategoryModel | None = None) -> CategoryModel:
     """Fit the classifier (all rows) and the regressor (feasible rows), ±2π duplicates included.
 
     With ``balance`` the classifier's loss weighs the feasible rows by
     ``n_infeasible / n_feasible``, so both classes weigh the same and the
     0.5 threshold aims at balanced accuracy (the floors of issue #15) rather
-    than at the majority class.
+    than at the majority class. With ``keep`` (a trained model of the
+    category) only the classifier is fitted, on ``keep``'s input
+    normalisation, and ``keep``'s regressor is kept as it is.
     """
     rng = np.random.default_rng([seed, c])
     torch.manual_seed(int(rng.integers(2**31)))
@@ -139,8 +147,11 @@ def train_category(c: int, x: np.ndarray, feasible: np.ndarray, y: np.ndarray, e
     x_all = np.vstack([x, copies])
     f_all = np.concatenate([feasible, feasible[rows]])
     y_all = np.vstack([y, y[rows]])
-    x_mean = x_all.mean(axis=0) if len(x_all) else np.zeros(DIMENSIONS[c])
-    x_std = np.maximum(x_all.std(axis=0), 1e-6) if len(x_all) else np.ones(DIMENSIONS[c])
+    if keep is not None:
+        x_mean, x_std = keep.x_mean.numpy().astype(np.float64), keep.x_std.numpy().astype(np.float64)
+    else:
+        x_mean = x_all.mean(axis=0) if len(x_all) else np.zeros(DIMENSIONS[c])
+        x_std = np.maximum(x_all.std(axis=0), 1e-6) if len(x_all) else np.ones(DIMENSIONS[c])
     z = torch.as_tensor((x_all - x_mean) / x_std, dtype=torch.float32)
     classifier = Mlp(DIMENSIONS[c], 1, CLASSIFIER_DROPOUT)
     regressor = Mlp(DIMENSIONS[c], 7, relu_first=True)
@@ -150,13 +161,15 @@ def train_category(c: int, x: np.ndarray, feasible: np.ndarray, y: np.ndarray, e
         loss = nn.BCEWithLogitsLoss(pos_weight=torch.tensor([weight], dtype=torch.float32))
         _fit(classifier, z, torch.as_tensor(f_all, dtype=torch.float32)[:, None], loss, CLASSIFIER_LR, epochs,
              batch, rng)
+    round_to_stored(classifier)
+    if keep is not None:
+        return CategoryModel(c, classifier, keep.regressor, x_mean, x_std, keep.y_mean.numpy(), keep.y_std.numpy())
     good = f_all == 1
     y_mean, y_std = (output_normalisation(y_all[good]) if good.any() else (np.zeros(7), np.ones(7)))
     if good.any():
         target = torch.as_tensor((y_all[good] - y_mean) / y_std, dtype=torch.float32)
         _fit(regressor, z[torch.as_tensor(np.nonzero(good)[0])], target, nn.SmoothL1Loss(), REGRESSOR_LR, epochs,
              batch, rng)
-    round_to_stored(classifier)
     round_to_stored(regressor)
     return CategoryModel(c, classifier, regressor, x_mean, x_std, y_mean, y_std)
 
@@ -174,6 +187,15 @@ def data_provenance(dataset: Dataset, data: Mapping[int, Mapping[str, np.ndarray
                                       "infeasible": int((data[c]["feasible"] == 0).sum())} for c in CATEGORIES}}
 
 
+def _kept(options: Mapping[str, Any], robot: str) -> dict[str, Any] | None:
+    """Where the kept regressors come from: their folder and its metadata (``data``, dataset hash)."""
+    if not options["regressors"]:
+        return None
+    meta = read_metadata(Path(str(options["regressors"])), robot)
+    return {"folder": str(options["regressors"]), "dataset_sha256": meta.get("dataset_sha256"),
+            "data": meta.get("data"), "files": meta.get("files"), "epochs": meta.get("epochs")}
+
+
 def train(dataset: Dataset, options: Mapping[str, Any]) -> int:
     """``clamber train dynamics ...`` on a data folder read by the core (see the module docstring)."""
     robot = load_robot(str(options["robot"]))
@@ -182,6 +204,7 @@ def train(dataset: Dataset, options: Mapping[str, Any]) -> int:
     if int(options["threads"]) > 0:
         torch.set_num_threads(int(options["threads"]))
     data = category_arrays(dataset, robot.name)
+    kept = load_models(Path(str(options["regressors"])), robot.name) if options["regressors"] else {}
     dataset_hash, shards = dataset.sha256, len(dataset.shards)
     out = Path(str(options["out"]))
     out.mkdir(parents=True, exist_ok=True)
@@ -196,7 +219,8 @@ def train(dataset: Dataset, options: Mapping[str, Any]) -> int:
         order = rng.permutation(len(x))
         n_test = min(1000, int(math.ceil(fraction * len(x)))) if len(x) >= 10 else 0
         test, train = order[:n_test], order[n_test:]
-        model = train_category(c, x[train], f[train], y[train], epochs, batch, seed, bool(options["balance"]))
+        model = train_category(c, x[train], f[train], y[train], epochs, batch, seed, bool(options["balance"]),
+                               kept.get(c))
         files[f"category_{c}.pt"] = save_category(out / f"category_{c}.pt", model, robot.name, CLASSIFIER_DROPOUT)
         keep = test[:STORED_TEST]
         stored.update({f"x_{c}": x[keep], f"feasible_{c}": f[keep], f"y_{c}": y[keep]})
@@ -218,7 +242,7 @@ def train(dataset: Dataset, options: Mapping[str, Any]) -> int:
                 "regressor_lr": REGRESSOR_LR,
                 "classifier_dropout": CLASSIFIER_DROPOUT, "hidden": [256, 256, 256], "weights": "float16",
                 "files": files, "training_time_s": time.perf_counter() - started,
-                "data": data_provenance(dataset, data)}
+                "data": data_provenance(dataset, data), "regressors_kept_from": _kept(options, robot.name)}
     (out / "metadata.json").write_text(json.dumps(metadata, indent=1, sort_keys=True) + "\n")
     (out / "metrics.json").write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n")
     print(f"clamber: train dynamics: wrote {out}", file=sys.stderr)
