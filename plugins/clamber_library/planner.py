@@ -40,7 +40,7 @@ from clamber.interfaces import (
 )
 from clamber.interfaces.options import option
 from clamber.interfaces.plan_library import PlanLibrary, RetrievedPlan
-from clamber.model.types import Action, Stance, State, Transition
+from clamber.model.types import Stance, Transition
 
 #: the adaptations of a candidate (:attr:`RaConfig.adaptations`)
 ADAPTATIONS = ("regions", "projection")

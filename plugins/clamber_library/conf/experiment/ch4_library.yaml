@@ -9,12 +9,12 @@
 #   clamber plan experiment=ch4_library planner=ra plan_library.limit=20 seed=100003   # RA, 20-plan library
 #   clamber bench experiment=ch4_library                             # the race on the 30 test seeds
 #   python benchmarks/bench_library.py                               # Fig. 4.6: PFS, RA(20/100/200), race
-# Full scale (the dissertation's 100 environments, 5 min each, every library size, on Slurm):
+# RA's motion generator is CES (planner.motion=ces, the kinematics plugin's); planner.motion='' for none.
+# Full scale (the dissertation's 100 environments, 5 min each, every library size; docs/plugins/library.md):
 #   clamber plan -m hydra/launcher=submitit_slurm hydra.launcher.partition=cpu hydra.launcher.cpus_per_task=2 \
 #     hydra.launcher.timeout_min=10 hydra.launcher.mem_gb=4 experiment=ch4_library time_limit=300 \
-#     planner=pfs_ra,ra plan_library.limit=20,40,60,80,100,120,140,160,180,200 \
+#     planner=pfs,ra,pfs_ra plan_library.limit=20,40,60,80,100,120,140,160,180,200 \
 #     seed='range(100000,100100)' plot=null progress=false
-#   (and planner=pfs once: clamber plan -m ... experiment=ch4_library planner=pfs seed='range(100000,100100)')
 # Strategy options live in each group's own preset (conf/<group>/*.yaml), as in ch4_random_surfaces.
 defaults:
   - override /search: weighted_astar_ch4
