@@ -177,6 +177,7 @@ def main() -> int:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument("--environments", type=int, default=30)
+    parser.add_argument("--skip", type=int, default=0, help="start at this index of the test seeds")
     parser.add_argument("--time-limit", type=float, default=60.0)
     parser.add_argument("--planners", default="pfs,ra20,ra100,ra200,race")
     parser.add_argument("--libraries-only", action="store_true", help="make <out>/library_N.sqlite and stop")
@@ -191,7 +192,7 @@ def main() -> int:
     if args.libraries_only:
         return 0
     overrides = planners(out)
-    seeds = list(TEST_SEEDS)[:args.environments]
+    seeds = list(TEST_SEEDS)[args.skip:args.skip + args.environments]
     names = args.planners.split(",")
     records: dict[str, dict[int, dict[str, Any]]] = {name: {} for name in names}
     common = ["experiment=ch4_library", f"time_limit={args.time_limit}", "plot=null", "progress=false"]
