@@ -56,7 +56,8 @@ def mirrored(standing_foot: str, capture_effector: str | None) -> bool:
 
 
 def foot_frames(yaw: np.ndarray, mirror: np.ndarray) -> np.ndarray:
-    """``(n, 3, 3)`` rotations ``R`` with ``local = R (world − foot)``: Rz(−yaw), then S = diag(1, −1, 1) if mirrored."""
+    """``(n, 3, 3)`` rotations ``R`` with ``local = R (world − foot)``: Rz(−yaw), then S = diag(1, −1, 1)
+    where mirrored."""
     c, s = np.cos(yaw), np.sin(yaw)
     sign = np.where(mirror, -1.0, 1.0)
     out = np.zeros((len(yaw), 3, 3))
@@ -153,7 +154,8 @@ def encode(queries: CaptureQueries) -> dict[CaptureOption, tuple[np.ndarray, np.
     return out
 
 
-def duplicate_wrapped(x: np.ndarray, y: np.ndarray, margin: float = DUPLICATE_MARGIN) -> tuple[np.ndarray, np.ndarray]:
+def duplicate_wrapped(x: np.ndarray, y: np.ndarray,
+                      margin: float = DUPLICATE_MARGIN) -> tuple[np.ndarray, np.ndarray]:
     """Training rows plus, for each row with an angle within ``margin`` of ±π, a copy with those angles ∓2π (§7.6)."""
     columns = list(ANGLE_COLUMNS[x.shape[1]])
     angles = x[:, columns]
