@@ -122,3 +122,61 @@ def test_evaluate_prints_and_writes_every_metric(fresh, tmp_path, capsys) -> Non
             assert all(key in entry for key in METRICS), c
     assert total == 200
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# --- the shipped models on the fresh-seed set -----------------------------------------------------------
+
+#: measured on FRESH (docs/plugins/dynamics.md), per model folder and category: the issue-#15 floors met
+#: (balanced accuracy >= 90 %, infeasible recall >= 90 %, accuracy >= majority + 2 points, CoM MAE <= 9 mm per
+#: axis), and the measured floors asserted besides (balanced accuracy, infeasible recall, accuracy minus the
+#: majority baseline in points). The issue stays open: where accuracy only equals the majority baseline
+#: (0.0 points) the category is not above it on this set.
+BAL, REC, ACC = "balanced_accuracy", "infeasible_recall", "accuracy_over_majority"
+MEETS: dict[str, dict[int, set[str]]] = {
+    # the default models (walk data): six of ten categories no better than "always feasible" here
+    "talos": {1: set(), 2: set(), 3: {ACC}, 4: {BAL, REC}, 5: {ACC}, 6: {ACC}, 7: {ACC}, 8: set(), 9: set(),
+              10: set()},
+    # talos/boundary (issue #15: boundary data, class-balanced classifiers, the default models' regressors)
+    "talos/boundary": {1: {BAL, REC, ACC}, 2: {ACC}, 3: {BAL, REC, ACC}, 4: {BAL, REC}, 5: {BAL, REC, ACC},
+                       6: {ACC}, 7: {BAL, REC, ACC}, 8: {BAL, REC}, 9: set(), 10: {ACC}},
+}
+MEASURED: dict[str, dict[int, tuple[float, float, float]]] = {
+    "talos": {1: (0.86, 0.79, 0.0), 2: (0.70, 0.49, 0.0), 3: (0.87, 0.74, 17.6), 4: (0.96, 0.99, 0.0),
+              5: (0.74, 0.49, 19.9), 6: (0.87, 0.74, 23.0), 7: (0.66, 0.33, 8.3), 8: (0.5, 0.0, 0.0),
+              9: (0.5, 0.0, 0.0), 10: (0.5, 0.0, 0.0)},
+    "talos/boundary": {1: (0.99, 0.99, 6.6), 2: (0.85, 0.74, 7.6), 3: (0.99, 0.99, 23.5), 4: (0.96, 0.99, 0.0),
+                       5: (0.99, 0.99, 39.9), 6: (0.87, 0.74, 23.0), 7: (0.99, 0.99, 24.9), 8: (0.96, 0.99, 0.0),
+                       9: (0.5, 0.0, 0.0), 10: (0.74, 0.49, 6.6)},
+}
+
+
+@pytest.fixture(scope="module")
+def shipped_on_fresh(fresh):  # type: ignore[no-untyped-def]
+    from clamber.data import open_dataset
+    from clamber_dynamics.datagen import DYNAMICS_DATA
+    from clamber_dynamics.evaluate import evaluate_models
+    from clamber_dynamics.model import MODELS_DIR
+    from clamber_dynamics.networks import load_models
+
+    dataset = open_dataset(fresh, DYNAMICS_DATA)
+    return {folder: evaluate_models(dataset, load_models(MODELS_DIR / folder, "talos")) for folder in MEETS}
+
+
+@pytest.mark.parametrize("folder", sorted(MEETS))
+@pytest.mark.parametrize("c", CATEGORIES)
+def test_shipped_models_meet_their_floors_on_fresh_seeds(folder: str, c: int, shipped_on_fresh) -> None:  # type: ignore[no-untyped-def]
+    """Computed here from optimizer labels on a reserved test seed (never from the models' own metrics.json)."""
+    m = shipped_on_fresh[folder][str(c)]
+    assert {floor for floor, met in m["floors_met"].items() if met} == MEETS[folder][c], m
+    balanced, recall, points = MEASURED[folder][c]
+    assert m["balanced_accuracy"] >= balanced and m["infeasible_recall"] >= recall, m
+    assert 100.0 * (m["accuracy"] - m["majority_baseline"]) >= points - 1e-9, m
+
+
+def test_the_boundary_classifiers_beat_the_default_ones_on_fresh_seeds(shipped_on_fresh) -> None:  # type: ignore[no-untyped-def]
+    """Same regressors (bit for bit), better classifiers: not worse on any category, better in balanced accuracy."""
+    old, new = shipped_on_fresh["talos"], shipped_on_fresh["talos/boundary"]
+    for c in map(str, CATEGORIES):
+        assert new[c]["com_mae_mm"] == old[c]["com_mae_mm"] and new[c]["objective_mae"] == old[c]["objective_mae"]
+        assert new[c]["accuracy"] >= old[c]["accuracy"] and new[c]["balanced_accuracy"] >= old[c]["balanced_accuracy"]
+    assert sum(new[c]["balanced_accuracy"] for c in new) > sum(old[c]["balanced_accuracy"] for c in old) + 1.0
