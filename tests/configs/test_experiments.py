@@ -43,11 +43,13 @@ INCOMPATIBLE: dict[tuple[str, str, str], str] = {}
 def test_experiment_composes_with_scenes_seeds_and_strategies(name: str) -> None:
     cfg, registry = compose([f"experiment={name}"])
     assert cfg.bench.scenes and all(scene in SCENES for scene in cfg.bench.scenes)
-    assert int(cfg.bench.seeds) > 0 and float(cfg.time_limit) > 0
+    seeds = cfg.bench.seeds
+    expected_seeds = list(range(int(seeds))) if isinstance(seeds, int) else [int(seed) for seed in seeds]
+    assert expected_seeds and min(expected_seeds) >= 0 and float(cfg.time_limit) > 0
     registry.get("heuristic", cfg.heuristic.name)
     options, _ = parse_args([f"experiment={name}"])
     assert options["scenes"] == list(cfg.bench.scenes)
-    assert options["seeds"] == list(range(int(cfg.bench.seeds)))
+    assert options["seeds"] == expected_seeds
 
 
 def test_bench_runs_an_experiment(tmp_path: Path) -> None:

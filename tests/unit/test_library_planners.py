@@ -126,12 +126,13 @@ def test_race_returns_a_valid_plan_leaves_no_child_and_grows_its_library(one_pla
     grown = tmp_path / "grown.sqlite"
     grown.write_bytes(one_plan.read_bytes())
     environment = load_scene("walk_flat_with_wall", 0)
+    before = set(multiprocessing.active_children())  # e.g. joblib's reusable workers left by other tests
     plan, outcome = _plan(["experiment=ch4_library", "planner=pfs_ra", "planner.motion=''",
                            f"plan_library.path={grown}"], environment, time_limit=20.0)
     assert outcome.status == "success" and plan["stats"]["validation"] == "passed"
     assert outcome.stats["winner"] == "pfs" and outcome.stats["race"]["ra_status"] == LIBRARY_EXHAUSTED
     assert outcome.stats["library_added"] == 2
-    assert multiprocessing.active_children() == []
+    assert set(multiprocessing.active_children()) <= before  # the race's RA process is gone
     store = PlanStore(grown, robot="talos")
     assert len(store) == 2
     store.close()
