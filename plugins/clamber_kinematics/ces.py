@@ -80,18 +80,7 @@ class StripIK(WholeBodyIK):
                 heading: float, pushes: dict[str, np.ndarray], loose: frozenset[str]) -> np.ndarray | None:
         """The configuration after one QP iteration from ``q0`` (the tasks of :meth:`solve`), None if it failed."""
         robot = self.robot
-        robot.state.q = np.array(q0, dtype=float)
-        robot.update_kinematics()
-        self._set_targets(targets, loose)
-        self._set_polygon(polygon)
-        if heading != self._heading:
-            c, si = math.cos(heading), math.sin(heading)
-            self.pelvis.R_world_frame = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
-            self._heading = heading
-        if com_z != self._com_z:
-            self.com_height.target_world = np.array([0.0, 0.0, com_z])
-            self._com_z = com_z
-        self._set_com_xy(None)
+        self.set_problem(q0, targets, polygon, com_z, heading, None, loose)
         extra = []
         for frame, position in pushes.items():
             task = self.solver.add_position_task(frame, np.asarray(position, dtype=float))

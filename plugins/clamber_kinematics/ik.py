@@ -306,6 +306,23 @@ class WholeBodyIK:
                 cos = min(cos, c)
         return True, math.sqrt(pos2), math.acos(max(-1.0, min(1.0, cos)))
 
+    def set_problem(self, q0: np.ndarray, targets: Mapping[str, np.ndarray], polygon: np.ndarray | None,
+                    com_z: float, heading: float, com_xy: np.ndarray | None = None,
+                    loose: frozenset[str] = frozenset()) -> None:
+        """Warm-start the robot at ``q0`` and set every task of :meth:`solve` (contacts, balance, heading, CoM)."""
+        self.robot.state.q = np.array(q0, dtype=float)
+        self.robot.update_kinematics()
+        self._set_targets(targets, loose)
+        self._set_polygon(polygon)
+        if heading != self._heading:
+            c, si = math.cos(heading), math.sin(heading)
+            self.pelvis.R_world_frame = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
+            self._heading = heading
+        if com_z != self._com_z:
+            self.com_height.target_world = np.array([0.0, 0.0, com_z])
+            self._com_z = com_z
+        self._set_com_xy(com_xy)
+
     def solve(self, q0: np.ndarray, targets: Mapping[str, np.ndarray], polygon: np.ndarray | None,
               com_z: float, heading: float, max_iterations: int | None = None,
               com_xy: np.ndarray | None = None, joint_limits: bool = True,
@@ -343,18 +360,7 @@ class WholeBodyIK:
         """
         s = self.settings
         robot = self.robot
-        robot.state.q = np.array(q0, dtype=float)
-        robot.update_kinematics()
-        self._set_targets(targets, loose)
-        self._set_polygon(polygon)
-        if heading != self._heading:
-            c, si = math.cos(heading), math.sin(heading)
-            self.pelvis.R_world_frame = np.array([[c, -si, 0.0], [si, c, 0.0], [0.0, 0.0, 1.0]])
-            self._heading = heading
-        if com_z != self._com_z:
-            self.com_height.target_world = np.array([0.0, 0.0, com_z])
-            self._com_z = com_z
-        self._set_com_xy(com_xy)
+        self.set_problem(q0, targets, polygon, com_z, heading, com_xy, loose)
         if joint_limits != self._joint_limits:
             self.solver.enable_joint_limits(joint_limits)
             self._joint_limits = joint_limits

@@ -55,13 +55,9 @@ def plan_environment(scene: str, env_seed: int, time_limit: float, robot: str = 
     would compose it; the plan document is the one ``clamber plan`` writes (SPEC §2), with
     ``stats.validation`` set by the independent validator.
     """
-    from omegaconf import OmegaConf
-
     from clamber.app.cli import compose
-    from clamber.app.compose import build_planner, load_env, robot_of
-    from clamber.formats.plan import plan_document
+    from clamber.app.compose import build_planner, finish_plan, load_env, robot_of
     from clamber.interfaces import SearchLimits
-    from clamber.validate import validate_plan
 
     started = time.monotonic()
     cfg, registry = compose([f"experiment={EXPERIMENT}", f"env={scene}", f"seed={env_seed}",
@@ -70,12 +66,7 @@ def plan_environment(scene: str, env_seed: int, time_limit: float, robot: str = 
     environment, robot = load_env(scene, env_seed), robot_of(cfg)
     limits = SearchLimits(time_limit=time_limit, started=started)
     outcome = build_planner(cfg, registry, environment, robot).plan(limits)
-    config = OmegaConf.to_container(cfg, resolve=True)
-    document = plan_document(outcome, environment, robot, config)  # type: ignore[arg-type]
-    registry.manager.hook.clamber_plan_finished(document=document, environment=environment, robot=robot,
-                                                config=config)
-    report = validate_plan(document, environment, robot)
-    document["stats"]["validation"] = "passed" if report.ok else report.summary().splitlines()
+    document, report = finish_plan(outcome, cfg, registry, environment, robot)
     return document, outcome.status == "success" and report.ok
 
 

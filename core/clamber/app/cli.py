@@ -142,12 +142,9 @@ def run_plan(cfg, registry, quiet: bool = False) -> tuple[int, dict[str, Any]]: 
 
     ``quiet`` leaves out the one-line summary on stderr (a validation report is still printed).
     """
-    from omegaconf import OmegaConf
-
-    from clamber.app.compose import build_planner, check_config, load_env, robot_of
+    from clamber.app.compose import build_planner, check_config, finish_plan, load_env, robot_of
+    from clamber.formats.plan import check_writable, write_json_atomic
     from clamber.interfaces import SearchLimits
-    from clamber.formats.plan import check_writable, plan_document, write_json_atomic
-    from clamber.validate import validate_plan
 
     started = time.monotonic()
     options = check_config(cfg, registry)
@@ -163,12 +160,7 @@ def run_plan(cfg, registry, quiet: bool = False) -> tuple[int, dict[str, Any]]: 
         outcome = planner.plan(limits)
     finally:
         restore()
-    config = OmegaConf.to_container(cfg, resolve=True)
-    document = plan_document(outcome, environment, robot, config)  # type: ignore[arg-type]
-    registry.manager.hook.clamber_plan_finished(document=document, environment=environment, robot=robot,
-                                                config=config)
-    report = validate_plan(document, environment, robot)
-    document["stats"]["validation"] = "passed" if report.ok else report.summary().splitlines()
+    document, report = finish_plan(outcome, cfg, registry, environment, robot)
     write_json_atomic(document, out)
     if picture is not None:
         from clamber.app.plot import plot_plan

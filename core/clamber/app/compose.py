@@ -171,3 +171,24 @@ def build_planner(cfg: DictConfig, registry: Registry, environment: Environment,
             components[group] = registry.build(group, node, context)
     config = registry.make_config("planner", cfg.planner)
     return planner_cls(config, context, **components)  # type: ignore[call-arg]
+
+
+def finish_plan(outcome: Any, cfg: DictConfig, registry: Registry, environment: Environment,
+                robot: RobotModel) -> tuple[dict[str, Any], Any]:
+    """The SPEC §2 document of a planner's outcome and its validation report.
+
+    The document is built, completed by the plugins' ``clamber_plan_finished``
+    hooks (a trajectory, statistics) and re-checked by the independent
+    validator, whose verdict goes into ``stats.validation``; ``clamber plan``
+    and the in-process planners of the data kinds share this one path.
+    """
+    from clamber.formats.plan import plan_document
+    from clamber.validate import validate_plan
+
+    config = OmegaConf.to_container(cfg, resolve=True)
+    document = plan_document(outcome, environment, robot, config)  # type: ignore[arg-type]
+    registry.manager.hook.clamber_plan_finished(document=document, environment=environment, robot=robot,
+                                                config=config)
+    report = validate_plan(document, environment, robot)
+    document["stats"]["validation"] = "passed" if report.ok else report.summary().splitlines()
+    return document, report
