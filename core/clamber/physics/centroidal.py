@@ -553,6 +553,13 @@ class CentroidalProblem:
             self._tc = (np.array(cols), np.array(scale))
         return self._tc
 
+    def _unsolved(self, status: str, started: float) -> DynamicsResult:
+        """The result of a first convex solve that returned no point: ``infeasible``, ``time_limit`` or
+        ``solver_error`` (any other solver status), after ``time.perf_counter() - started`` seconds."""
+        kind = status if status in ("infeasible", "time_limit") else "solver_error"
+        return DynamicsResult(kind, False, iterations=1, solve_time_s=time.perf_counter() - started,
+                              mass=self.mass, dt=self.s.dt)
+
     def certify(self, deadline: float | None = None) -> DynamicsResult:
         """Feasibility only: one convex solve of the constraints without the angular-momentum rows.
 
@@ -569,9 +576,7 @@ class CentroidalProblem:
         started = time.perf_counter()
         status, x = self._solve(_Coo(), None, 0.0, deadline)
         if x is None:
-            kind = status if status in ("infeasible", "time_limit") else "solver_error"
-            return DynamicsResult(kind, False, iterations=1, solve_time_s=time.perf_counter() - started,
-                                  mass=self.mass, dt=self.s.dt)
+            return self._unsolved(status, started)
         result = self._result(self._integrate_angular(x), "certified")
         result.iterations = 1
         result.solve_time_s = time.perf_counter() - started
@@ -590,9 +595,7 @@ class CentroidalProblem:
         s = self.s
         status, x = self._solve(self._angular_rows(self._initial_guess()), None, 0.0, deadline)
         if x is None:
-            kind = status if status in ("infeasible", "time_limit") else "solver_error"
-            return DynamicsResult(kind, False, iterations=1, solve_time_s=time.perf_counter() - started,
-                                  mass=self.mass, dt=s.dt)
+            return self._unsolved(status, started)
         x = self._integrate_angular(x)
         best = self.true_objective(x)
         radius: float | None = None          # None: full steps; else the trust-region half size
