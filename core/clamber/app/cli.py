@@ -200,12 +200,14 @@ def cmd_validate(argv: Sequence[str]) -> int:
 
     from clamber.app.arguments import Option, parse_arguments
 
-    args = parse_arguments(argv, {"env": Option(None, str)}, "validate", positional=1,
-                           usage="usage: clamber validate PLAN.json [env=PATH]")
+    args = parse_arguments(argv, {"env": Option(None, str),
+                                  "contacts": Option("index", str, choices=("index", "geometry"))},
+                           "validate", positional=1,
+                           usage="usage: clamber validate PLAN.json [env=PATH] [contacts=index|geometry]")
     paths, env = args.positional, args.options["env"]
     document = load_plan_document(paths[0])
     environment = load_env(env) if env is not None else None
-    report = validate_plan(document, environment, source=paths[0])
+    report = validate_plan(document, environment, source=paths[0], contacts=args.options["contacts"])
     if report.ok:
         print(f"{paths[0]}: valid ({len(document['stances'])} stances, {sum(report.checked.values())} checks)")
         return 0

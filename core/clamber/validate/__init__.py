@@ -35,6 +35,10 @@ The checks (a violation's ``check``), by module:
     ``cost``: transition costs and the plan's cost.
 :mod:`~clamber.validate.collision`
     ``collision``: end-effector link boxes (python-fcl).
+:mod:`~clamber.validate.reidentify`
+    with ``contacts="geometry"``: each contact's ``surface`` found from its pose
+    on the given environment (a plan made on an environment extracted by
+    ``clamber surfaces``, validated against the original scene).
 """
 from __future__ import annotations
 
@@ -52,12 +56,14 @@ from clamber.validate.contacts import check_contact, check_transitions
 from clamber.validate.cost import check_costs
 from clamber.validate.dynamics import check_dynamics
 from clamber.validate.reach import check_reach
+from clamber.validate.reidentify import CONTACT_MODES, reidentify
 from clamber.validate.report import ValidationReport, Violation
 from clamber.validate.structure import check_environment_hash, check_goal, check_header, check_start, read_stances
 
 
 def validate_plan(document: dict[str, Any], environment: Environment | None = None,
-                  robot: RobotModel | None = None, source: str = "plan") -> ValidationReport:
+                  robot: RobotModel | None = None, source: str = "plan",
+                  contacts: str = "index") -> ValidationReport:
     """Re-check a plan document (SPEC §2) against its embedded or the given environment.
 
     Parameters
@@ -72,6 +78,12 @@ def validate_plan(document: dict[str, Any], environment: Environment | None = No
         ``load_robot(document["robot"]["name"])``.
     source
         Name for error messages (the plan file).
+    contacts
+        ``"index"``: a contact stands on the surface its ``surface`` index names.
+        ``"geometry"``: the index (and the environment's hash) are ignored and
+        each contact's surface is found from its pose
+        (:mod:`clamber.validate.reidentify`); every other check then runs on
+        that surface of ``environment``.
 
     Raises
     ------
@@ -80,10 +92,12 @@ def validate_plan(document: dict[str, Any], environment: Environment | None = No
         its embedded environment is invalid, or its robot is unknown.
     """
     check_plan_structure(document, source)
+    if contacts not in CONTACT_MODES:
+        raise InputError(f"contacts={contacts!r} is not one of {list(CONTACT_MODES)}", source)
     report = ValidationReport()
     if environment is None:
         environment = plan_environment(document, source)
-    else:
+    elif contacts == "index":
         check_environment_hash(document, environment, report)
     robot_doc = document["robot"]
     if robot is None:
@@ -99,6 +113,9 @@ def validate_plan(document: dict[str, Any], environment: Environment | None = No
             sizes[ee] = (float(spec["size"][0]), float(spec["size"][1]))
 
     stances = read_stances(document, sizes, report, source)
+    unlocated: set[tuple[int, str]] = set()
+    if contacts == "geometry":
+        stances, unlocated = reidentify(stances, environment, report)
     check_header(document, stances, report)
     status, balance = document["status"], document.get("balance")
     if stances:
@@ -107,7 +124,8 @@ def validate_plan(document: dict[str, Any], environment: Environment | None = No
             check_goal(stances[-1], len(stances) - 1, environment, report)
     for i, stance in enumerate(stances):
         for ee, pc in stance.items():
-            check_contact(i, ee, pc, environment, report)
+            if (i, ee) not in unlocated:
+                check_contact(i, ee, pc, environment, report)
     raw_transitions = document.get("transitions", [])
     check_transitions(stances, raw_transitions, report)
     check_reach(stances, robot, report)
