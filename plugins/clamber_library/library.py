@@ -4,7 +4,8 @@ Adding follows Alg. 2 (novel when the Eq. 4.3 distance to every stored plan is
 ≥ d_min); :meth:`SqlitePlanLibrary.clusters` keeps §4.4.2's clusters (every
 diameter ≤ d_max, medoid representatives) current; :meth:`candidates` asks
 :func:`clamber_library.retrieval.retrieve` for the Alg. 3 order (contact
-regions §4.5.1, Eqs. 4.4–4.8) and moves each stored plan by its transform.
+regions §4.5.1, Eqs. 4.4–4.8) and moves each stored plan by its transform
+when the candidate is first read (:class:`RetrievedCandidates`).
 
 The default file is the shipped library of the context's robot,
 ``clamber_library/libraries/<robot>/library.sqlite``, opened read-only (the
@@ -14,10 +15,12 @@ grow a library of its own.
 """
 from __future__ import annotations
 
+import operator
+from collections.abc import Sequence as SequenceABC
 from dataclasses import dataclass
 from importlib.resources import files
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Sequence, overload
 
 import numpy as np
 
@@ -118,16 +121,15 @@ class SqlitePlanLibrary(PlanLibrary):
     def clusters(self) -> list[PlanCluster]:
         return self.store.clusters(self.config.clustering, self.config.d_max, self.config.limit)
 
-    def candidates(self, environment: Environment) -> list[RetrievedPlan]:
+    def candidates(self, environment: Environment) -> "RetrievedCandidates":
         """Alg. 3's candidates: :func:`~clamber_library.retrieval.retrieve` on the stored aligned sequences.
 
         ``retrieve`` gets the sequences in store order and the clusters with
         members and representatives as indices into that list; it returns
-        ``(index, cluster, Ξ, (x, y, z, θ))`` in Alg. 3 order. Each candidate's
-        plan is the stored plan moved by ``T_new = transform ∘ aligned``; its
-        contacts' surfaces are −1 (the adaptation assigns them) and its
-        provenance gains ``retrieved`` (the library id and the 4×4 world motion
-        from the stored plan's frame, for moving its joint trajectory).
+        ``(index, cluster, Ξ, (x, y, z, θ))`` in Alg. 3 order. The candidates
+        come back as a :class:`RetrievedCandidates` sequence in that order,
+        whose plans are built when first read (RA usually stops at one of the
+        first few).
         """
         from clamber_library.retrieval import retrieve
 
@@ -137,10 +139,65 @@ class SqlitePlanLibrary(PlanLibrary):
         by_index = [PlanCluster(g.cluster, position[g.representative], tuple(position[m] for m in g.members),
                                 g.diameter) for g in groups]
         sequences = store.sequences[:sum(len(g.members) for g in groups)]  # the plans the clusters cover
-        ordered = retrieve(environment, self.context.robot, sequences, by_index, self.config.cluster_order)
-        records = store.records(store.ids[index] for index, *_ in ordered)
-        out = []
-        for index, cluster_id, score, transform in ordered:
+        return RetrievedCandidates(store, retrieve(environment, self.context.robot, sequences, by_index,
+                                                   self.config.cluster_order))
+
+
+class RetrievedCandidates(SequenceABC):
+    """Alg. 3's candidates of one environment, in order; each :class:`RetrievedPlan` is built when first read.
+
+    Each candidate's plan is the stored plan moved by ``T_new = transform ∘
+    aligned``; its contacts' surfaces are −1 (the adaptation assigns them)
+    and its provenance gains ``retrieved`` (the library id and the 4×4 world
+    motion from the stored plan's frame, for moving its joint trajectory).
+    The records the plans need are read from the store :data:`BATCH` at a time.
+
+    Parameters
+    ----------
+    store
+        The open library file the candidates come from.
+    ordered
+        :func:`~clamber_library.retrieval.retrieve`'s ``(index, cluster, Ξ, (x, y, z, θ))`` in Alg. 3 order.
+    """
+
+    BATCH = 8
+
+    def __init__(self, store: PlanStore, ordered: Sequence[tuple[int, int, float, tuple[float, ...]]]) -> None:
+        self._store = store
+        self._ordered = list(ordered)
+        self._built: list[RetrievedPlan] = []
+
+    def __len__(self) -> int:
+        return len(self._ordered)
+
+    @property
+    def plan_ids(self) -> list[int]:
+        """The library ids of the candidates, in order (no plan is built)."""
+        return [self._store.ids[index] for index, *_ in self._ordered]
+
+    @overload
+    def __getitem__(self, item: int) -> RetrievedPlan: ...
+
+    @overload
+    def __getitem__(self, item: slice) -> list[RetrievedPlan]: ...
+
+    def __getitem__(self, item: int | slice) -> RetrievedPlan | list[RetrievedPlan]:
+        if isinstance(item, slice):
+            return [self[k] for k in range(*item.indices(len(self)))]
+        k = operator.index(item)
+        if k < 0:
+            k += len(self)
+        if not 0 <= k < len(self):
+            raise IndexError(f"candidate {item} of {len(self)}")
+        while len(self._built) <= k:
+            self._build(len(self._built) + self.BATCH)
+        return self._built[k]
+
+    def _build(self, stop: int) -> None:
+        """Build the candidates up to (not including) ``stop``, reading their records in one query."""
+        store, chunk = self._store, self._ordered[len(self._built):stop]
+        records = store.records(store.ids[index] for index, *_ in chunk)
+        for index, cluster_id, score, transform in chunk:
             plan_id = store.ids[index]
             record = records[plan_id]
             sequence = store.sequences[index]
@@ -149,9 +206,8 @@ class SqlitePlanLibrary(PlanLibrary):
             motion = yaw_transform(*transform) @ np.linalg.inv(record.transform)
             provenance = {**record.provenance, "retrieved": {"plan_id": plan_id, "motion": motion.tolist()}}
             plan = LibraryPlan(tuple(stances), record.actions, store.robot, provenance, record.trajectory)
-            out.append(RetrievedPlan(plan_id, int(cluster_id), float(score),
-                                     tuple(float(v) for v in transform), plan))  # type: ignore[arg-type]
-        return out
+            self._built.append(RetrievedPlan(plan_id, int(cluster_id), float(score),
+                                             tuple(float(v) for v in transform), plan))  # type: ignore[arg-type]
 
 
-__all__ = ["SqliteConfig", "SqlitePlanLibrary", "shipped_library"]
+__all__ = ["RetrievedCandidates", "SqliteConfig", "SqlitePlanLibrary", "shipped_library"]

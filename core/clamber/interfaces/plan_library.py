@@ -95,8 +95,10 @@ class PlanLibrary(Strategy, ABC):
         """Add each novel plan (Alg. 2, distance ≥ d_min = 0.1 to every stored one): its id, or ``None``."""
 
     @abstractmethod
-    def candidates(self, environment: Environment) -> list[RetrievedPlan]:
-        """The stored plans that fit ``environment``, in the order of Alg. 3 (plans with an unmatched contact left out)."""
+    def candidates(self, environment: Environment) -> Sequence[RetrievedPlan]:
+        """The stored plans that fit ``environment``, in the order of Alg. 3 (plans with an unmatched contact left out).
+
+        A sequence (a list, or one that builds each plan when first read)."""
 
     @abstractmethod
     def __len__(self) -> int:
