@@ -6,11 +6,16 @@ selects the edge cost: ``baseline`` = ``[distance_ch6]``, i.e. w_cap = 0; ``swin
 ``[distance_ch6, capturability_ch7]``; ``worst_case`` = ``[distance_ch6, capturability_worst_case]``),
 validates each plan, evaluates it with :func:`.evaluate.evaluate_plan` (the optimiser as ground truth) and
 writes ``results.json`` and ``fig7_7.md`` (mean ± standard deviation over the seeds beside the seed's
-numbers) to ``out``. Scenes and seeds default to the preset's ``bench`` block.
+numbers) to ``out``. Scenes and seeds default to the preset's ``bench`` block. Each row records the
+capturability models (folder, SHA-256 of their metadata and networks) and the 1-minute load average when
+its plan started: planning is wall-clock limited, so a loaded machine expands fewer states.
+``clamber evaluate fig7_7 results=[A/results.json,B] out=DIR`` only tabulates finished runs together.
 """
 from __future__ import annotations
 
+import hashlib
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -42,14 +47,34 @@ OPTIONS = {
     "angular_limit": Option(None, float, gt=0, nullable=True,
                             help="also judge captures with a peak |k| bound (kg m^2/s), evaluate.py"),
     "models": Option(None, str, nullable=True, help="capturability model folder (default: shipped)"),
+    "overrides": Option([], list, help="further config overrides for every plan, e.g. [max_expansions=500]"),
+    "results": Option(None, list, nullable=True,
+                      help="only tabulate these results.json files (or their folders) together"),
     "out": Option("fig7_7", str, help="output folder"),
 }
 
 
+def models_identity(folder: str | None) -> dict[str, Any]:
+    """Which capturability models a run used: folder, SHA-256 (12 hex) of ``metadata.json`` and of the
+    networks ``capture_0.pt`` … ``capture_3.pt`` together, and the training rows the metadata names."""
+    from clamber_capturability.model import METADATA, default_models
+
+    path = Path(folder) if folder else default_models("talos")
+    metadata = path / METADATA
+    networks = hashlib.sha256()
+    for file in sorted(path.glob("capture_*.pt")):
+        networks.update(file.read_bytes())
+    rows = json.loads(metadata.read_text()).get("data", {}).get("rows") if metadata.is_file() else None
+    return {"folder": str(path),
+            "metadata_sha256": hashlib.sha256(metadata.read_bytes()).hexdigest()[:12] if metadata.is_file() else None,
+            "networks_sha256": networks.hexdigest()[:12], "training_rows": rows}
+
+
 def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit: float, samples: int,
         capture_poses: int | None, models: str | None, out: Path,
-        angular_limit: float | None = None) -> list[dict[str, Any]]:
-    """Plan and evaluate every scene × seed × approach; one row per plan."""
+        angular_limit: float | None = None, overrides: Sequence[str] = ()) -> list[dict[str, Any]]:
+    """Plan and evaluate every scene × seed × approach; one row per plan (``overrides``: further config
+    overrides for every plan)."""
     from clamber.app.cli import compose, run_plan
     from clamber.formats.plan_reader import plan_environment
     from clamber.model.robot import load_robot
@@ -57,23 +82,28 @@ def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit
 
     rows = []
     robot = load_robot("talos")
+    models_used = models_identity(models)
     for scene in scenes:
         for seed in range(seeds):
             for approach in approaches:
                 path = out / f"{scene}_{approach}_{seed}.json"
-                overrides = ["experiment=ch7_capturability", f"env={scene}", f"seed={seed}",
-                             f"time_limit={time_limit}", "progress=false", f"out={path}", "plot=null",
-                             *APPROACHES[approach]]
+                config = ["experiment=ch7_capturability", f"env={scene}", f"seed={seed}",
+                          f"time_limit={time_limit}", "progress=false", f"out={path}", "plot=null",
+                          *APPROACHES[approach], *overrides]
                 if models and approach != "baseline":
-                    overrides.append(f"+edge_cost.capturability.model_options.models={models}")
-                cfg, registry = compose(overrides)
+                    config.append(f"+edge_cost.capturability.model_options.models={models}")
+                cfg, registry = compose(config)
+                load = os.getloadavg()[0]
                 status, document = run_plan(cfg, registry, quiet=True)
                 row: dict[str, Any] = {"scene": scene, "seed": seed, "approach": approach, "plan": str(path),
                                        "status": document["status"], "validation": document["stats"]["validation"],
                                        "steps": len(document["transitions"]),
                                        "first_s": document["solutions"][0]["time_s"] if document["solutions"] else None,
                                        "best_s": document["solutions"][-1]["time_s"] if document["solutions"] else None,
-                                       "predicted": document["stats"].get("capturability", {}).get("p_success")}
+                                       "predicted": document["stats"].get("capturability", {}).get("p_success"),
+                                       "expansions": document["stats"].get("expansions"),
+                                       "load": round(load, 2), "time_limit": time_limit,
+                                       "models": None if approach == "baseline" else models_used}
                 if status == 0:
                     started = time.monotonic()
                     report = evaluate_plan(document, plan_environment(document, str(path)), robot, samples=samples,
@@ -93,36 +123,70 @@ def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit
     return rows
 
 
+def _stat(values: Sequence[float], scale: float = 1.0, digits: int = 2) -> str:
+    """``mean ± std`` (population) of ``values`` times ``scale``; the value alone for one, ``–`` for none."""
+    if not values:
+        return "–"
+    a = np.asarray(values, dtype=float) * scale
+    return f"{a.mean():.{digits}f} ± {a.std():.{digits}f}" if len(a) > 1 else f"{a[0]:.{digits}f}"
+
+
 def table(rows: Sequence[dict[str, Any]]) -> str:
-    """The Fig. 7.7 table (markdown): ours (mean ± std over the seeds) beside the seed's."""
-    lines = ["| scene | approach | plans | steps | P_success (%) | failed pairs (swing / DS) | P_success, peak "
-             "‖k‖ bounded (%) | failed pairs, bounded | first / best solution (s) | predicted P_success (%) | "
-             "seed: P_success (%) | seed: failed pairs |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    """The Fig. 7.7 table (markdown): ours (mean ± std over the seeds) beside the seed's.
+
+    Columns: plans evaluated / planned, steps, the exact P_success and the Monte-Carlo one, the failed
+    step–disturbance pairs (swing / double support) out of all pairs, the peak-‖k‖-bounded verdict where
+    the rows have one, first / best solution time, expansions, the planner's own Eq. 7.6 prediction, and
+    the seed's P_success and failed pairs.
+    """
+    bounded_any = any("bounded" in r for r in rows)
+    head = ["scene", "approach", "plans", "steps", "P_success (%)", "Monte Carlo P_success (%)",
+            "failed pairs (swing / DS) of pairs"]
+    if bounded_any:
+        head += ["P_success, peak ‖k‖ bounded (%)", "failed pairs, bounded"]
+    head += ["first / best solution (s)", "expansions", "predicted P_success (%)", "seed: P_success (%)",
+             "seed: failed pairs"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     keys = sorted({(r["scene"], r["approach"]) for r in rows},
                   key=lambda k: (list(SEED_FIGURES).index(k[0]) if k[0] in SEED_FIGURES else 99,
-                                 list(APPROACHES).index(k[1])))
+                                 list(APPROACHES).index(k[1]) if k[1] in APPROACHES else 99))
     for scene, approach in keys:
         mine = [r for r in rows if r["scene"] == scene and r["approach"] == approach]
         done = [r for r in mine if "p_success" in r]
-
-        def stat(values: list[float], scale: float = 1.0, digits: int = 2) -> str:
-            if not values:
-                return "–"
-            a = np.asarray(values, dtype=float) * scale
-            return f"{a.mean():.{digits}f} ± {a.std():.{digits}f}" if len(a) > 1 else f"{a[0]:.{digits}f}"
-
-        failed = f"{stat([r['failed'] for r in done], digits=1)} ({stat([r['pairs']['swing']['failed'] for r in done], digits=1)} / " \
-                 f"{stat([r['pairs']['double_support']['failed'] for r in done], digits=1)})" if done else "–"
-        predicted = [r["predicted"] for r in done if r.get("predicted") is not None]
-        bounded = [r["bounded"] for r in done if "bounded" in r]
+        failed = (f"{_stat([r['failed'] for r in done], digits=1)} "
+                  f"({_stat([r['pairs']['swing']['failed'] for r in done], digits=1)} / "
+                  f"{_stat([r['pairs']['double_support']['failed'] for r in done], digits=1)}) of "
+                  f"{_stat([sum(c['total'] for c in r['pairs'].values()) for r in done], digits=0)}") if done else "–"
+        cells = [scene, approach, f"{len(done)}/{len(mine)}", _stat([r["steps"] for r in done], digits=1),
+                 _stat([r["p_success"] for r in done], 100.0),
+                 _stat([r["monte_carlo"]["p_success"] for r in done], 100.0), failed]
+        if bounded_any:
+            bounded = [r["bounded"] for r in done if "bounded" in r]
+            cells += [_stat([b["p_success"] for b in bounded], 100.0), _stat([b["failed"] for b in bounded], digits=1)]
         seed = SEED_FIGURES.get(scene, {}).get(approach)
-        lines.append(f"| {scene} | {approach} | {len(done)}/{len(mine)} | {stat([r['steps'] for r in done], digits=1)} | "
-                     f"{stat([r['p_success'] for r in done], 100.0)} | {failed} | "
-                     f"{stat([b['p_success'] for b in bounded], 100.0)} | {stat([b['failed'] for b in bounded], digits=1)} | "
-                     f"{stat([r['first_s'] for r in done])} / {stat([r['best_s'] for r in done])} | "
-                     f"{stat(predicted, 100.0)} | {seed[0] if seed else '–'} | {seed[1] if seed else '–'} |")
+        cells += [f"{_stat([r['first_s'] for r in done])} / {_stat([r['best_s'] for r in done])}",
+                  _stat([r["expansions"] for r in done if r.get("expansions") is not None], digits=0),
+                  _stat([r["predicted"] for r in done if r.get("predicted") is not None], 100.0),
+                  str(seed[0]) if seed else "–", str(seed[1]) if seed else "–"]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def load_results(paths: Sequence[str]) -> list[dict[str, Any]]:
+    """The rows of finished runs: each path a ``results.json`` or a folder holding one."""
+    from clamber.errors import InputError
+
+    rows: list[dict[str, Any]] = []
+    for item in paths:
+        path = Path(str(item))
+        path = path / "results.json" if path.is_dir() else path
+        if not path.is_file():
+            raise InputError(f"evaluate fig7_7: results: no file {path}")
+        try:
+            rows.extend(json.loads(path.read_text()))
+        except json.JSONDecodeError as exc:
+            raise InputError(f"evaluate fig7_7: results: {path} is not valid JSON ({exc.msg})") from exc
+    return rows
 
 
 def main(argv: Sequence[str]) -> int:
@@ -131,6 +195,13 @@ def main(argv: Sequence[str]) -> int:
 
     args = parse_arguments(argv, OPTIONS, command="evaluate fig7_7")
     o = args.options
+    out = Path(o["out"])
+    if o["results"]:
+        text = table(load_results(o["results"]))
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "fig7_7.md").write_text(text)
+        print(text)
+        return 0
     cfg, _ = compose(["experiment=ch7_capturability"])
     scenes = [str(s) for s in (o["scenes"] or cfg.bench.scenes)]
     seeds = int(o["seeds"] or cfg.bench.seeds)
@@ -139,10 +210,9 @@ def main(argv: Sequence[str]) -> int:
         from clamber.errors import InputError
 
         raise InputError(f"evaluate fig7_7: approaches: unknown {unknown[0]!r}; available: {list(APPROACHES)}")
-    out = Path(o["out"])
     out.mkdir(parents=True, exist_ok=True)
     rows = run(scenes, seeds, o["approaches"], o["time_limit"], o["samples"], o["capture_poses"], o["models"], out,
-               o["angular_limit"])
+               o["angular_limit"], [str(x) for x in o["overrides"]])
     (out / "results.json").write_text(json.dumps(rows, indent=1) + "\n")
     text = table(rows)
     (out / "fig7_7.md").write_text(text)
@@ -150,4 +220,4 @@ def main(argv: Sequence[str]) -> int:
     return 0
 
 
-__all__ = ["APPROACHES", "SEED_FIGURES", "main", "run", "table"]
+__all__ = ["APPROACHES", "SEED_FIGURES", "load_results", "main", "models_identity", "run", "table"]
