@@ -111,6 +111,7 @@ def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit
                                            registry=registry)
                     row.update(p_success=report["p_success"], monte_carlo=report["monte_carlo"],
                                pairs=report["pairs"], failed=len(report["failed_pairs"]),
+                               failed_pairs=report["failed_pairs"],
                                evaluation_s=time.monotonic() - started)
                     if "bounded" in report:
                         b = report["bounded"]
