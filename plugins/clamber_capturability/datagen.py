@@ -1,12 +1,16 @@
 """The ``capturability`` data kind: capture problems labelled by the centroidal optimiser (§7.5).
 
-``clamber datagen capturability [n=40000] [robot=talos] [split=train|test] [driver options]`` —
+``clamber datagen capturability [n=40000] [robot=talos] [split=train|test] [networks=[0,1,2,3]] [driver options]`` —
 the core driver (:mod:`clamber.data`, docs/data.md) shards, seeds, resumes,
 checks shards, reports progress, writes ``manifest.json`` and runs the shards
 on joblib, Ray (``backend=ray``) or Slurm (``backend=slurm``). This module is
 the domain part: :func:`label_shard` draws capture problems
 (:mod:`clamber_capturability.sampling`), sample ``j`` of a shard of option
-``j mod 4``, and labels each with :func:`~clamber_capturability.labels.capture_feasible`.
+``networks[j mod len(networks)]`` (``networks=``, default all four Fig. 7.3
+options; ``networks=[0,1]`` spends the optimiser's time on the zero-step and
+other-foot classifiers only), and labels each with
+:func:`~clamber_capturability.labels.capture_feasible`. A folder made before
+``networks=`` existed holds all four options (its shards' options lack the key).
 
 Held-out data comes from a **reserved seed range**, :data:`TEST_SEEDS`:
 ``split=test`` must use a ``seed=`` in it and ``split=train`` one outside it
@@ -40,14 +44,33 @@ DATA_FORMAT = "clamber.capturability-data/1"
 TEST_SEEDS = range(900_000, 901_000)
 
 
+#: every Fig. 7.3 capture option, the default of ``networks=``
+ALL_NETWORKS = tuple(int(c) for c in CaptureOption)
+
+
+def capture_networks(value: Any) -> tuple[int, ...]:
+    """The ``networks=`` option as distinct capture options in increasing order; ``InputError`` otherwise."""
+    values = list(value) if isinstance(value, (list, tuple)) else [value]
+    if not values or any(isinstance(v, bool) or not isinstance(v, int) or v not in ALL_NETWORKS for v in values) \
+            or len(set(values)) != len(values):
+        raise InputError(f"datagen capturability: networks={value!r} must be a non-empty list of distinct capture "
+                         f"options from {list(ALL_NETWORKS)} (Fig. 7.3: 0 zero-step, 1 other foot, 2 same-side "
+                         f"palm, 3 opposite-side palm)")
+    return tuple(sorted(values))
+
+
 def label_shard(rng: np.random.Generator, samples: int, robot: RobotModel,
-                sampler: SamplerSettings | None = None) -> tuple[dict[str, np.ndarray], dict[str, float]]:
-    """``samples`` labelled capture problems drawn from ``rng``: the arrays per option and the solve seconds."""
+                sampler: SamplerSettings | None = None,
+                networks: tuple[int, ...] = ALL_NETWORKS) -> tuple[dict[str, np.ndarray], dict[str, float]]:
+    """``samples`` labelled capture problems drawn from ``rng``: the arrays per option and the solve seconds.
+
+    Sample ``j`` is a problem of option ``networks[j mod len(networks)]``; the other options get empty arrays.
+    """
     sampler = sampler or SamplerSettings()
     rows: dict[int, tuple[list[np.ndarray], list[int]]] = {int(c): ([], []) for c in CaptureOption}
     seconds = {str(int(c)): 0.0 for c in CaptureOption}
     for j in range(samples):
-        option = CaptureOption(j % len(CaptureOption))
+        option = CaptureOption(networks[j % len(networks)])
         sample = sample_capture(rng, option, robot, sampler)
         queries = CaptureQueries([Stance({sample.standing.end_effector: sample.standing})], np.array([int(option)]),
                                  [sample.capture], sample.com[None], sample.linear_momentum[None], np.zeros((1, 3)))
@@ -77,7 +100,8 @@ def make_shard(task: ShardTask) -> Shard:
     """One shard of ``task.size`` labelled capture problems for ``task.options['robot']``."""
     check_split(task.seed, str(task.options["split"]))
     robot = load_robot(str(task.options["robot"]))
-    arrays, seconds = label_shard(task.rng(), task.size, robot, SamplerSettings())
+    networks = capture_networks(task.options.get("networks", list(ALL_NETWORKS)))
+    arrays, seconds = label_shard(task.rng(), task.size, robot, SamplerSettings(), networks)
     positives = {str(int(c)): int(arrays[f"y_{int(c)}"].sum()) for c in CaptureOption}
     return Shard(arrays, {"robot": robot.name, "mass": robot.mass, "split": task.options["split"],
                           "positives": positives, "solve_seconds": seconds},
@@ -85,7 +109,11 @@ def make_shard(task: ShardTask) -> Shard:
 
 
 def settings(options: Mapping[str, Any]) -> dict[str, Any]:
-    """The robot (its name must load), the optimiser, label and sampler settings that define the data."""
+    """The robot (its name must load), the optimiser, label and sampler settings that define the data.
+
+    ``networks=`` is checked here (:func:`capture_networks`); it is recorded with the options.
+    """
+    capture_networks(options["networks"])
     robot = load_robot(str(options["robot"]))
     return {"robot": robot.name, "mass": robot.mass, "optimizer": asdict(labels.capture_settings()),
             "labels": {"settle_steps": labels.SETTLE_STEPS, "swing_durations": list(labels.SWING_DURATIONS),
@@ -110,10 +138,16 @@ def _train(dataset: Any, options: Mapping[str, Any]) -> int:
 #: the options of ``clamber train capturability`` (besides the core's ``data=``)
 TRAIN_OPTIONS = {
     "out": Option("models/capturability", str, help="folder for capture_0..3.pt, metadata.json and metrics.json"),
-    "test": Option("", str, help="held-out data folder (split=test, reserved seeds); empty: metrics on the "
-                                  "validation split only"),
+    "more": Option([], list, help="further training data folders ([A,B]; e.g. networks=[0,1] runs), "
+                                   "joined with data= per network"),
+    "test": Option([], list, help="held-out data folders (split=test, reserved seeds; one or [A,B]); none: "
+                                  "metrics on the validation split only"),
+    "balanced": Option(1000, int, gt=0, help="at most this many rows per class in the balanced held-out set"),
     "epochs": Option(60, int, gt=0, help="training epochs per network"),
-    "lr": Option(1e-3, float, gt=0, help="Adam learning rate"),
+    "lr": Option(1e-3, float, gt=0, help="Adam learning rate (the schedule's start)"),
+    "schedule": Option("constant", str, choices=("constant", "cosine"),
+                       help="learning rate: constant, or cosine annealing to 0 over the epochs"),
+    "weight_decay": Option(0.0, float, ge=0, help="decoupled weight decay (AdamW); 0: Adam"),
     "batch": Option(256, int, gt=0, help="mini-batch size"),
     "validation": Option(0.2, float, gt=0, lt=1, help="validation share of the training data"),
     "seed": Option(0, int, ge=0, help="seed of the validation split, initial weights and batches"),
@@ -127,6 +161,9 @@ CAPTURABILITY_DATA = DatasetSpec(
     options={"robot": Option("talos", str, help="robot whose capture problems are labelled"),
              "split": Option("train", str, choices=("train", "test"),
                              help=f"train, or test: held-out data from the reserved seeds "
-                                  f"{TEST_SEEDS.start}..{TEST_SEEDS.stop - 1}")},
+                                  f"{TEST_SEEDS.start}..{TEST_SEEDS.stop - 1}"),
+             "networks": Option(list(ALL_NETWORKS), list,
+                                help="capture options drawn, in turn (Fig. 7.3: 0 zero-step, 1 other foot, "
+                                     "2 same-side palm, 3 opposite-side palm)")},
     settings=settings, check_shard=check_shard, train=_train, train_options=TRAIN_OPTIONS,
     default_n=40000, shard_size=200)
