@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Sequence
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from clamber_library.sequence import ContactSequence
 
@@ -65,6 +66,7 @@ class SequenceStack:
         self._effectors = np.zeros(0, dtype=np.int64)
         self._rows = 0
         self._starts: list[int] = []
+        self._pending: list[ContactSequence] = []   # appended sequences whose quaternions are not stacked yet
         for sequence in sequences:
             self.append(sequence)
 
@@ -72,7 +74,12 @@ class SequenceStack:
         return len(self._starts)
 
     def append(self, sequence: ContactSequence) -> None:
-        """Add one sequence's contacts (the arrays grow by doubling: amortised O(its contacts))."""
+        """Add one sequence's contacts (the arrays grow by doubling: amortised O(its contacts)).
+
+        Its quaternions are stacked when :meth:`distances` first needs them,
+        those of every sequence appended since in one batch (a library read
+        from its file is not converted one plan at a time).
+        """
         rows = self._rows + len(sequence)
         if rows > len(self._positions):
             capacity = max(rows, 2 * len(self._positions), 64)
@@ -80,15 +87,27 @@ class SequenceStack:
             self._quaternions = np.resize(self._quaternions, (capacity, 4))
             self._effectors = np.resize(self._effectors, capacity)
         self._positions[self._rows:rows] = sequence.positions
-        self._quaternions[self._rows:rows] = sequence.quaternions
         self._effectors[self._rows:rows] = sequence.effectors
+        self._pending.append(sequence)
         self._starts.append(self._rows)
         self._rows = rows
+
+    def _stack_quaternions(self) -> None:
+        """The quaternions of the pending sequences (as :attr:`ContactSequence.quaternions`), in one conversion."""
+        if not self._pending:
+            return
+        rotations = np.concatenate([s.rotations for s in self._pending])
+        first = self._rows - len(rotations)
+        if len(rotations):
+            quaternions = Rotation.from_matrix(rotations).as_quat()
+            self._quaternions[first:self._rows] = np.where(quaternions[:, 3:4] < 0, -quaternions, quaternions)
+        self._pending = []
 
     def distances(self, sequence: ContactSequence, w_rotation: float = W_ROTATION) -> np.ndarray:
         """Eq. 4.3 from ``sequence`` to every stacked sequence (m,), all contact pairs in one array."""
         if not self._starts:
             return np.zeros(0)
+        self._stack_quaternions()
         rows, starts = self._rows, np.array(self._starts, dtype=np.int64)
         eta = contact_distances(sequence.positions, sequence.quaternions, sequence.effectors,
                                 self._positions[:rows], self._quaternions[:rows], self._effectors[:rows], w_rotation)

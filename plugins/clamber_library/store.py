@@ -26,9 +26,11 @@ uncommitted plan. Every committed plan's aligned arrays stay in memory (a
 """
 from __future__ import annotations
 
+import ast
 import functools
 import io
 import json
+import math
 import os
 import sqlite3
 import time
@@ -75,7 +77,40 @@ def _blob(array: np.ndarray) -> bytes:
     return buffer.getvalue()
 
 
+_NPY_MAGIC = b"\x93NUMPY"
+
+
+@functools.lru_cache(maxsize=1024)
+def _npy_header(header: bytes) -> tuple[np.dtype, tuple[int, ...], bool] | None:
+    """dtype, shape and Fortran order of an ``.npy`` header; ``None`` for one :func:`numpy.load` must read.
+
+    A library's arrays have few distinct headers (their shapes differ by the
+    number of contacts), so each is parsed once.
+    """
+    try:
+        fields = ast.literal_eval(header.decode("latin1"))
+        dtype = np.dtype(fields["descr"])
+        shape = tuple(int(n) for n in fields["shape"])
+        fortran = bool(fields["fortran_order"])
+    except (ValueError, TypeError, KeyError, SyntaxError):
+        return None
+    return None if dtype.hasobject else (dtype, shape, fortran)
+
+
 def _array(blob: bytes) -> np.ndarray:
+    """The array of an ``.npy`` blob (as :func:`numpy.load` reads it, the header parsed once per shape)."""
+    version = blob[6] if len(blob) > 9 and blob[:6] == _NPY_MAGIC else 0
+    if version in (1, 2, 3):
+        width = 2 if version == 1 else 4
+        size = int.from_bytes(blob[8:8 + width], "little")
+        start = 8 + width
+        parsed = _npy_header(bytes(blob[start:start + size]))
+        if parsed is not None:
+            dtype, shape, fortran = parsed
+            count = math.prod(shape)
+            if len(blob) - start - size == count * dtype.itemsize:
+                flat = np.frombuffer(blob, dtype, count=count, offset=start + size)
+                return flat.reshape(shape, order="F" if fortran else "C").copy(order="K")
     return np.load(io.BytesIO(blob), allow_pickle=False)
 
 
