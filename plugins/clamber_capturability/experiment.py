@@ -70,6 +70,29 @@ def models_identity(folder: str | None) -> dict[str, Any]:
             "networks_sha256": networks.hexdigest()[:12], "training_rows": rows}
 
 
+def predicted_p_success(document: dict[str, Any], environment: Any, robot: Any, registry: Any,
+                        models: str | None) -> dict[str, float]:
+    """The plan's Eq. 7.6 P_success = Π P_success(ε_k) as each estimator prices it (Eq. 7.4 ``swing``,
+    Eq. 7.5 ``worst_case``; §7.8's settings, the networks of ``models``), whatever planner made it: a
+    baseline plan priced above an aware planner's own plan means that planner's search had not reached it."""
+    from clamber.formats.plan_reader import plan_stances
+    from clamber.interfaces import PlanningContext
+    from clamber.model.types import Action, ActionType, Stance, State, Transition
+    from clamber_capturability.cost import CapturabilityCost, CapturabilityCostConfig
+
+    stances = [Stance(contacts) for contacts in plan_stances(document)]
+    transitions = [Transition(State(stances[k]), Action(str(t["end_effector"]), ActionType(t["type"])),
+                              State(stances[k + 1], str(t["end_effector"])))
+                   for k, t in enumerate(document.get("transitions", []))]
+    context = PlanningContext(environment, robot, 0, strategies=registry)
+    options = {"models": models} if models else {}
+    out = {}
+    for estimator in ("swing", "worst_case"):
+        cost = CapturabilityCost(CapturabilityCostConfig(estimator=estimator, model_options=options), context)
+        out[estimator] = float(np.prod(cost.p_success(transitions))) if transitions else 1.0
+    return out
+
+
 def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit: float, samples: int,
         capture_poses: int | None, models: str | None, out: Path,
         angular_limit: float | None = None, overrides: Sequence[str] = ()) -> list[dict[str, Any]]:
@@ -105,8 +128,10 @@ def run(scenes: Sequence[str], seeds: int, approaches: Sequence[str], time_limit
                                        "load": round(load, 2), "time_limit": time_limit,
                                        "models": None if approach == "baseline" else models_used}
                 if status == 0:
+                    environment = plan_environment(document, str(path))
+                    row["priced"] = predicted_p_success(document, environment, robot, registry, models)
                     started = time.monotonic()
-                    report = evaluate_plan(document, plan_environment(document, str(path)), robot, samples=samples,
+                    report = evaluate_plan(document, environment, robot, samples=samples,
                                            seed=seed, capture_poses=capture_poses, angular_limit=angular_limit,
                                            registry=registry)
                     row.update(p_success=report["p_success"], monte_carlo=report["monte_carlo"],
@@ -137,15 +162,17 @@ def table(rows: Sequence[dict[str, Any]]) -> str:
 
     Columns: plans evaluated / planned, steps, the exact P_success and the Monte-Carlo one, the failed
     step–disturbance pairs (swing / double support) out of all pairs, the peak-‖k‖-bounded verdict where
-    the rows have one, first / best solution time, expansions, the planner's own Eq. 7.6 prediction, and
-    the seed's P_success and failed pairs.
+    the rows have one, first / best solution time, expansions, the planner's own Eq. 7.6 prediction, the
+    plan as both estimators price it (:func:`predicted_p_success`, baseline plans too), and the seed's
+    P_success and failed pairs.
     """
     bounded_any = any("bounded" in r for r in rows)
     head = ["scene", "approach", "plans", "steps", "P_success (%)", "Monte Carlo P_success (%)",
             "failed pairs (swing / DS) of pairs"]
     if bounded_any:
         head += ["P_success, peak ‖k‖ bounded (%)", "failed pairs, bounded"]
-    head += ["first / best solution (s)", "expansions", "predicted P_success (%)", "seed: P_success (%)",
+    head += ["first / best solution (s)", "expansions", "predicted P_success (%)",
+             "priced by swing / worst case (%)", "seed: P_success (%)",
              "seed: failed pairs"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     keys = sorted({(r["scene"], r["approach"]) for r in rows},
@@ -168,6 +195,8 @@ def table(rows: Sequence[dict[str, Any]]) -> str:
         cells += [f"{_stat([r['first_s'] for r in done])} / {_stat([r['best_s'] for r in done])}",
                   _stat([r["expansions"] for r in done if r.get("expansions") is not None], digits=0),
                   _stat([r["predicted"] for r in done if r.get("predicted") is not None], 100.0),
+                  f"{_stat([r['priced']['swing'] for r in done if 'priced' in r], 100.0)} / "
+                  f"{_stat([r['priced']['worst_case'] for r in done if 'priced' in r], 100.0)}",
                   str(seed[0]) if seed else "–", str(seed[1]) if seed else "–"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -221,4 +250,5 @@ def main(argv: Sequence[str]) -> int:
     return 0
 
 
-__all__ = ["APPROACHES", "SEED_FIGURES", "load_results", "main", "models_identity", "run", "table"]
+__all__ = ["APPROACHES", "SEED_FIGURES", "load_results", "main", "models_identity", "predicted_p_success", "run",
+           "table"]

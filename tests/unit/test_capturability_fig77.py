@@ -35,7 +35,7 @@ def test_the_table_gives_mean_and_spread_over_seeds_beside_the_seeds_numbers():
     assert baseline[1:4] == ["baseline", "1/2", "5.0"]              # the failed plan is counted, not averaged
     assert swing[1:7] == ["swing", "2/2", "5.0 ± 0.0", "95.00 ± 5.00", "94.00 ± 5.00",
                           "5.0 ± 5.0 (5.0 ± 5.0 / 0.0 ± 0.0) of 200 ± 0"]
-    assert swing[-3:] == ["90.00 ± 0.00", str(SEED_FIGURES["rubble_with_wall"]["swing"][0]),
+    assert swing[-4:] == ["90.00 ± 0.00", "– / –", str(SEED_FIGURES["rubble_with_wall"]["swing"][0]),
                           str(SEED_FIGURES["rubble_with_wall"]["swing"][1]) + " |"]
     bounded = row("narrow_flat", "baseline", 0, 1.0, bounded={"p_success": 0.5, "failed": 3})
     assert "bounded" in table([bounded]).splitlines()[0]
@@ -80,3 +80,21 @@ def test_a_disturbance_free_scene_gives_validated_plans_of_p_success_one(tmp_pat
     assert r["predicted"] == pytest.approx(1.0)            # no disturbance: c_cap = 0 on every transition
     assert r["models"]["training_rows"] == models_identity(None)["training_rows"]
     assert json.loads((tmp_path / "results.json").read_text()) == rows
+    assert r["priced"] == {"swing": 1.0, "worst_case": 1.0}
+
+
+def test_re_pricing_a_plan_gives_the_p_success_its_planner_recorded(tmp_path):
+    from clamber.app.cli import compose, run_plan
+    from clamber_capturability.experiment import APPROACHES, predicted_p_success
+
+    estimator = "worst_case"
+    path = tmp_path / "plan.json"
+    cfg, registry = compose(["experiment=ch7_capturability", "env=narrow_flat", "max_expansions=30",
+                             "progress=false", f"out={path}", "plot=null", *APPROACHES[estimator]])
+    status, document = run_plan(cfg, registry, quiet=True)
+    assert status == 0 and document["transitions"]
+    recorded = document["stats"]["capturability"]["p_success"]
+    assert 0.5 < recorded < 1.0                          # narrow_flat's pushes cost every transition something
+    priced = predicted_p_success(document, plan_environment(document, str(path)), load_robot("talos"), registry,
+                                 None)
+    assert priced[estimator] == pytest.approx(recorded, rel=1e-6)
