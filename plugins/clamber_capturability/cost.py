@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Sequence
 
 import numpy as np
@@ -37,8 +38,8 @@ from clamber.interfaces.capturability_model import CaptureOption, CaptureQueries
 from clamber.interfaces.options import option
 from clamber.model.types import FEET, HANDS, ActionType, Contact, Stance, State, Transition
 from clamber_capturability.disturbances import DisturbanceField
-from clamber_capturability.estimators import SWING_SAMPLES, checks, transition_cycle
-from clamber_capturability.features import capture_option
+from clamber_capturability.estimators import SWING_SAMPLES, check_arrays, transition_cycles
+from clamber_capturability.features import OptionTable, capture_option, encode_states, standing_foot
 
 
 @dataclass
@@ -92,6 +93,11 @@ class CaptureSet:
     options: np.ndarray
     contacts: tuple[Contact | None, ...]
 
+    @cached_property
+    def table(self) -> OptionTable:
+        """The options' encoded contact part (Fig. 7.3 inputs of a support on one foot)."""
+        return OptionTable.of(standing_foot(self.support), self.contacts)
+
 
 class CapturePoses:
     """Capture options of the supports of foot transitions, from a contact-projection model (§7.7.1, Fig. 7.2b)."""
@@ -132,7 +138,9 @@ class CapturabilityCost(EdgeCost):
         super().__init__(config, context)
         self.field = DisturbanceField(context.environment)
         self._model = None
+        self._encoded = False   # the model takes encoded Fig. 7.3 inputs (``learned``)
         self._poses: CapturePoses | None = None
+        self._windows: dict[tuple[int, float], np.ndarray] = {}
         self.queries = 0   # capture queries sent to the model so far
         self.calls = 0     # batched model calls so far
 
@@ -140,9 +148,12 @@ class CapturabilityCost(EdgeCost):
     def model(self) -> Any:
         """The capturability model, built through the registry on first use."""
         if self._model is None:
+            from clamber_capturability.model import LearnedCapturability
+
             config: CapturabilityCostConfig = self.config  # type: ignore[assignment]
             node = {"name": config.model, **dict(config.model_options)}
             self._model = self.context.strategies.build("capturability", node, self.context)
+            self._encoded = isinstance(self._model, LearnedCapturability)
         return self._model
 
     @property
@@ -162,61 +173,119 @@ class CapturabilityCost(EdgeCost):
             cost = -np.log(self.p_success(transitions))
         return np.minimum(cost, config.c_cap_max) + 0.0
 
+    def window(self, region: int, duration: float) -> np.ndarray:
+        """P(δ_i, T) of region ``region``'s samples over a check of ``duration`` s (with the
+        ``window_probability`` override)."""
+        key = (region, duration)
+        found = self._windows.get(key)
+        if found is None:
+            config: CapturabilityCostConfig = self.config  # type: ignore[assignment]
+            found = self.field.sets[region].over(duration)
+            if config.window_probability is not None:
+                found = found * (config.window_probability / max(float(found.sum()), 1e-300))
+            self._windows[key] = found
+        return found
+
     def p_success(self, transitions: Sequence[Transition]) -> np.ndarray:
         """P_success(ε) of each transition (Eq. 7.4 or 7.5), one batched model call for the whole batch.
 
-        A checked state shared by several transitions (the swing start ``(r(s), l(s))`` of every step of
-        the same foot from the same parent: Eq. 7.5's only check, Eq. 7.4's first) is queried once.
+        Array work per expansion: the capture options of each (parent stance, swing foot) are encoded once
+        (:class:`CaptureSet`), the checked states of all transitions are arrays
+        (:func:`~clamber_capturability.estimators.check_arrays`), and a state shared by several transitions
+        (the swing start ``(r(s), l(s))`` of every step of the same foot from the same parent: Eq. 7.5's
+        only check, Eq. 7.4's first) is queried once. Every (state, disturbance δ_i, capture option) is one
+        row of the model call.
         """
         config: CapturabilityCostConfig = self.config  # type: ignore[assignment]
         out = np.ones(len(transitions))
-        if self.field.empty or not transitions:
+        moves = [k for k, t in enumerate(transitions)
+                 if t.action.type is ActionType.MOVE and t.action.end_effector in FEET]
+        if self.field.empty or not moves:
             return out
-        robot = self.context.robot
-        unique: dict[tuple[Any, ...], int] = {}
-        states: list[tuple[CaptureSet, np.ndarray, np.ndarray, float]] = []
-        members: list[list[int]] = []
-        for k, t in enumerate(transitions):
-            if t.action.type is not ActionType.MOVE or t.action.end_effector not in FEET:
-                continue
+        steps = [transitions[k] for k in moves]
+        index: dict[int, int] = {}
+        captures: list[CaptureSet] = []
+        set_of = np.empty(len(steps), dtype=np.int64)
+        for i, t in enumerate(steps):
             capture = self.poses.of(t.parent.stance, t.action.end_effector)
-            for test in checks([transition_cycle(t, robot)], config.estimator, config.swing_samples):
-                key = (id(capture), test.com.tobytes(), test.momentum.tobytes(), test.duration)
-                slot = unique.setdefault(key, len(states))
-                if slot == len(states):
-                    states.append((capture, test.com, test.momentum, test.duration))
-                    members.append([])
-                members[slot].append(k)
-        blocks = []   # (state slot, window probabilities (k,), options m)
-        standing: list[Stance] = []
-        options, contacts, coms, momenta = [], [], [], []
-        for slot, (capture, com, momentum, duration) in enumerate(states):
-            found = self.field.at(com)
-            if found is None:
-                continue
-            window = found.over(duration)
-            if config.window_probability is not None:
-                window = window * (config.window_probability / max(float(window.sum()), 1e-300))
-            m, n = len(capture.options), len(found.samples)
-            blocks.append((slot, window, m))
-            standing.extend([capture.support] * (m * n))
-            options.append(np.tile(capture.options, n))
-            contacts.extend(capture.contacts * n)
-            coms.append(np.repeat(com[None], m * n, axis=0))
-            momenta.append(np.repeat(momentum + found.samples, m, axis=0))
-        if not blocks:
-            return out
-        queries = CaptureQueries(standing, np.concatenate(options), contacts, np.vstack(coms), np.vstack(momenta),
-                                 np.zeros((len(standing), 3)))
-        capturable = np.asarray(self.model.probability(queries)) > config.threshold
-        self.calls += 1
-        self.queries += len(standing)
-        start = 0
-        for slot, window, m in blocks:
-            n_c = capturable[start:start + m * len(window)].reshape(len(window), m).sum(axis=1)
-            start += m * len(window)
-            out[members[slot]] *= 1.0 - float(np.sum(window * np.exp(-config.gamma * n_c)))
+            set_of[i] = index.setdefault(id(capture), len(captures))
+            if set_of[i] == len(captures):
+                captures.append(capture)
+        transition, com, momentum, duration = check_arrays(transition_cycles(steps, self.context.robot),
+                                                           config.estimator, config.swing_samples)
+        _, first, inverse = np.unique(np.column_stack([set_of[transition], com, momentum]), axis=0,
+                                      return_index=True, return_inverse=True)
+        factor = self.state_factors(captures, set_of[transition][first], com[first], momentum[first], duration)
+        per_step = np.ones(len(steps))
+        np.multiply.at(per_step, transition, factor[inverse.reshape(-1)])
+        out[moves] = per_step
         return np.clip(out, 0.0, 1.0)
+
+    def state_factors(self, captures: Sequence[CaptureSet], capture: np.ndarray, com: np.ndarray,
+                      momentum: np.ndarray, duration: float) -> np.ndarray:
+        """``(S,)`` P_window = 1 − Σ_i P(δ_i, T) e^(−γ n_c,i) of ``S`` checked states (§7.7.1; 1 outside
+        every disturbance region), from one model call.
+
+        Parameters
+        ----------
+        captures
+            The capture sets of the batch; ``capture`` ``(S,)`` indexes them per state.
+        com, momentum
+            ``(S, 3)`` r and l of each state.
+        duration
+            The window T (s) of every check.
+        """
+        config: CapturabilityCostConfig = self.config  # type: ignore[assignment]
+        factor = np.ones(len(com))
+        region = self.field.region_of(com)
+        live = np.flatnonzero(region >= 0)
+        if not len(live):
+            return factor
+        regions = sorted(set(region[live].tolist()))
+        place = np.full(len(self.field.sets), -1)
+        place[regions] = np.arange(len(regions))
+        samples = [self.field.sets[k].samples for k in regions]
+        sample_start = np.cumsum([0] + [len(d) for d in samples])[:-1]
+        all_samples = np.concatenate(samples)
+        all_windows = np.concatenate([self.window(k, duration) for k in regions])
+        sizes = np.array([len(c.options) for c in captures])
+        table_start = np.cumsum(sizes) - sizes
+        # (state, δ_i) pairs, then (state, δ_i, option) rows, in that order
+        first_sample = sample_start[place[region[live]]]
+        n = np.array([len(d) for d in samples])[place[region[live]]]
+        pair_state = np.repeat(np.arange(len(live)), n)
+        pair_sample = np.arange(len(pair_state)) - np.repeat(np.cumsum(n) - n, n)
+        m = sizes[capture[live]][pair_state]
+        row_pair = np.repeat(np.arange(len(pair_state)), m)
+        row_option = np.arange(len(row_pair)) - np.repeat(np.cumsum(m) - m, m)
+        row_state = live[pair_state[row_pair]]
+        table_row = table_start[capture[row_state]] + row_option
+        row_com = com[row_state]
+        row_momentum = momentum[row_state] + all_samples[first_sample[pair_state] + pair_sample][row_pair]
+        capturable = self.probability(captures, table_row, row_com, row_momentum) > config.threshold
+        n_c = np.bincount(row_pair, weights=capturable, minlength=len(pair_state))
+        windows = all_windows[first_sample[pair_state] + pair_sample]
+        factor[live] = 1.0 - np.bincount(pair_state, weights=windows * np.exp(-config.gamma * n_c),
+                                         minlength=len(live))
+        return factor
+
+    def probability(self, captures: Sequence[CaptureSet], table_row: np.ndarray, com: np.ndarray,
+                    momentum: np.ndarray) -> np.ndarray:
+        """The model's P(capturable) of the rows ``table_row`` of the batch's capture sets at CoM ``com`` and
+        momentum ``momentum`` (``(n, 3)``): one batched call; the ``learned`` model gets them encoded
+        (:func:`~clamber_capturability.features.encode_states`), any other as :class:`CaptureQueries`."""
+        model = self.model
+        self.calls += 1
+        self.queries += len(table_row)
+        if self._encoded:
+            table = OptionTable.concatenate([c.table for c in captures])
+            return model.probability_of_inputs(encode_states(table, table_row, com, momentum), len(table_row))
+        owner = np.repeat(np.arange(len(captures)), [len(c.options) for c in captures])[table_row]
+        contacts = [c for capture in captures for c in capture.contacts]
+        queries = CaptureQueries([captures[i].support for i in owner.tolist()],
+                                 np.concatenate([c.options for c in captures])[table_row],
+                                 [contacts[i] for i in table_row.tolist()], com, momentum, np.zeros((len(com), 3)))
+        return np.asarray(model.probability(queries))
 
 
 def plan_capturability(document: dict[str, Any], w_cap: float) -> dict[str, Any]:

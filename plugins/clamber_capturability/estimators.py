@@ -31,13 +31,14 @@ from typing import Sequence
 import numpy as np
 
 from clamber.model.robot import RobotModel
-from clamber.model.types import FEET, Stance, Transition
+from clamber.model.types import FEET, LEFT_FOOT, RIGHT_FOOT, Stance, Transition
 
 SWING = 0.4            # s, §7.7
 DOUBLE_SUPPORT = 0.6   # s, §7.7
 SWING_SAMPLES = 4      # n_t of Eq. 7.4
 TIME_STEP = 0.1        # s, the evaluation's check interval (§7.8)
 SWING_END_WEIGHT = 0.4  # r_swing = 0.4 r(s') + 0.6 r(s) (Eq. 7.4)
+OTHER_FOOT = {LEFT_FOOT: RIGHT_FOOT, RIGHT_FOOT: LEFT_FOOT}
 
 
 def nominal_com(stance: Stance, robot: RobotModel) -> np.ndarray:
@@ -53,7 +54,8 @@ def support_com(support: Stance, robot: RobotModel) -> np.ndarray:
 
 @dataclass(frozen=True)
 class StepCycle:
-    """The centroidal states of one transition (module docstring): r(s), l(s), r_swing, l_swing = l(s')."""
+    """The centroidal states of one transition, or of ``T`` (arrays ``(T, 3)``; module docstring):
+    r(s), l(s), r_swing, l_swing = l(s')."""
 
     com_start: np.ndarray
     momentum_start: np.ndarray
@@ -64,12 +66,14 @@ class StepCycle:
     """M / 0.6 s (kg/s): the momentum of one metre of CoM shift over a double support."""
 
     def swing_states(self, samples: int = SWING_SAMPLES) -> tuple[np.ndarray, np.ndarray]:
-        """``(n_t, 3)`` CoM and momentum of Eq. 7.4 (t = 1..n_t; a single sample is the swing start)."""
+        """``(n_t, 3)`` CoM and momentum of Eq. 7.4 (``(T, n_t, 3)`` for ``T`` transitions; t = 1..n_t; a
+        single sample is the swing start)."""
+        start, momentum = self.com_start[..., None, :], self.momentum_start[..., None, :]
         if samples == 1:
-            return self.com_start[None], self.momentum_start[None]
+            return start, momentum
         a = (np.arange(samples) / (samples - 1))[:, None]
-        return ((1 - a) * self.com_start + a * self.com_swing,
-                (1 - a) * self.momentum_start + a * self.momentum_swing)
+        return ((1 - a) * start + a * self.com_swing[..., None, :],
+                (1 - a) * momentum + a * self.momentum_swing[..., None, :])
 
     def double_support_states(self, com_next: np.ndarray, steps: int) -> tuple[np.ndarray, np.ndarray]:
         """``(steps, 3)`` CoM and momentum every 0.1 s of the double support, from r_swing to ``com_next``."""
@@ -78,38 +82,48 @@ class StepCycle:
         return (1 - a) * self.com_swing + a * com_next, np.repeat(momentum[None], steps, axis=0)
 
 
-def step_cycle(parent: Stance, support: Stance, child: Stance, robot: RobotModel) -> StepCycle:
-    """The :class:`StepCycle` of a transition ``parent → child`` held on ``support``."""
-    rate = robot.mass / DOUBLE_SUPPORT
-    start = support_com(support, robot)
-    momentum_start = rate * (start - nominal_com(parent, robot))
-    child_com = nominal_com(child, robot)
+def cycle_of(start: np.ndarray, parent_com: np.ndarray, child_com: np.ndarray, mass: float) -> StepCycle:
+    """The :class:`StepCycle` of r(s) = ``start``, r̄(s) = ``parent_com``, r(s') = ``child_com`` (``(3,)`` or
+    ``(T, 3)``), the module docstring's formulas."""
+    rate = mass / DOUBLE_SUPPORT
+    momentum_start = rate * (start - parent_com)
     swing = SWING_END_WEIGHT * child_com + (1.0 - SWING_END_WEIGHT) * start
     return StepCycle(start, momentum_start, swing, rate * (child_com - swing), child_com, rate)
 
 
-def transition_cycle(transition: Transition, robot: RobotModel) -> StepCycle:
-    """:func:`step_cycle` of a planner transition."""
-    return step_cycle(transition.parent.stance, transition.support, transition.child.stance, robot)
+def step_cycle(parent: Stance, support: Stance, child: Stance, robot: RobotModel) -> StepCycle:
+    """The :class:`StepCycle` of a transition ``parent → child`` held on ``support``."""
+    return cycle_of(support_com(support, robot), nominal_com(parent, robot), nominal_com(child, robot), robot.mass)
 
 
-@dataclass(frozen=True)
-class Check:
-    """One centroidal state of a transition to test against the disturbances: Eq. 7.4's or Eq. 7.5's."""
+def transition_cycles(transitions: Sequence[Transition], robot: RobotModel) -> StepCycle:
+    """The :class:`StepCycle` of ``T`` foot transitions at once (arrays ``(T, 3)``).
 
-    transition: int
-    com: np.ndarray
-    momentum: np.ndarray
-    duration: float
+    The support of a foot step holds one foot, so r(s) is that foot's position + CoM height (what
+    :func:`support_com` gives for it).
+    """
+    height = np.array([0.0, 0.0, robot.com_height])
+    standing = np.array([t.parent.stance[OTHER_FOOT[t.action.end_effector]].position for t in transitions],
+                        dtype=float).reshape(-1, 3)
+    parents = np.array([t.parent.stance.feet_midpoint for t in transitions], dtype=float).reshape(-1, 3)
+    children = np.array([t.child.stance.feet_midpoint for t in transitions], dtype=float).reshape(-1, 3)
+    return cycle_of(standing + height, parents + height, children + height, robot.mass)
 
 
-def checks(cycles: Sequence[StepCycle], estimator: str, samples: int = SWING_SAMPLES) -> list[Check]:
-    """The checks of each transition's cycle: ``swing`` (Eq. 7.4) or ``worst_case`` (Eq. 7.5)."""
-    out: list[Check] = []
-    for k, cycle in enumerate(cycles):
-        if estimator == "worst_case":
-            out.append(Check(k, cycle.com_start, cycle.momentum_start, SWING))
-            continue
-        coms, momenta = cycle.swing_states(samples)
-        out.extend(Check(k, c, m, SWING / samples) for c, m in zip(coms, momenta))
-    return out
+def check_arrays(cycles: StepCycle, estimator: str,
+                 samples: int = SWING_SAMPLES) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The checked states of ``T`` transitions' cycles: ``swing`` (Eq. 7.4: ``n_t`` per transition, each
+    over a 0.4/n_t s window) or ``worst_case`` (Eq. 7.5: the swing start over the whole 0.4 s).
+
+    Returns
+    -------
+    transition, com, momentum, duration
+        ``(c,)`` transition index, ``(c, 3)`` CoM and momentum of each check (a transition's checks in
+        time order), and the window (s) every check is tested over.
+    """
+    count = len(cycles.com_start)
+    if estimator == "worst_case":
+        return np.arange(count), cycles.com_start, cycles.momentum_start, SWING
+    coms, momenta = cycles.swing_states(samples)
+    return (np.repeat(np.arange(count), coms.shape[1]), coms.reshape(-1, 3), momenta.reshape(-1, 3),
+            SWING / samples)

@@ -19,6 +19,8 @@ assumed zero and is not an input. So 12 inputs for zero-step, 18 otherwise.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Sequence
 
 import numpy as np
 
@@ -154,6 +156,82 @@ def encode(queries: CaptureQueries) -> dict[CaptureOption, tuple[np.ndarray, np.
     return out
 
 
+@dataclass(frozen=True)
+class OptionTable:
+    """The contact part of the Fig. 7.3 inputs of capture options, encoded once (rows of one or more
+    standing feet); :func:`encode_states` adds the state columns of any CoM and momentum.
+
+    Attributes
+    ----------
+    option
+        ``(m,)`` :class:`CaptureOption` of each row.
+    contact
+        ``(m, 12)``: the standing-foot pose (6) and the capture pose (6; unused by zero-step rows) in
+        the frame.
+    origin, frame
+        ``(m, 3)`` standing-foot position and ``(m, 3, 3)`` frame rotation (mirrored where the row is).
+    """
+
+    option: np.ndarray
+    contact: np.ndarray
+    origin: np.ndarray
+    frame: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.option)
+
+    @classmethod
+    def of(cls, standing: Contact, capture: Sequence[Contact | None]) -> "OptionTable":
+        """The rows of ``capture`` (``None``: zero-step) from one standing foot, as :func:`encode_rows`
+        encodes them."""
+        m = len(capture)
+        options, x = encode_rows([standing] * m, list(capture), np.zeros((m, 3)), np.zeros((m, 3)))
+        mirror = np.array([mirrored(standing.end_effector, None if c is None else c.end_effector)
+                           for c in capture], dtype=bool)
+        return cls(options, x[:, :12].copy(), np.repeat(np.asarray(standing.position, dtype=float)[None], m, axis=0),
+                   foot_frames(np.full(m, float(standing.yaw)), mirror))
+
+    @classmethod
+    def concatenate(cls, tables: Sequence["OptionTable"]) -> "OptionTable":
+        """One table of the rows of ``tables`` in order."""
+        return cls(*(np.concatenate([getattr(t, f) for t in tables]) for f in ("option", "contact", "origin",
+                                                                               "frame")))
+
+
+def encode_states(table: OptionTable, rows: np.ndarray, com: np.ndarray,
+                  linear_momentum: np.ndarray) -> dict[CaptureOption, tuple[np.ndarray, np.ndarray]]:
+    """:func:`encode`'s output for queries given as table rows and states, all NumPy.
+
+    Parameters
+    ----------
+    table
+        The encoded capture options.
+    rows
+        ``(n,)`` the table row of each query.
+    com, linear_momentum
+        ``(n, 3)`` r₀ and l₀ of each query (world frame).
+
+    Returns
+    -------
+    ``{option: (query indices, inputs (k, DIMENSIONS[option]))}``, equal to :func:`encode` of the same
+    queries.
+    """
+    frame, options = table.frame[rows], table.option[rows]
+    x = np.zeros((len(rows), 18))
+    x[:, :12] = table.contact[rows]
+    state = np.concatenate([np.einsum("nij,nj->ni", frame, np.asarray(com, dtype=float) - table.origin[rows]),
+                            np.einsum("nij,nj->ni", frame, np.asarray(linear_momentum, dtype=float))], axis=1)
+    zero = options == CaptureOption.ZERO_STEP
+    x[~zero, 12:] = state[~zero]
+    x[zero, 6:12] = state[zero]
+    out = {}
+    for option in CaptureOption:
+        found = np.flatnonzero(options == option)
+        if len(found):
+            out[option] = (found, x[found, :DIMENSIONS[option]])
+    return out
+
+
 def duplicate_wrapped(x: np.ndarray, y: np.ndarray,
                       margin: float = DUPLICATE_MARGIN) -> tuple[np.ndarray, np.ndarray]:
     """Training rows plus, for each row with an angle within ``margin`` of ±π, a copy with those angles ∓2π (§7.6)."""
@@ -167,5 +245,6 @@ def duplicate_wrapped(x: np.ndarray, y: np.ndarray,
     return np.concatenate([x, copies]), np.concatenate([y, y[rows]])
 
 
-__all__ = ["ANGLE_COLUMNS", "DIMENSIONS", "DUPLICATE_MARGIN", "capture_option", "duplicate_wrapped", "encode",
-           "encode_query", "encode_rows", "foot_frames", "mirrored", "pose_features", "standing_foot", "tait_bryan_xyz"]
+__all__ = ["ANGLE_COLUMNS", "DIMENSIONS", "DUPLICATE_MARGIN", "OptionTable", "capture_option", "duplicate_wrapped",
+           "encode", "encode_query", "encode_rows", "encode_states", "foot_frames", "mirrored", "pose_features",
+           "standing_foot", "tait_bryan_xyz"]

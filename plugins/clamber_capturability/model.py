@@ -4,9 +4,11 @@ A batch of capture queries is encoded in the standing-foot frames
 (:mod:`clamber_capturability.features`), its rows grouped by capture option,
 and each option present is **one** forward pass of its network (so one
 expansion's zero-step, foot and palm options and all its swing samples cost at
-most four network calls). The model folder holds ``capture_0.pt`` …
-``capture_3.pt`` and ``metadata.json`` (robot, inputs, data, metrics); the
-default is the shipped Talos models, ``models/talos/`` in this package.
+most four network calls). The edge cost hands its rows over already encoded
+(:meth:`LearnedCapturability.probability_of_inputs`). The model folder holds
+``capture_0.pt`` … ``capture_3.pt`` and ``metadata.json`` (robot, inputs,
+data, metrics); the default is the shipped Talos models, ``models/talos/`` in
+this package.
 """
 from __future__ import annotations
 
@@ -98,9 +100,15 @@ class LearnedCapturability(CapturabilityModel):
 
     def probability(self, queries: CaptureQueries) -> np.ndarray:
         """``(n,)`` P(capturable) of each query (§7.6); rows grouped per option, one forward pass each."""
-        out = np.zeros(len(queries.standing))
-        for capture, (rows, inputs) in encode(queries).items():
-            out[rows] = self.networks[capture].probability(inputs)
+        return self.probability_of_inputs(encode(queries), len(queries.standing))
+
+    def probability_of_inputs(self, inputs: dict[CaptureOption, tuple[np.ndarray, np.ndarray]],
+                              count: int) -> np.ndarray:
+        """``(count,)`` P(capturable) of queries already encoded (:func:`~clamber_capturability.features.encode`
+        or :func:`~clamber_capturability.features.encode_states`): one forward pass per option present."""
+        out = np.zeros(count)
+        for capture, (rows, x) in inputs.items():
+            out[rows] = self.networks[capture].probability(x)
             self.calls += 1
         return out
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import torch
 from torch import nn
+from torch.nn import functional as F
 
 from clamber_capturability.features import DIMENSIONS
 from clamber.interfaces.capturability_model import CaptureOption
@@ -44,11 +45,19 @@ class CaptureNetwork(nn.Module):
 
     @torch.no_grad()
     def probability(self, x: np.ndarray) -> np.ndarray:
-        """``(m,)`` sigmoid outputs for ``(m, inputs)`` rows, in evaluation mode (no dropout)."""
-        self.eval()
+        """``(m,)`` sigmoid outputs for ``(m, inputs)`` rows, as in evaluation mode (no dropout).
+
+        The inference path: the layers' weights applied directly (``linear``, in-place ReLU), the same
+        arithmetic as :meth:`forward` in evaluation mode without the modules' call overhead.
+        """
         if not len(x):
             return np.zeros(0)
-        return torch.sigmoid(self(torch.as_tensor(x, dtype=torch.float32))).numpy().astype(np.float64)
+        h = (torch.as_tensor(x, dtype=torch.float32) - self.mean) / self.std
+        layers = [m for m in self.body if isinstance(m, nn.Linear)]
+        for layer in layers[:-1]:
+            h = F.linear(h, layer.weight, layer.bias).relu_()
+        h = F.linear(h, layers[-1].weight, layers[-1].bias)
+        return torch.sigmoid(h.squeeze(-1)).numpy().astype(np.float64)
 
 
 def network_file(folder: Path, option: CaptureOption) -> Path:
