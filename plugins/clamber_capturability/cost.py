@@ -248,23 +248,25 @@ class CapturabilityCost(EdgeCost):
         sample_start = np.cumsum([0] + [len(d) for d in samples])[:-1]
         all_samples = np.concatenate(samples)
         all_windows = np.concatenate([self.window(k, duration) for k in regions])
+        used, capture_of = np.unique(capture[live], return_inverse=True)   # the capture sets queried
+        captures = [captures[i] for i in used]
         sizes = np.array([len(c.options) for c in captures])
         table_start = np.cumsum(sizes) - sizes
         # (state, δ_i) pairs, then (state, δ_i, option) rows, in that order
         first_sample = sample_start[place[region[live]]]
         n = np.array([len(d) for d in samples])[place[region[live]]]
         pair_state = np.repeat(np.arange(len(live)), n)
-        pair_sample = np.arange(len(pair_state)) - np.repeat(np.cumsum(n) - n, n)
-        m = sizes[capture[live]][pair_state]
+        pair_delta = first_sample[pair_state] + np.arange(len(pair_state)) - np.repeat(np.cumsum(n) - n, n)
+        m = sizes[capture_of][pair_state]
         row_pair = np.repeat(np.arange(len(pair_state)), m)
         row_option = np.arange(len(row_pair)) - np.repeat(np.cumsum(m) - m, m)
+        table_row = table_start[capture_of[pair_state[row_pair]]] + row_option
         row_state = live[pair_state[row_pair]]
-        table_row = table_start[capture[row_state]] + row_option
         row_com = com[row_state]
-        row_momentum = momentum[row_state] + all_samples[first_sample[pair_state] + pair_sample][row_pair]
+        row_momentum = momentum[row_state] + all_samples[pair_delta][row_pair]
         capturable = self.probability(captures, table_row, row_com, row_momentum) > config.threshold
         n_c = np.bincount(row_pair, weights=capturable, minlength=len(pair_state))
-        windows = all_windows[first_sample[pair_state] + pair_sample]
+        windows = all_windows[pair_delta]
         factor[live] = 1.0 - np.bincount(pair_state, weights=windows * np.exp(-config.gamma * n_c),
                                          minlength=len(live))
         return factor
