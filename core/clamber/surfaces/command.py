@@ -26,7 +26,8 @@ from clamber.errors import InputError
 from clamber.interfaces.surface_source import SceneGeometry, SurfaceSource
 from clamber.model.geometry import matrix_to_quaternion
 from clamber.surfaces.convex import METHODS
-from clamber.surfaces.environment import ExtractedSurface, extract_surfaces, reachable, region_of_point
+from clamber.surfaces.environment import (ExtractedSurface, extract_surfaces, obstacle_mesh, reachable,
+                                          region_of_point)
 from clamber.surfaces.planes import mesh_regions, point_regions
 
 USAGE = ("usage: clamber surfaces INPUT out=env.yaml [start=FILE] [goal=[x,y,z]] [goal_radius=R] "
@@ -38,6 +39,7 @@ OPTIONS = {
     "height_scale": Option(0.001, float, gt=0),
     "angle": Option(None, float, gt=0, lt=90), "offset": Option(None, float, gt=0),
     "cell": Option(0.02, float, gt=0), "min_area": Option(0.01, float, ge=0),
+    "flatness": Option(0.005, float, gt=0), "inset": Option(None, float, ge=0), "obstacles": Option(None, bool),
     "ground_slope": Option(35.0, float, ge=0, le=90), "wall_tolerance": Option(15.0, float, ge=0, le=45),
     "reach": Option(1.0, float, gt=0), "friction": Option(0.5, float, gt=0),
     "method": Option("hertel_mehlhorn", str, choices=METHODS), "undersides": Option(False, bool), "name": Option(None, str),
@@ -123,7 +125,8 @@ def build_document(path: Path, options: Mapping[str, Any]) -> tuple[dict[str, An
     else:
         angle, offset = math.radians(options["angle"] or 10.0), options["offset"] or 0.02
         cell = options["resolution"] if geometry.grid is not None else options["cell"]
-        regions = point_regions(geometry, angle, offset, cell)
+        inset = 0.0 if options["inset"] is None and geometry.grid is not None else options["inset"]
+        regions = point_regions(geometry, angle, offset, cell, options["flatness"], inset, dropped)
         if geometry.grid is not None:   # a height map samples a riser as a strip of tilted edge cells
             flat = [r for r in regions if r.normal[2] >= math.cos(math.radians(options["ground_slope"]))]
             if len(flat) < len(regions):
@@ -153,12 +156,16 @@ def build_document(path: Path, options: Mapping[str, Any]) -> tuple[dict[str, An
     if unreachable:
         dropped[f"farther than reach={options['reach']:g} m from the start's regions"] += len(unreachable)
     surfaces = [s for s in surfaces if s.region in keep]
+    obstacles = options["obstacles"] if options["obstacles"] is not None else geometry.triangles is None
+    mesh = obstacle_mesh(regions, surfaces) if obstacles else None
     document = {
         "format": "clamber.environment/1", "name": options["name"] or path.stem, "friction": options["friction"],
         "surfaces": [{"vertices": [[round(float(c), 6) for c in v] for v in s.vertices], "kind": s.kind}
                      for s in surfaces],
         "start": start, "goal": goal_block,
     }
+    if mesh is not None:
+        document["obstacles"] = [mesh]
     return document, dropped
 
 

@@ -19,6 +19,7 @@ from scipy.spatial import cKDTree
 from clamber.surfaces.convex import convex_pieces
 from clamber.surfaces.planes import Region
 
+MIN_TRIANGLE_AREA = 1e-8   # m^2: obstacle triangles below it (rounding to 1 µm) are left out
 SLIVER_AREA = 2e-4   # m^2: convex pieces below it are rounding slivers (the loader's MIN_AREA is 1e-4)
 
 
@@ -109,3 +110,34 @@ def region_of_point(surfaces: list[ExtractedSurface], point: np.ndarray) -> int:
         at = shapely.Point((point - surface.vertices[0]) @ u, (point - surface.vertices[0]) @ v)
         return math.hypot(plane, shapely.Polygon(local).distance(at))
     return min(surfaces, key=distance).region
+
+
+def obstacle_mesh(regions: list[Region], surfaces: list[ExtractedSurface]) -> dict | None:
+    """One mesh obstacle (docs/formats.md) of the sensed geometry that is no contact surface, or ``None``.
+
+    Per region: its ``extent`` (or outline) less the convex pieces kept from it —
+    the band a cloud's outline was inset by, and whole regions dropped (too
+    small, facing down, out of reach, split-off creases). A plan may not stand
+    there, and its link boxes may not pass through it either.
+    """
+    kept: dict[int, list[np.ndarray]] = {}
+    for surface in surfaces:
+        kept.setdefault(surface.region, []).append(surface.vertices)
+    corners = []
+    for index, region in enumerate(regions):
+        extent = region.extent if region.extent is not None else region.outline
+        pieces = [shapely.Polygon(np.column_stack([(v - region.origin) @ region.u, (v - region.origin) @ region.v]))
+                  for v in kept.get(index, [])]
+        rest = extent.difference(shapely.union_all(pieces)) if pieces else extent
+        if rest.area < SLIVER_AREA:
+            continue
+        corners.extend(region.lift(ring) for ring in convex_pieces(rest, "triangles") if len(ring) == 3)
+    if not corners:
+        return None
+    triangles = np.round(np.stack(corners), 6)   # as the document is written
+    doubled = np.linalg.norm(np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]), axis=1)
+    triangles = triangles[doubled > 2 * MIN_TRIANGLE_AREA]
+    if not len(triangles):
+        return None
+    vertices, inverse = np.unique(triangles.reshape(-1, 3), axis=0, return_inverse=True)
+    return {"mesh": {"vertices": vertices.tolist(), "triangles": inverse.reshape(-1, 3).tolist()}}

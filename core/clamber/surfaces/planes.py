@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import sys
+from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
@@ -23,11 +24,17 @@ from scipy.spatial import cKDTree
 from clamber.interfaces.surface_source import SceneGeometry
 
 PROGRESS_SIZE = 200_000   # inputs at least this large report progress on stderr
+NOISE_FACTOR = 3.0        # a region is flat within this many times its points' median local noise
+FRAGMENT_AREA = 0.08      # m^2: a piece split off a merged region below it is a crease strip, dropped
+CLOSING = 2.0             # outlines are closed over gaps of up to this many cells (unsampled cells)
 
 
 @dataclass(frozen=True)
 class Region:
-    """A planar region: plane ``normal · p = offset``, frame ``origin + u x + v y``, outline in (x, y)."""
+    """A planar region: plane ``normal · p = offset``, frame ``origin + u x + v y``, outline in (x, y).
+
+    ``extent`` is the outline before it was moved inwards (a cloud's), ``None`` when that is ``outline``.
+    """
 
     normal: np.ndarray
     offset: float
@@ -35,6 +42,7 @@ class Region:
     u: np.ndarray
     v: np.ndarray
     outline: shapely.Geometry
+    extent: shapely.Geometry | None = None   # where the geometry is, when ``outline`` was inset from it
 
     def lift(self, xy: np.ndarray) -> np.ndarray:
         """World points of plane coordinates ``xy`` (n×2)."""
@@ -54,14 +62,24 @@ def plane_frame(normal: np.ndarray, origin: np.ndarray) -> tuple[np.ndarray, np.
     return u, np.cross(normal, u)
 
 
-def components(count: int, pairs: np.ndarray, normals: np.ndarray, offsets_i: np.ndarray,
-               offsets_j: np.ndarray, angle: float, offset: float) -> np.ndarray:
-    """Connected components over the pairs that agree in normal and offset (region growing)."""
+def agreeing(pairs: np.ndarray, normals: np.ndarray, offsets_i: np.ndarray, offsets_j: np.ndarray,
+             angle: float, offset: float) -> np.ndarray:
+    """The neighbour pairs that agree in normal (within ``angle``) and plane offset (within ``offset``)."""
     keep = (np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]]) >= math.cos(angle)) \
         & (np.abs(offsets_i - offsets_j) <= offset)
-    pairs = pairs[keep]
+    return pairs[keep]
+
+
+def components(count: int, pairs: np.ndarray) -> np.ndarray:
+    """Connected-component label of each of ``count`` nodes joined by ``pairs`` (region growing)."""
     graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(count, count))
     return connected_components(graph, directed=False)[1]
+
+
+def groups(labels: np.ndarray) -> list[np.ndarray]:
+    """The node indices of each label, in label order."""
+    order = np.argsort(labels, kind="stable")
+    return np.split(order, np.flatnonzero(np.diff(labels[order])) + 1)
 
 
 def fit_plane(points: np.ndarray, normal_hint: np.ndarray) -> tuple[np.ndarray, float, np.ndarray]:
@@ -82,11 +100,10 @@ def mesh_regions(geometry: SceneGeometry, angle: float, offset: float, min_area:
     offsets = np.einsum("ij,ij->i", normals, mesh.triangles_center)
     pairs = np.asarray(mesh.face_adjacency, dtype=np.int64).reshape(-1, 2)
     progress(f"{len(mesh.faces)} triangles, growing planar regions", len(mesh.faces))
-    labels = components(len(normals), pairs, normals, offsets[pairs[:, 0]], offsets[pairs[:, 1]], angle, offset)
+    labels = components(len(normals), agreeing(pairs, normals, offsets[pairs[:, 0]], offsets[pairs[:, 1]],
+                                               angle, offset))
     regions = []
-    order = np.argsort(labels, kind="stable")
-    splits = np.flatnonzero(np.diff(labels[order])) + 1
-    for faces in np.split(order, splits):
+    for faces in groups(labels):
         if areas[faces].sum() < min_area:
             continue
         weights = areas[faces]
@@ -121,35 +138,45 @@ def cell_outline(xy: np.ndarray, cell: float) -> shapely.Geometry:
 def voxel_average(points: np.ndarray, normals: np.ndarray | None,
                   size: float) -> tuple[np.ndarray, np.ndarray | None]:
     """One point per occupied ``size`` voxel, the mean of its points (noise averaged, density bounded)."""
-    keys = np.floor(points / size).astype(np.int64)
-    _, inverse, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.ravel()
+    cells = np.floor(points / size).astype(np.int64)
+    cells -= cells.min(axis=0)
+    extent = cells.max(axis=0) + 1
+    keys = (cells[:, 0] * extent[1] + cells[:, 1]) * extent[2] + cells[:, 2]   # one integer per voxel
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
 
     def mean(values: np.ndarray) -> np.ndarray:
-        sums = np.zeros((len(counts), 3))
-        np.add.at(sums, inverse, values)
-        return sums / counts[:, None]
+        return np.column_stack([np.bincount(inverse, values[:, k], len(counts)) for k in range(3)]) / counts[:, None]
     return mean(points), (None if normals is None else mean(normals))
 
 
 def cloud_graph(points: np.ndarray, normals: np.ndarray | None, viewpoint: np.ndarray | None, cell: float,
-                neighbours: int) -> tuple[np.ndarray, np.ndarray, float]:
-    """Normals by local PCA over the ``neighbours`` nearest points, the k-NN pairs, the outline cell."""
+                neighbours: int) -> tuple[np.ndarray, np.ndarray, float, np.ndarray]:
+    """Normals by local PCA over the ``neighbours`` nearest points, the k-NN pairs, the outline cell, the noise.
+
+    The noise of a point is the standard deviation of its neighbourhood across
+    its local plane (the root of the smallest covariance eigenvalue).
+    """
     count = len(points)
     progress(f"{count} points: normals by local PCA", count)
     spacing, near = cKDTree(points).query(points, k=min(neighbours, count))
-    cell = max(cell, 2.0 * float(np.median(spacing[:, 1])))   # an occupancy cell holds points
+    cell = max(cell, float(np.median(spacing[:, 1])))   # an occupancy cell holds a point, mostly
+    local = points[near] - points[near].mean(axis=1, keepdims=True)
+    covariance = np.einsum("nki,nkj->nij", local, local) / near.shape[1]
     if normals is None:
-        local = points[near] - points[near].mean(axis=1, keepdims=True)
-        normals = np.linalg.eigh(np.einsum("nki,nkj->nij", local, local))[1][:, :, 0]
-        toward = (viewpoint if viewpoint is not None
-                  else np.array([*points[:, :2].mean(axis=0), points[:, 2].max() + 10.0]))
-        flip = np.einsum("ij,ij->i", normals, toward - points) < 0
-        flip |= normals[:, 2] < -0.5   # a ground patch faces up whatever the sensor saw
+        eigenvalues, eigenvectors = np.linalg.eigh(covariance)
+        normals = eigenvectors[:, :, 0]
+        if viewpoint is not None:
+            flip = np.einsum("ij,ij->i", normals, viewpoint - points) < 0
+        else:   # seen from inside: a wall faces the cloud's vertical axis
+            inward = points[:, :2].mean(axis=0) - points[:, :2]
+            flip = np.einsum("ij,ij->i", normals[:, :2], inward) < 0
+        flip = np.where(np.abs(normals[:, 2]) >= 0.5, normals[:, 2] < 0, flip)   # a ground patch faces up
         normals = np.where(flip[:, None], -normals, normals)
+    else:
+        eigenvalues = np.linalg.eigvalsh(covariance)
     normals = normals / np.linalg.norm(normals, axis=1, keepdims=True)
     pairs = np.column_stack([np.repeat(np.arange(count), near.shape[1] - 1), near[:, 1:].ravel()])
-    return normals, pairs, cell
+    return normals, pairs, cell, np.sqrt(np.maximum(eigenvalues[:, 0], 0.0))
 
 
 def grid_graph(points: np.ndarray, grid: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
@@ -167,31 +194,62 @@ def grid_graph(points: np.ndarray, grid: tuple[int, int]) -> tuple[np.ndarray, n
     return normals, pairs
 
 
-def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: float,
-                  min_points: int = 30, neighbours: int = 12) -> list[Region]:
-    """Regions of a cloud or height map: normals by local PCA (cKDTree), then region growing."""
+def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: float, flatness: float,
+                  inset: float | None, dropped: Counter, seed: int = 0, min_points: int = 30,
+                  neighbours: int = 12) -> list[Region]:
+    """Regions of a cloud or height map: normals by local PCA (cKDTree), region growing, then splitting.
+
+    Each grown region is split into the planes it merged
+    (:func:`clamber.surfaces.split.split_region`: points within ``flatness``
+    of their plane, or :data:`NOISE_FACTOR` times the median local noise of
+    the region's points where that is larger, so that a noisy single plane is
+    not split but two planes a crease apart are). A piece split off that is
+    smaller than :data:`FRAGMENT_AREA` is dropped (counted in ``dropped``):
+    it is the strip along a crease, its plane a mixture of both sides. The
+    outline is the union of the occupied ``cell`` squares, closed, then moved
+    ``inset`` inwards (default: one cell, as far as a sampled edge can lie
+    outside the true one).
+    """
+    from clamber.surfaces.split import split_region
+
     points, normals = geometry.points, geometry.normals
     if geometry.grid is None:
         progress(f"{len(points)} points: averaged in {cell:g} m voxels", len(points))
         points, normals = voxel_average(points, normals, cell)
-        normals, pairs, cell = cloud_graph(points, normals, geometry.viewpoint, cell, neighbours)
+        normals, pairs, cell, noise = cloud_graph(points, normals, geometry.viewpoint, cell, neighbours)
     else:
         normals, pairs = grid_graph(points, geometry.grid)
+        noise = np.zeros(len(points))
+    inset = cell if inset is None else inset
     count = len(points)
     progress("growing planar regions", count)
     gap = points[pairs[:, 1]] - points[pairs[:, 0]]
     distance = np.abs(np.einsum("ij,ij->i", gap, normals[pairs[:, 0]]))
-    labels = components(count, pairs, normals, distance, np.zeros(len(pairs)), angle, offset)
-    order = np.argsort(labels, kind="stable")
-    splits = np.flatnonzero(np.diff(labels[order])) + 1
-    regions = []
-    for members in np.split(order, splits):
-        if len(members) < min_points:
+    grown_pairs = agreeing(pairs, normals, distance, np.zeros(len(pairs)), angle, offset)
+    labels = components(count, grown_pairs)
+    pair_order = np.argsort(labels[grown_pairs[:, 0]], kind="stable")
+    pair_labels = labels[grown_pairs[pair_order, 0]]
+    rng = np.random.default_rng(seed)
+    parts: list[tuple[np.ndarray, bool]] = []   # the points of each plane, and whether it was split off
+    for grown in groups(labels):
+        if len(grown) < min_points:
             continue
+        first, last = np.searchsorted(pair_labels, [labels[grown[0]], labels[grown[0]] + 1])
+        bound = max(flatness, NOISE_FACTOR * float(np.median(noise[grown])))
+        found = split_region(points, normals, grown, grown_pairs[pair_order[first:last]], bound, angle,
+                             min_points, rng)
+        split = len(found) > 1 or (len(found) == 1 and len(found[0]) < len(grown))
+        parts.extend((members, split) for members in found)
+    regions = []
+    for members, split in parts:
         normal, plane_offset, centre = fit_plane(points[members], normals[members].mean(axis=0))
         u, v = plane_frame(normal, centre)
         local_xy = np.column_stack([(points[members] - centre) @ u, (points[members] - centre) @ v])
-        outline = cell_outline(local_xy, cell).buffer(cell, join_style="mitre").buffer(
-            -cell, join_style="mitre").simplify(cell * 0.5)
-        regions.append(Region(normal, plane_offset, centre, u, v, outline))
+        closed = cell_outline(local_xy, cell).buffer(CLOSING * cell, join_style="mitre").buffer(
+            -CLOSING * cell, join_style="mitre")
+        if split and closed.area < FRAGMENT_AREA:
+            dropped[f"split off a merged region, smaller than {FRAGMENT_AREA:g} m^2 (a crease)"] += 1
+            continue
+        outline = closed.buffer(-inset, join_style="mitre").simplify(cell * 0.5)
+        regions.append(Region(normal, plane_offset, centre, u, v, outline, closed))
     return regions

@@ -1,0 +1,79 @@
+"""Splitting a grown cloud region into the planes it merged (sequential RANSAC on the region's points).
+
+Region growing (:mod:`clamber.surfaces.planes`) joins neighbours pairwise, so
+it chains across a gentle crease: two rubble stones tilted 5° apart with a
+2 cm step between them become one region whose least-squares plane fits
+neither (the rubble cloud's worst normal was 4.7°, its worst offset 5 cm).
+Each region is therefore refitted, and while more than 2 % of its points lie
+farther than ``flatness`` from its plane it is split:
+
+1. hypotheses are planes through sampled points with their own (local PCA)
+   normals; the one with the most inliers — points within ``flatness`` of
+   it whose normals agree within ``angle`` — wins (RANSAC, Fischler & Bolles
+   1981, with point-normal hypotheses instead of point triples);
+2. the winner is refitted to its inliers and the inliers recounted;
+3. the inliers' connected pieces (in the region's neighbour graph) are kept
+   as planes; the rest of the region goes back to step 1, piece by piece.
+
+Points that end in no piece of ``min_points`` (the mixed voxels along a
+crease) belong to no region.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from clamber.surfaces.planes import components, fit_plane, groups
+
+HYPOTHESES = 48          # plane hypotheses per RANSAC round
+OUTLIER_SHARE = 0.02     # a region is flat when at most this share of its points is off its plane
+
+
+def pieces(members: np.ndarray, pairs: np.ndarray, count: int) -> list[np.ndarray]:
+    """Connected pieces of node subset ``members`` in the graph ``pairs`` (global node indices)."""
+    local = np.full(count, -1, dtype=np.int64)
+    local[members] = np.arange(len(members))
+    inside = pairs[(local[pairs[:, 0]] >= 0) & (local[pairs[:, 1]] >= 0)]
+    labels = components(len(members), local[inside])
+    return [members[g] for g in groups(labels)]
+
+
+def flat(points: np.ndarray, normals: np.ndarray, members: np.ndarray, flatness: float) -> bool:
+    normal, offset, _ = fit_plane(points[members], normals[members].mean(axis=0))
+    off = np.abs(points[members] @ normal - offset) > flatness
+    return float(off.mean()) <= OUTLIER_SHARE
+
+
+def split_region(points: np.ndarray, normals: np.ndarray, members: np.ndarray, pairs: np.ndarray,
+                 flatness: float, angle: float, min_points: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """The planes of one grown region (module docstring); ``pairs`` are the region's agreeing neighbour pairs."""
+    cos_angle = math.cos(angle)
+    done: list[np.ndarray] = []
+    work = [members]
+    while work:
+        part = work.pop()
+        if len(part) < min_points:
+            continue
+        if flat(points, normals, part, flatness):
+            done.append(part)
+            continue
+        sample = part[rng.choice(len(part), size=min(HYPOTHESES, len(part)), replace=False)]
+        hyp_normals = normals[sample]
+        hyp_offsets = np.einsum("ij,ij->i", hyp_normals, points[sample])
+        inliers = (np.abs(points[part] @ hyp_normals.T - hyp_offsets) <= flatness) \
+            & (normals[part] @ hyp_normals.T >= cos_angle)
+        best = int(np.argmax(inliers.sum(axis=0)))
+        chosen = part[inliers[:, best]]
+        normal, offset, _ = fit_plane(points[chosen], hyp_normals[best])
+        keep = (np.abs(points[part] @ normal - offset) <= flatness) & (normals[part] @ normal >= cos_angle)
+        if not keep.any():
+            continue
+        for piece in pieces(part[keep], pairs, len(points)):
+            if len(piece) >= min_points:
+                done.append(piece)
+        work.extend(pieces(part[~keep], pairs, len(points)))
+    return done
+
+
+__all__ = ["split_region"]
