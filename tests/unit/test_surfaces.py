@@ -190,3 +190,52 @@ def test_an_ascii_pcd_cloud_of_a_floor_is_read(tmp_path):
     assert rc == 0
     surfaces = load_environment(out).surfaces
     assert all(s.kind == "ground" and abs(s.origin[2] - 0.2) < 0.002 for s in surfaces)
+
+
+def crease_cloud(seed: int = 0) -> tuple[np.ndarray, list[tuple[np.ndarray, float]]]:
+    """A flat 0.6 m square at z = 0 and, beyond x = 0.6 m, a second one 1 cm higher tilted 6° about y:
+    neighbours across the crease agree within the default 10° / 2 cm, so region growing joins them."""
+    rng = np.random.default_rng(seed)
+    xy = rng.random((40_000, 2)) * [1.2, 0.6]
+    tilt = np.radians(6.0)
+    far = xy[:, 0] > 0.6
+    z = np.where(far, 0.01 + (xy[:, 0] - 0.6) * np.tan(tilt), 0.0)
+    points = np.column_stack([xy, z]) + rng.normal(0.0, 0.002, (len(xy), 3))
+    planes = [(np.array([0.0, 0.0, 1.0]), 0.0),
+              (np.array([-np.sin(tilt), 0.0, np.cos(tilt)]), float(np.cos(tilt) * 0.01 - np.sin(tilt) * 0.6))]
+    return points, planes
+
+
+def test_two_planes_a_crease_apart_are_split_apart(tmp_path, capsys):
+    points, planes = crease_cloud()
+    path = tmp_path / "crease.npy"
+    np.save(path, points)
+    rc, out = extract(tmp_path, path, "start_near=[0.3,0.3,0]", "goal=[0.9,0.3,0.04]")
+    assert rc == 0
+    environment = load_environment(out)
+    worst: dict[int, tuple[float, float]] = {}
+    for s in environment.surfaces:
+        # the plane each surface lies on: the one its centre is nearest to
+        k = min(range(2), key=lambda i: abs(float(planes[i][0] @ s.origin) - planes[i][1]))
+        angle = float(np.degrees(np.arccos(np.clip(s.normal @ planes[k][0], -1, 1))))
+        offset = float(np.max(np.abs(s.vertices @ planes[k][0] - planes[k][1])))
+        worst[k] = tuple(max(a, b) for a, b in zip(worst.get(k, (0.0, 0.0)), (angle, offset)))
+    assert sorted(worst) == [0, 1]                     # both planes are there, neither absorbed
+    assert all(angle <= 0.5 and offset <= 0.003 for angle, offset in worst.values()), worst
+    document = yaml.safe_load(out.read_text())
+    (band,) = document["obstacles"]                    # the inset band and the crease strip stay obstacles
+    assert len(band["mesh"]["triangles"]) > 0
+
+
+def test_merged_planes_without_the_split_are_one_tilted_region():
+    """The same crease through region growing alone (flatness above the 6 cm sag): one region, ~3° off."""
+    from collections import Counter
+
+    from clamber.interfaces.surface_source import SceneGeometry
+    from clamber.surfaces.planes import point_regions
+
+    points, _ = crease_cloud()
+    merged = point_regions(SceneGeometry(points), np.radians(10.0), 0.02, 0.02, 1.0, None, Counter())
+    split = point_regions(SceneGeometry(points), np.radians(10.0), 0.02, 0.02, 0.005, None, Counter())
+    assert len(merged) == 1 and len(split) == 2
+    assert 1.5 <= np.degrees(np.arccos(merged[0].normal[2])) <= 4.5

@@ -206,11 +206,13 @@ def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: fl
     not split but two planes a crease apart are). A piece split off that is
     smaller than :data:`FRAGMENT_AREA` is dropped (counted in ``dropped``):
     it is the strip along a crease, its plane a mixture of both sides. The
+    boundaries between planes are then settled on their creases
+    (:func:`clamber.surfaces.split.settle`). The
     outline is the union of the occupied ``cell`` squares, closed, then moved
     ``inset`` inwards (default: one cell, as far as a sampled edge can lie
     outside the true one).
     """
-    from clamber.surfaces.split import split_region
+    from clamber.surfaces.split import settle, split_region
 
     points, normals = geometry.points, geometry.normals
     if geometry.grid is None:
@@ -240,8 +242,11 @@ def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: fl
                              min_points, rng)
         split = len(found) > 1 or (len(found) == 1 and len(found[0]) < len(grown))
         parts.extend((members, split) for members in found)
+    settled = settle(points, normals, [members for members, _ in parts], pairs, angle)
     regions = []
-    for members, split in parts:
+    for members, (_, split) in zip(settled, parts):
+        if len(members) < min_points:
+            continue
         normal, plane_offset, centre = fit_plane(points[members], normals[members].mean(axis=0))
         u, v = plane_frame(normal, centre)
         local_xy = np.column_stack([(points[members] - centre) @ u, (points[members] - centre) @ v])

@@ -28,6 +28,7 @@ from clamber.surfaces.planes import components, fit_plane, groups
 
 HYPOTHESES = 48          # plane hypotheses per RANSAC round
 OUTLIER_SHARE = 0.02     # a region is flat when at most this share of its points is off its plane
+REASSIGN_ROUNDS = 4      # boundary refinement rounds (a k-NN neighbourhood each)
 
 
 def pieces(members: np.ndarray, pairs: np.ndarray, count: int) -> list[np.ndarray]:
@@ -76,4 +77,39 @@ def split_region(points: np.ndarray, normals: np.ndarray, members: np.ndarray, p
     return done
 
 
-__all__ = ["split_region"]
+def settle(points: np.ndarray, normals: np.ndarray, parts: list[np.ndarray], pairs: np.ndarray, angle: float,
+           rounds: int = REASSIGN_ROUNDS) -> list[np.ndarray]:
+    """Points along a boundary moved to the neighbouring plane they lie nearer to (k-planes refinement).
+
+    A threshold (``flatness``) lets the first plane found claim a strip of its
+    neighbour along their crease, as wide as the planes take to diverge by
+    that much (9 cm for two walls 3° apart at 5 mm). Each round, a point with a
+    neighbour (``pairs``, the k-NN graph) in another part joins that part when
+    it lies nearer to its plane and agrees with its normal within ``angle``;
+    the planes are refitted between rounds, so the boundary walks to the
+    crease a neighbourhood per round.
+    """
+    cos_angle = math.cos(angle)
+    owner = np.full(len(points), -1, dtype=np.int64)
+    for k, members in enumerate(parts):
+        owner[members] = k
+    for _ in range(rounds):
+        fits = [fit_plane(points[m], normals[m].mean(axis=0)) if len(m) >= 3 else (np.zeros(3), 0.0, None)
+                for m in (np.flatnonzero(owner == k) for k in range(len(parts)))]
+        plane_normals = np.array([f[0] for f in fits])
+        plane_offsets = np.array([f[1] for f in fits])
+        i, j = pairs[:, 0], pairs[:, 1]
+        across = (owner[i] >= 0) & (owner[j] >= 0) & (owner[i] != owner[j])
+        i, other = i[across], owner[j[across]]
+        residual_own = np.abs(np.einsum("ij,ij->i", points[i], plane_normals[owner[i]]) - plane_offsets[owner[i]])
+        residual_other = np.abs(np.einsum("ij,ij->i", points[i], plane_normals[other]) - plane_offsets[other])
+        better = (residual_other < residual_own) \
+            & (np.einsum("ij,ij->i", normals[i], plane_normals[other]) >= cos_angle)
+        if not better.any():
+            break
+        i, other, residual_other = i[better], other[better], residual_other[better]
+        order = np.lexsort((residual_other, i))          # per point, its nearest other plane first
+        first = np.concatenate([[True], i[order][1:] != i[order][:-1]])
+        owner[i[order][first]] = other[order][first]
+    return [np.flatnonzero(owner == k) for k in range(len(parts))]
+__all__ = ["settle", "split_region"]
