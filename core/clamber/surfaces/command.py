@@ -10,6 +10,7 @@ atomically — bad input leaves no ``out=`` file.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 from collections import Counter
@@ -128,10 +129,10 @@ def build_document(path: Path, options: Mapping[str, Any]) -> tuple[dict[str, An
         inset = 0.0 if options["inset"] is None and geometry.grid is not None else options["inset"]
         regions = point_regions(geometry, angle, offset, cell, options["flatness"], inset, dropped)
         if geometry.grid is not None:   # a height map samples a riser as a strip of tilted edge cells
-            flat = [r for r in regions if r.normal[2] >= math.cos(math.radians(options["ground_slope"]))]
-            if len(flat) < len(regions):
-                dropped["steeper than ground_slope in a height map (risers)"] += len(regions) - len(flat)
-            regions = flat
+            steep = [r.contact and r.normal[2] < math.cos(math.radians(options["ground_slope"])) for r in regions]
+            if any(steep):
+                dropped["steeper than ground_slope in a height map (risers)"] += sum(steep)
+            regions = [dataclasses.replace(r, contact=False) if s else r for r, s in zip(regions, steep)]
     surfaces = extract_surfaces(regions, options["min_area"], options["ground_slope"],
                                 options["wall_tolerance"], options["method"], dropped, options["undersides"])
     if not surfaces:

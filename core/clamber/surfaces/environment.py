@@ -51,6 +51,8 @@ def extract_surfaces(regions: list[Region], min_area: float, ground_slope: float
     """
     surfaces = []
     for index, region in enumerate(regions):
+        if not region.contact:   # counted where it was set apart
+            continue
         kind = label(region.normal, ground_slope, wall_tolerance)
         if kind is None and undersides:
             kind = "any"

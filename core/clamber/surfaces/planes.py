@@ -43,6 +43,7 @@ class Region:
     v: np.ndarray
     outline: shapely.Geometry
     extent: shapely.Geometry | None = None   # where the geometry is, when ``outline`` was inset from it
+    contact: bool = True                     # False: sensed geometry that is no contact surface (a crease strip)
 
     def lift(self, xy: np.ndarray) -> np.ndarray:
         """World points of plane coordinates ``xy`` (n×2)."""
@@ -205,7 +206,8 @@ def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: fl
     the region's points where that is larger, so that a noisy single plane is
     not split but two planes a crease apart are). A piece split off that is
     smaller than :data:`FRAGMENT_AREA` is dropped (counted in ``dropped``):
-    it is the strip along a crease, its plane a mixture of both sides. The
+    it is the strip along a crease, its plane a mixture of both sides (it is
+    returned with ``contact=False``, for the obstacle mesh). The
     boundaries between planes are then settled on their creases
     (:func:`clamber.surfaces.split.settle`). The
     outline is the union of the occupied ``cell`` squares, closed, then moved
@@ -254,6 +256,7 @@ def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: fl
             -CLOSING * cell, join_style="mitre")
         if split and closed.area < FRAGMENT_AREA:
             dropped[f"split off a merged region, smaller than {FRAGMENT_AREA:g} m^2 (a crease)"] += 1
+            regions.append(Region(normal, plane_offset, centre, u, v, shapely.Polygon(), closed, contact=False))
             continue
         outline = closed.buffer(-inset, join_style="mitre").simplify(cell * 0.5)
         regions.append(Region(normal, plane_offset, centre, u, v, outline, closed))
