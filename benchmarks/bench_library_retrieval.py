@@ -3,7 +3,12 @@
 
 One retrieval = the query environment's contact regions (§4.5.1, not cached: every query is a fresh
 environment) + the rigid alignment of every stored plan (Eqs. 4.5–4.8, batched) + Alg. 3's order,
-i.e. :func:`clamber_library.retrieval.retrieve`. The plans come from, in this order of preference:
+i.e. :func:`clamber_library.retrieval.retrieve`; each stage is timed on its own (process CPU time, the
+steadier figure on a shared VM, and wall time for the whole). With a library file, the library's own
+``candidates()`` (``plan_library=sqlite`` on a file of the first ``--plans`` plans) is timed too: as RA
+uses it (the retrieval and the first candidate's plan: the others are built when read) and with every
+candidate's plan built (what ``candidates()`` cost when it built them all at once), and the time to
+open the file (read every stored sequence). The plans come from, in this order of preference:
 
 * ``--library PATH`` or the shipped ``plugins/clamber_library/libraries/talos/library.sqlite``
   (its stored aligned sequences and cluster table);
@@ -23,6 +28,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -105,6 +111,22 @@ def _fill(sequences: list[Any], count: int, seed: int = 0) -> tuple[list[Any], l
     return plans, [PlanCluster(k, m[0], tuple(m), 0.0) for k, m in enumerate(members)]
 
 
+def _subset_library(source: Path, count: int, folder: Path) -> Path:
+    """A library file of the first ``count`` plans of ``source`` in ``folder`` (as Fig. 4.6's libraries)."""
+    from clamber_library.datagen import library_subset
+
+    path = folder / f"library_{count}.sqlite"
+    library_subset(source, path, count)
+    return path
+
+
+def _cpu(function: Any, *args: Any) -> tuple[Any, float]:
+    """``function(*args)`` and the process CPU time it took."""
+    started = time.process_time()
+    result = function(*args)
+    return result, time.process_time() - started
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--library", type=Path, default=None, help="a library file (default: the shipped one)")
@@ -113,17 +135,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--queries", type=int, default=10)
     args = parser.parse_args(argv)
 
+    from clamber.interfaces import PlanningContext
     from clamber.model.robot import load_robot
     from clamber.scenes import load_scene
     from clamber_library.datagen import TEST_SEEDS
+    from clamber_library.library import SqliteConfig, SqlitePlanLibrary
     from clamber_library.regions import compute_regions
-    from clamber_library.retrieval import align_plans, retrieve
+    from clamber_library.retrieval import alg3_order, align_plans, retrieve
+    from clamber_library.store import PlanStore
 
     library = args.library or (SHIPPED if SHIPPED.is_file() else None)
+    folder = tempfile.TemporaryDirectory(prefix="bench-retrieval-")
+    subset = None
     if library is not None:
         sequences, clusters = _library(library)
         source = f"library {library} ({len(sequences)} plans)"
-        if len(sequences) < args.plans:
+        if len(sequences) >= args.plans:
+            subset = _subset_library(library, args.plans, Path(folder.name))
+        else:
             sequences, clusters = _fill(sequences, args.plans)
         sequences, clusters = sequences[:args.plans], _trimmed(clusters, args.plans)
     else:
@@ -136,28 +165,49 @@ def main(argv: list[str] | None = None) -> int:
     contacts = sum(len(s) for s in sequences)
     print(f"plans: {len(sequences)} ({contacts} contacts) from {source}; queries: random_surfaces seeds "
           f"{TEST_SEEDS.start}..{TEST_SEEDS.start + args.queries - 1}")
-    totals, cpu, regions_s, align_s, found = [], [], [], [], []
+    stages: dict[str, list[float]] = {name: [] for name in ("regions", "alignment", "order", "retrieval",
+                                                            "retrieval wall")}
+    if subset is not None:
+        stages.update({"open": [], "candidates (RA: first plan built)": [], "candidates, every plan built": []})
+    found = []
     retrieve(load_scene("random_surfaces", TEST_SEEDS.start), robot, sequences, clusters)   # warm-up (imports)
     for seed in TEST_SEEDS[:args.queries]:
         environment = load_scene("random_surfaces", seed)
-        started, started_cpu = time.perf_counter(), time.process_time()
-        order = retrieve(environment, robot, sequences, clusters)
-        totals.append(time.perf_counter() - started)
-        cpu.append(time.process_time() - started_cpu)
-        found.append(len(order))
+        regions, regions_s = _cpu(compute_regions, environment, robot)
+        alignment, align_s = _cpu(align_plans, sequences, regions)
+        order, order_s = _cpu(alg3_order, alignment.scores, clusters)
         fresh = load_scene("random_surfaces", seed)
         started = time.perf_counter()
-        regions = compute_regions(fresh, robot)
-        regions_s.append(time.perf_counter() - started)
-        started = time.perf_counter()
-        align_plans(sequences, regions)
-        align_s.append(time.perf_counter() - started)
-        print(f"  seed {seed}: {len(regions)} regions, {len(order)} plans retrieved, {totals[-1]:.3f} s "
-              f"(CPU {cpu[-1]:.3f} s; regions {regions_s[-1]:.3f} s, alignment {align_s[-1]:.3f} s)")
-    print(f"retrieval per query: median {statistics.median(totals):.3f} s, max {max(totals):.3f} s, "
-          f"CPU median {statistics.median(cpu):.3f} s "
-          f"(regions median {statistics.median(regions_s):.3f} s, alignment median {statistics.median(align_s):.3f} s);"
-          f" target <= 0.2 s; plans retrieved per query: median {statistics.median(found)}")
+        _, whole_s = _cpu(retrieve, fresh, robot, sequences, clusters)
+        stages["retrieval wall"].append(time.perf_counter() - started)
+        for name, value in (("regions", regions_s), ("alignment", align_s), ("order", order_s),
+                            ("retrieval", whole_s)):
+            stages[name].append(value)
+        found.append(len(order))
+        line = f"  seed {seed}: {len(regions)} regions, {len(order)} plans retrieved; CPU regions {regions_s:.3f} s, " \
+            f"alignment {align_s:.3f} s, order {order_s:.4f} s; retrieve() {whole_s:.3f} s " \
+            f"(wall {stages['retrieval wall'][-1]:.3f} s)"
+        if subset is not None:
+            store, open_s = _cpu(PlanStore, subset, "talos")
+            store.close()
+            stages["open"].append(open_s)
+            for name, every in (("candidates (RA: first plan built)", False), ("candidates, every plan built", True)):
+                query = load_scene("random_surfaces", seed)
+                plans = SqlitePlanLibrary(SqliteConfig(path=str(subset)), PlanningContext(query, robot))
+                plans.store   # opened outside the timing
+                started = time.process_time()
+                candidates = plans.candidates(query)
+                built = list(candidates) if every else candidates[:1]
+                stages[name].append(time.process_time() - started)
+                assert len(built) == (len(order) if every else min(1, len(order)))
+                plans.close()
+            line += f"; candidates() {stages['candidates (RA: first plan built)'][-1]:.3f} s, every plan built " \
+                f"{stages['candidates, every plan built'][-1]:.3f} s; open {open_s:.3f} s"
+        print(line)
+    medians = ", ".join(f"{name} {statistics.median(values):.3f} s" for name, values in stages.items())
+    print(f"median per query (CPU unless wall): {medians}; target: retrieval <= 0.2 s; "
+          f"plans retrieved per query: median {statistics.median(found)}")
+    folder.cleanup()
     return 0
 
 

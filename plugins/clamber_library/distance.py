@@ -66,7 +66,7 @@ class SequenceStack:
         self._effectors = np.zeros(0, dtype=np.int64)
         self._rows = 0
         self._starts: list[int] = []
-        self._pending: list[ContactSequence] = []   # appended sequences whose quaternions are not stacked yet
+        self._pending: list[tuple[int, ContactSequence]] = []   # (first row, sequence): quaternions not stacked yet
         for sequence in sequences:
             self.append(sequence)
 
@@ -76,9 +76,10 @@ class SequenceStack:
     def append(self, sequence: ContactSequence) -> None:
         """Add one sequence's contacts (the arrays grow by doubling: amortised O(its contacts)).
 
-        Its quaternions are stacked when :meth:`distances` first needs them,
-        those of every sequence appended since in one batch (a library read
-        from its file is not converted one plan at a time).
+        Its quaternions are stacked now when the sequence has them already,
+        else when :meth:`distances` first needs them, those of every such
+        sequence appended since in one batch (a library read from its file is
+        not converted one plan at a time).
         """
         rows = self._rows + len(sequence)
         if rows > len(self._positions):
@@ -88,7 +89,10 @@ class SequenceStack:
             self._effectors = np.resize(self._effectors, capacity)
         self._positions[self._rows:rows] = sequence.positions
         self._effectors[self._rows:rows] = sequence.effectors
-        self._pending.append(sequence)
+        if "quaternions" in vars(sequence):   # computed already (the cached property)
+            self._quaternions[self._rows:rows] = sequence.quaternions
+        else:
+            self._pending.append((self._rows, sequence))
         self._starts.append(self._rows)
         self._rows = rows
 
@@ -96,11 +100,14 @@ class SequenceStack:
         """The quaternions of the pending sequences (as :attr:`ContactSequence.quaternions`), in one conversion."""
         if not self._pending:
             return
-        rotations = np.concatenate([s.rotations for s in self._pending])
-        first = self._rows - len(rotations)
+        rotations = np.concatenate([s.rotations for _, s in self._pending])
         if len(rotations):
             quaternions = Rotation.from_matrix(rotations).as_quat()
-            self._quaternions[first:self._rows] = np.where(quaternions[:, 3:4] < 0, -quaternions, quaternions)
+            quaternions = np.where(quaternions[:, 3:4] < 0, -quaternions, quaternions)
+            done = 0
+            for first, sequence in self._pending:
+                self._quaternions[first:first + len(sequence)] = quaternions[done:done + len(sequence)]
+                done += len(sequence)
         self._pending = []
 
     def distances(self, sequence: ContactSequence, w_rotation: float = W_ROTATION) -> np.ndarray:

@@ -42,6 +42,8 @@ from clamber.interfaces.options import option
 from clamber.interfaces.plan_library import PlanLibrary, RetrievedPlan
 from clamber.model.types import Stance, Transition
 
+from clamber_library.repair import StepCache
+
 #: the adaptations of a candidate (:attr:`RaConfig.adaptations`)
 ADAPTATIONS = ("regions", "projection")
 #: the status of a plan document when every candidate of the library failed (Alg. 3's "library exhausted")
@@ -162,13 +164,14 @@ class RetrieveAndAdapt(Planner):
             return PlanOutcome(status, message, stances, steps, solutions, stats)
 
         start = environment.start
+        cache = StepCache()   # the repairs of this environment share expansions and verdicts
         for retrieved in candidates:
             if limits.stop.is_set() or time.monotonic() - started >= limits.time_limit:
                 reason = "interrupted" if limits.stop.is_set() else f"time limit of {limits.time_limit:g} s reached"
                 return outcome("timeout", f"{reason} after {stats['tried']} of {len(candidates)} library "
                                "candidates, none feasible", [start], [], [])
             stats["tried"] += 1
-            found = self._try(retrieved, regions, failures)
+            found = self._try(retrieved, regions, failures, cache)
             if found is not None:
                 stances, steps = found
                 cost = float(sum(sum(step.cost_terms.values()) for step in steps))
@@ -180,8 +183,8 @@ class RetrieveAndAdapt(Planner):
         return outcome(LIBRARY_EXHAUSTED, f"library exhausted: none of {len(candidates)} candidates of "
                        f"{len(self.library)} plans is feasible here", [start], [], [])
 
-    def _try(self, retrieved: RetrievedPlan, regions: Any,
-             failures: Counter[str]) -> tuple[list[Stance], list[PlanStep]] | None:
+    def _try(self, retrieved: RetrievedPlan, regions: Any, failures: Counter[str],
+             cache: StepCache) -> tuple[list[Stance], list[PlanStep]] | None:
         """Adapt one candidate (each adaptation of ``config.adaptations`` in turn), repair and check it.
 
         The plan of the first adaptation that passes, or ``None`` with each failure counted as
@@ -204,7 +207,7 @@ class RetrieveAndAdapt(Planner):
                 continue
             repaired = repair(adapted[0], adapted[1], environment, self.context.robot, self.pipeline.transition,
                               self.pipeline.checkers, self.config.repair_radius,  # type: ignore[attr-defined]
-                              self.rejections)
+                              self.rejections, cache=cache)
             if repaired is None:
                 failures[f"{method}:unrepaired"] += 1
                 continue

@@ -16,12 +16,20 @@ nudged by up to 6 cm and 10° (:data:`NUDGES`) and placed as a step is placed. A
 has passed the checkers; the plan must still reach the goal, and a replacement
 that leads to a dead end is backtracked (depth first, a few alternatives per
 step, a bounded number of steps tried).
+
+The repairs of one environment share a :class:`StepCache`: the transition
+model's steps from a state and the checkers' verdict on a transition, both by
+the exact contacts (bit for bit), so a state or a step that several candidates
+of Alg. 3's order reach (the start stance at least; plans of one cluster often
+share their first replacements) is expanded and checked once. A cached verdict
+is the one the checkers gave that very transition, so a repaired plan is the
+one an uncached repair finds.
 """
 from __future__ import annotations
 
 import math
 from collections import Counter
-from typing import Sequence
+from typing import Any, Sequence
 
 import numpy as np
 
@@ -40,19 +48,23 @@ BUDGET = 2
 """Steps a repair may try, per step of the plan."""
 
 
-def nudged_feet(state: State, action: Action, target: Contact, environment: Environment,
-                robot: RobotModel) -> list[Transition]:
-    """The target foot moved by each of :data:`NUDGES` and placed on the surfaces (as a step is placed)."""
+def nudged_contacts(target: Contact, environment: Environment,
+                    robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The target foot moved by each of :data:`NUDGES` and placed on the surfaces (as a step is placed).
+
+    Returns the positions (m×3), frames (m×3×3) and surfaces (m,) of the
+    nudges that found a surface, in :data:`NUDGES` order.
+    """
     from clamber_library.projection import place_feet
 
     yaw = math.atan2(target.rotation[1, 0], target.rotation[0, 0])
     c, s = math.cos(yaw), math.sin(yaw)
     points = target.position + np.column_stack([c * NUDGES[:, 0] - s * NUDGES[:, 1],
                                                 s * NUDGES[:, 0] + c * NUDGES[:, 1], np.zeros(len(NUDGES))])
-    ee = action.end_effector
-    placed, frames, found = place_feet(points, yaw + NUDGES[:, 2], [ee] * len(NUDGES), environment, robot)
-    return [Transition(state, action, State(state.stance.replace(Contact(ee, placed[i], frames[i], int(found[i]))), ee))
-            for i in np.flatnonzero(found >= 0)]
+    placed, frames, found = place_feet(points, yaw + NUDGES[:, 2], [target.end_effector] * len(NUDGES), environment,
+                                       robot)
+    kept = np.flatnonzero(found >= 0)
+    return placed[kept], frames[kept], found[kept]
 
 
 def contact_distance(contacts: Sequence[Contact], target: Contact) -> np.ndarray:
@@ -62,11 +74,75 @@ def contact_distance(contacts: Sequence[Contact], target: Contact) -> np.ndarray
     """
     if not contacts:
         return np.zeros(0)
-    positions = np.array([c.position for c in contacts])
-    rotations = np.array([c.rotation for c in contacts])
+    return pose_distance(np.array([c.position for c in contacts]), np.array([c.rotation for c in contacts]), target)
+
+
+def pose_distance(positions: np.ndarray, rotations: np.ndarray, target: Contact) -> np.ndarray:
+    """:func:`contact_distance` of poses given as arrays (m×3 positions, m×3×3 rotations)."""
+    if not len(positions):
+        return np.zeros(0)
     trace = np.einsum("nij,ij->n", rotations, target.rotation)
     return np.linalg.norm(positions - target.position, axis=1) + \
         W_R * (1.0 - np.sqrt(np.clip((1.0 + trace) / 4.0, 0.0, 1.0)))
+
+
+class StepCache:
+    """The transition model's steps and the checkers' verdicts of one environment's repairs, by exact contacts.
+
+    Valid for one environment, transition model and set of checkers (one
+    :meth:`RetrieveAndAdapt.plan` call): the checkers' verdict on a transition
+    depends only on its stances (the quasi-static pipeline), so it is kept. A
+    transition is keyed by its parent state (stance bit for bit, last moved)
+    and the contact it places (bit for bit; none for a break): the child is
+    the parent with that contact. ``hits`` counts the verdicts and expansions
+    served from the cache.
+    """
+
+    def __init__(self) -> None:
+        self._states: dict[int, tuple[State, tuple[Any, ...]]] = {}
+        self._steps: dict[tuple[Any, ...], list[Transition]] = {}
+        self._verdicts: dict[tuple[Any, ...], Transition | None] = {}   # the transition passed, or None
+        self.hits = 0
+
+    def _state_key(self, state: State) -> tuple[Any, ...]:
+        known = self._states.get(id(state))
+        if known is not None and known[0] is state:
+            return known[1]
+        key = (tuple((ee, c.surface, c.position.tobytes(), c.rotation.tobytes())
+                     for ee, c in state.stance.contacts.items()), state.last_moved)
+        self._states[id(state)] = (state, key)
+        return key
+
+    def _key(self, transition: Transition) -> tuple[Any, ...]:
+        contact = transition.contact
+        placed = None if contact is None else (contact.surface, contact.position.tobytes(), contact.rotation.tobytes())
+        return self._state_key(transition.parent), transition.action.end_effector, transition.action.type, placed
+
+    def steps(self, state: State, transition: TransitionModel) -> list[Transition]:
+        """``transition.candidates(state)``, computed once per exact stance and last moved end effector."""
+        key = self._state_key(state)
+        found = self._steps.get(key)
+        if found is None:
+            found = self._steps[key] = transition.candidates(state)
+        else:
+            self.hits += 1
+        return found
+
+    def feasible(self, transitions: list[Transition], checkers: Sequence[FeasibilityChecker],
+                 rejections: Counter[str]) -> list[Transition]:
+        """:func:`feasible` with each transition checked once; ``rejections`` counts the fresh checks only.
+
+        A transition seen before comes back as the object the checkers passed
+        (with whatever they attached to its states).
+        """
+        keys = [self._key(t) for t in transitions]
+        fresh = [k for k, key in enumerate(keys) if key not in self._verdicts]
+        self.hits += len(transitions) - len(fresh)
+        if fresh:
+            passed = {id(t) for t in feasible([transitions[k] for k in fresh], checkers, rejections)}
+            for k in fresh:
+                self._verdicts[keys[k]] = transitions[k] if id(transitions[k]) in passed else None
+        return [t for t in (self._verdicts[key] for key in keys) if t is not None]
 
 
 def feasible(transitions: list[Transition], checkers: Sequence[FeasibilityChecker],
@@ -86,7 +162,7 @@ def feasible(transitions: list[Transition], checkers: Sequence[FeasibilityChecke
 
 def _steps(state: State, action: Action, target: Stance, environment: Environment, robot: RobotModel,
            transition: TransitionModel, checkers: Sequence[FeasibilityChecker], radius: float,
-           rejections: Counter[str]) -> tuple[list[Transition], bool]:
+           rejections: Counter[str], cache: StepCache) -> tuple[list[Transition], bool]:
     """The feasible ways to take one step of the plan from ``state``, best first; whether they replace it.
 
     The adapted step itself when it is feasible (alone: it is kept), else up to :data:`ALTERNATIVES`
@@ -94,17 +170,27 @@ def _steps(state: State, action: Action, target: Stance, environment: Environmen
     """
     ee = action.end_effector
     child = state.stance.without(ee) if action.type is ActionType.BREAK else state.stance.replace(target[ee])
-    kept = feasible([Transition(state, action, State(child, ee))], checkers, rejections)
+    kept = cache.feasible([Transition(state, action, State(child, ee))], checkers, rejections)
     if kept or action.type is ActionType.BREAK or radius <= 0.0:
         return kept, False
-    options = [t for t in transition.candidates(state) if t.action.end_effector == ee and t.action.type is action.type]
-    if ee in FEET:
-        options += nudged_feet(state, action, target[ee], environment, robot)
+    options = [t for t in cache.steps(state, transition)
+               if t.action.end_effector == ee and t.action.type is action.type]
     distance = contact_distance([t.child.stance[ee] for t in options], target[ee])
-    near = [options[i] for i in np.argsort(distance, kind="stable") if distance[i] <= radius]
+    nudges = nudged_contacts(target[ee], environment, robot) if ee in FEET else None
+    if nudges is not None:   # their transitions are made only when checked
+        distance = np.concatenate([distance, pose_distance(nudges[0], nudges[1], target[ee])])
+    near = [int(i) for i in np.argsort(distance, kind="stable") if distance[i] <= radius]
+
+    def step(i: int) -> Transition:
+        if i < len(options):
+            return options[i]
+        k = i - len(options)
+        contact = Contact(ee, nudges[0][k], nudges[1][k], int(nudges[2][k]))  # type: ignore[index]
+        return Transition(state, action, State(state.stance.replace(contact), ee))
+
     found: list[Transition] = []
     for start in range(0, len(near), 16):   # check the nearest first, 16 at a time, until enough pass
-        found += feasible(near[start:start + 16], checkers, rejections)
+        found += cache.feasible([step(i) for i in near[start:start + 16]], checkers, rejections)
         if len(found) >= ALTERNATIVES:
             break
     return found[:ALTERNATIVES], True
@@ -112,7 +198,8 @@ def _steps(state: State, action: Action, target: Stance, environment: Environmen
 
 def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: Environment, robot: RobotModel,
            transition: TransitionModel, checkers: Sequence[FeasibilityChecker], radius: float,
-           rejections: Counter[str], budget: int | None = None) -> tuple[list[Transition], int] | None:
+           rejections: Counter[str], budget: int | None = None,
+           cache: StepCache | None = None) -> tuple[list[Transition], int] | None:
     """The adapted plan with its infeasible steps replaced (see the module docstring).
 
     A depth-first replay: at each step the adapted step when feasible, else its nearest feasible
@@ -125,9 +212,11 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
     -------
     ``(transitions, replaced)`` — the feasible transitions from the start stance and how many
     steps were replaced — or ``None`` when no replay within the budget reaches the goal.
-    ``rejections`` counts the checkers' reasons.
+    ``rejections`` counts the checkers' reasons. ``cache``: the environment's
+    :class:`StepCache` shared by its repairs (default: one for this repair).
     """
     checkers = sorted(checkers, key=lambda c: c.cost_rank)
+    cache = StepCache() if cache is None else cache
     targets = list(zip(actions, stances[1:]))
     budget = BUDGET * len(targets) if budget is None else budget
     path: list[Transition] = []
@@ -141,7 +230,7 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
         elif tried < budget:
             tried += 1
             options, replaced = _steps(state, *targets[len(path)], environment, robot, transition, checkers, radius,
-                                       rejections)
+                                       rejections, cache)
             if options:
                 path.append(options[0])
                 choices.append((options[1:], replaced))
@@ -160,4 +249,5 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
         state = rest[0].child
 
 
-__all__ = ["ALTERNATIVES", "BUDGET", "NUDGES", "contact_distance", "feasible", "nudged_feet", "repair"]
+__all__ = ["ALTERNATIVES", "BUDGET", "NUDGES", "StepCache", "contact_distance", "feasible", "nudged_contacts",
+           "pose_distance", "repair"]

@@ -40,6 +40,53 @@ def test_stack_appended_after_a_query_converts_the_new_quaternions() -> None:
     query = _sequence(rng, 6)
     stack = SequenceStack(sequences[:4])
     assert np.array_equal(stack.distances(query), hausdorff_to_many(query, sequences[:4]))
-    for sequence in sequences[4:]:
+    for k, sequence in enumerate(sequences[4:]):
+        if k % 2:
+            assert sequence.quaternions.shape == (len(sequence), 4)   # converted: stacked at once, between pending ones
         stack.append(sequence)
     assert np.array_equal(stack.distances(query), hausdorff_to_many(query, sequences))
+
+
+def _contacts(transitions: list) -> list[tuple]:  # type: ignore[type-arg]
+    """Each transition's action and child contacts, bit for bit."""
+    return [(t.action.end_effector, t.action.type, *((ee, c.surface, c.position.tobytes(), c.rotation.tobytes())
+                                                    for ee, c in t.child.stance.contacts.items())) for t in transitions]
+
+
+def test_repairs_sharing_a_step_cache_find_the_plans_of_uncached_ones() -> None:
+    """The first candidates of test environment 100004 (shipped library), adapted and repaired with one
+    :class:`StepCache` for all: every repair gives the transitions, bit for bit, that a repair with a cache of
+    its own gives; the cache serves some expansions and verdicts; a repaired plan's transitions all pass the
+    checkers afresh and the plan reaches the goal."""
+    from collections import Counter
+
+    from clamber.app.cli import compose
+    from clamber.app.compose import build_planner, load_env, robot_of
+    from clamber_library.adaptation import adapt
+    from clamber_library.projection import project_sequence
+    from clamber_library.regions import contact_regions
+    from clamber_library.repair import StepCache, feasible, repair
+    from clamber_library.sequence import world_sequence
+
+    cfg, registry = compose(["experiment=ch4_library", "planner=ra", "planner.motion=''", "seed=100004", "plot=null",
+                             "progress=false"])
+    environment, robot = load_env(str(cfg.env), int(cfg.seed)), robot_of(cfg)
+    planner = build_planner(cfg, registry, environment, robot)
+    pipeline, regions = planner.pipeline, contact_regions(environment, robot)
+    shared, repaired = StepCache(), 0
+    adaptations = []
+    for retrieved in planner.library.candidates(environment)[:2]:
+        sequence = world_sequence(retrieved.plan.stances)
+        adaptations += [adapt(sequence, regions, environment), project_sequence(sequence, environment, robot)]
+    for adapted in filter(None, adaptations):
+        args = (adapted[0], adapted[1], environment, robot, pipeline.transition, pipeline.checkers, 0.15)
+        alone = repair(*args, Counter())
+        together = repair(*args, Counter(), cache=shared)
+        assert (alone is None) == (together is None)
+        if alone is not None and together is not None:
+            repaired += 1
+            assert alone[1] == together[1] and _contacts(alone[0]) == _contacts(together[0])
+            assert feasible(list(together[0]), pipeline.checkers, Counter()) == list(together[0])
+            assert environment.reached_goal(together[0][-1].child.stance)
+    assert shared.hits > 0
+    assert repaired >= 1
