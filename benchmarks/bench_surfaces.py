@@ -4,10 +4,12 @@
 1. Every builtin scene → its mesh (:func:`clamber.surfaces.scene_mesh`) → ``clamber surfaces`` →
    area recovered, worst plane offset and normal, largest spurious surface; both convex splits
    (``method=hertel_mehlhorn`` and ``method=triangles``) give their piece counts.
-2. A synthetic depth camera over rubble_corridor: ``--points`` samples on the surfaces, 5 mm noise,
-   occlusion from one viewpoint by an angular z-buffer (the nearest sample per 0.03° × 0.03° ray
-   bin is seen); extraction time, figures, then ``clamber plan`` on the extracted environment and
-   ``clamber validate plan.json env=<original>``.
+2. A synthetic depth camera over rubble_corridor (:mod:`clamber.surfaces.camera`): ``--points``
+   samples on the surfaces, 5 mm range noise, occlusion from one viewpoint by an angular z-buffer
+   (the nearest sample per 0.03° × 0.03° ray bin is seen); extraction time and figures, with region
+   growing alone (``flatness=1``: merged stones are not split) and by default; the command's wall
+   time in a fresh process; then ``clamber plan`` on the extracted environment and
+   ``clamber validate plan.json env=<original> contacts=geometry`` (and, for contrast, by index).
 3. A 1000 × 1000 height map (a step field) through ``resolution=0.01``.
 
     .venv/bin/python benchmarks/bench_surfaces.py [--points 1000000] [--skip-plan]
@@ -29,6 +31,7 @@ from clamber.app.cli import main as _clamber
 from clamber.formats.environment import load_environment
 from clamber.scenes import list_scenes, load_scene
 from clamber.surfaces import scene_mesh
+from clamber.surfaces.camera import default_viewpoint, depth_camera
 from clamber.surfaces.compare import recovery
 
 
@@ -66,65 +69,50 @@ def round_trips(folder: Path) -> None:
               f"{r.largest_spurious:11.2e}  {counts[1]:6d} / {counts[0]:<6d} {seconds:6.2f}", flush=True)
 
 
-def depth_camera(scene, count: int, viewpoint: np.ndarray, noise: float, seed: int = 0) -> np.ndarray:
-    """Samples on the surfaces seen from ``viewpoint``: the nearest per angular bin, plus range noise."""
-    rng = np.random.default_rng(seed)
-    areas, triangles = [], []
-    for surface in scene.surfaces:
-        v = surface.vertices
-        for k in range(1, len(v) - 1):
-            triangles.append((v[0], v[k], v[k + 1]))
-            areas.append(np.linalg.norm(np.cross(v[k] - v[0], v[k + 1] - v[0])) / 2)
-    areas = np.asarray(areas)
-    pick = rng.choice(len(triangles), size=int(count * 4), p=areas / areas.sum())
-    a, b, c = (np.asarray([t[i] for t in triangles])[pick] for i in range(3))
-    r1, r2 = rng.random((2, len(pick)))
-    flip = r1 + r2 > 1
-    r1[flip], r2[flip] = 1 - r1[flip], 1 - r2[flip]
-    points = a + (b - a) * r1[:, None] + (c - a) * r2[:, None]
-    ray = points - viewpoint
-    distance = np.linalg.norm(ray, axis=1)
-    azimuth, elevation = np.arctan2(ray[:, 1], ray[:, 0]), np.arcsin(ray[:, 2] / distance)
-    bins = np.round(np.degrees(azimuth) / 0.03).astype(np.int64) * 100_000 + np.round(
-        np.degrees(elevation) / 0.03).astype(np.int64)
-    order = np.lexsort((distance, bins))
-    first = np.concatenate([[True], bins[order][1:] != bins[order][:-1]])
-    seen = order[first]
-    depth = points[seen] - viewpoint
-    depth *= (1 + rng.normal(0, noise, len(seen)) / np.linalg.norm(depth, axis=1))[:, None]
-    cloud = viewpoint + depth
-    return cloud[rng.permutation(len(cloud))[:count]]
+def run_cli(command: list[str]) -> tuple[int, list[str], float]:
+    """``clamber COMMAND`` in a fresh process: exit status, output lines, wall seconds (imports included)."""
+    began = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "clamber.app.cli", *command], capture_output=True, text=True,
+                          env=dict(os.environ))
+    return done.returncode, (done.stdout + done.stderr).strip().splitlines(), time.perf_counter() - began
 
 
 def cloud_benchmark(folder: Path, points: int, plan: bool) -> None:
     scene = load_scene("rubble_corridor")
-    lo, hi = np.min([s.vertices.min(axis=0) for s in scene.surfaces], axis=0), np.max(
-        [s.vertices.max(axis=0) for s in scene.surfaces], axis=0)
-    viewpoint = np.array([lo[0] - 1.0, (lo[1] + hi[1]) / 2, hi[2] + 1.5])
-    cloud = depth_camera(scene, points, viewpoint, 0.005)
+    cloud = depth_camera(scene, points, default_viewpoint(scene), 0.005)
     path = folder / "rubble_corridor_camera.npy"
     np.save(path, cloud)
+    start = start_file(scene, folder / "rc_start.yaml")
     out = folder / "rubble_corridor_camera.yaml"
-    began = time.perf_counter()
-    rc = clamber(["surfaces", str(path), f"out={out}", f"start={start_file(scene, folder / 'rc_start.yaml')}"])
-    seconds = time.perf_counter() - began
-    print(f"depth camera rubble_corridor: {len(cloud)} points, exit {rc}, {seconds:.2f} s", flush=True)
-    if rc != 0:
+    for label, options in (("region growing alone (flatness=1)", ["flatness=1"]), ("default", [])):
+        began = time.perf_counter()
+        rc = clamber(["surfaces", str(path), f"out={out}", f"start={start}", *options])
+        seconds = time.perf_counter() - began
+        print(f"depth camera rubble_corridor, {label}: {len(cloud)} points, exit {rc}, {seconds:.2f} s "
+              f"in process", flush=True)
+        if rc == 0:
+            r = recovery(scene, load_environment(out))
+            print(f"  area {100 * r.area_fraction:.1f} %, worst offset {r.worst_offset * 1000:.1f} mm, worst normal "
+                  f"{r.worst_angle:.2f} deg, largest spurious {r.largest_spurious:.3f} m2, "
+                  f"{len(load_environment(out).surfaces)} surfaces", flush=True)
+    rc, _, seconds = run_cli(["surfaces", str(path), f"out={out}", f"start={start}"])
+    print(f"  clamber surfaces as a command (a fresh process, plugin imports included): exit {rc}, {seconds:.2f} s",
+          flush=True)
+    if not plan or rc != 0:
         return
-    print(f"  {recovery(scene, load_environment(out))}")
-    if plan:
-        original = folder / "rubble_corridor.yaml"
-        original.write_text(yaml.safe_dump(scene.document))
-        plan_file = folder / "plan.json"
-        env = dict(os.environ)
-        for command in (["plan", f"env={out}", f"out={plan_file}", "time_limit=60", "plot=null"],
-                        ["validate", str(plan_file), f"env={original}"]):
-            done = subprocess.run([sys.executable, "-m", "clamber.app.cli", *command], capture_output=True,
-                                  text=True, env=env)
-            lines = (done.stdout + done.stderr).strip().splitlines()
-            print(f"  clamber {command[0]}: exit {done.returncode}", flush=True)
-            for line in (lines[-1:] if command[0] == "plan" else lines[:8]):
-                print(f"    {line}")
+    original = folder / "rubble_corridor.yaml"
+    original.write_text(yaml.safe_dump(scene.document))
+    plan_file = folder / "plan.json"
+    runs = {"plan env=extracted time_limit=30": ["plan", f"env={out}", f"out={plan_file}", "time_limit=30",
+                                                  "plot=null", "progress=false"],
+            "validate env=original contacts=geometry": ["validate", str(plan_file), f"env={original}",
+                                                        "contacts=geometry"],
+            "validate env=original (by index)": ["validate", str(plan_file), f"env={original}"]}
+    for label, command in runs.items():
+        rc, lines, seconds = run_cli(command)
+        print(f"  clamber {label}: exit {rc}, {seconds:.1f} s", flush=True)
+        for line in (lines[-1:] if command[0] == "plan" else lines[:4]):
+            print(f"    {line}")
 
 
 def heightmap_benchmark(folder: Path) -> None:

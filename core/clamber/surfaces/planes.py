@@ -125,11 +125,10 @@ def cell_outline(xy: np.ndarray, cell: float) -> shapely.Geometry:
     ij -= ij.min(axis=0)
     occupied = np.zeros(ij.max(axis=0) + 1, dtype=bool)
     occupied[ij[:, 0], ij[:, 1]] = True
-    boxes = []
-    for i, column in enumerate(occupied):   # runs along the second axis, one row at a time
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], column.astype(np.int8), [0]])))
-        for start, stop in edges.reshape(-1, 2):
-            boxes.append(shapely.box(i, start, i + 1, stop))
+    steps = np.diff(np.pad(occupied.astype(np.int8), ((0, 0), (1, 1))), axis=1)   # runs along the second axis
+    rows, starts = np.nonzero(steps == 1)
+    _, stops = np.nonzero(steps == -1)   # row-major order: the k-th stop ends the k-th run
+    boxes = shapely.box(rows, starts, rows + 1, stops)
     base = np.floor((xy / cell).min(axis=0))
     union = shapely.union_all(boxes)
     return shapely.affinity.scale(shapely.affinity.translate(union, base[0], base[1]), cell, cell,

@@ -95,7 +95,7 @@ def settle(points: np.ndarray, normals: np.ndarray, parts: list[np.ndarray], pai
         owner[members] = k
     for _ in range(rounds):
         fits = [fit_plane(points[m], normals[m].mean(axis=0)) if len(m) >= 3 else (np.zeros(3), 0.0, None)
-                for m in (np.flatnonzero(owner == k) for k in range(len(parts)))]
+                for m in members_of(owner, len(parts))]
         plane_normals = np.array([f[0] for f in fits])
         plane_offsets = np.array([f[1] for f in fits])
         i, j = pairs[:, 0], pairs[:, 1]
@@ -111,5 +111,14 @@ def settle(points: np.ndarray, normals: np.ndarray, parts: list[np.ndarray], pai
         order = np.lexsort((residual_other, i))          # per point, its nearest other plane first
         first = np.concatenate([[True], i[order][1:] != i[order][:-1]])
         owner[i[order][first]] = other[order][first]
-    return [np.flatnonzero(owner == k) for k in range(len(parts))]
+    return members_of(owner, len(parts))
+
+
+def members_of(owner: np.ndarray, count: int) -> list[np.ndarray]:
+    """The points of each part ``0 … count-1`` of the ``owner`` labels (``-1``: none)."""
+    order = np.argsort(owner, kind="stable")
+    bounds = np.searchsorted(owner[order], np.arange(count + 1))
+    return [order[bounds[k]:bounds[k + 1]] for k in range(count)]
+
+
 __all__ = ["settle", "split_region"]
