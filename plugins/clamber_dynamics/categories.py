@@ -194,13 +194,17 @@ class EncodedBatch:
     frame: Frame
     present: tuple[int, ...]
 
-    def point_out(self, p: np.ndarray) -> np.ndarray:
-        """(n×3) points, row ``i`` in transition ``i``'s (mirrored) reference frame → world (:meth:`Frame.point_out`)."""
-        return (p * _AXIS_SIGNS[self.mirrored.view(np.int8)]) @ self.frame.rotation.T + self.frame.origin
+    def com_out(self, outputs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(n×6) final CoM positions and velocities (outputs 1–6), row ``i`` in transition ``i``'s
+        (mirrored) reference frame → world (:meth:`Frame.point_out`, :meth:`Frame.vector_out`).
 
-    def vector_out(self, v: np.ndarray) -> np.ndarray:
-        """(n×3) vectors, row ``i`` in transition ``i``'s (mirrored) reference frame → world (:meth:`Frame.vector_out`)."""
-        return (v * _AXIS_SIGNS[self.mirrored.view(np.int8)]) @ self.frame.rotation.T
+        Both in one product: the mirror as a sign per row and column, then the
+        yaw rotation of the frame, on the (2n×3) stack of the two.
+        """
+        n = len(outputs)
+        signs = _TAIL_SIGNS[self.mirrored.view(np.int8)]
+        world = ((outputs * signs).reshape(2 * n, 3) @ self.frame.rotation.T).reshape(n, 6)
+        return world[:, :3] + self.frame.origin, world[:, 3:]
 
 
 def encode_batch(parent: Stance, moves: Sequence[tuple[str, ActionType]], positions: Sequence[np.ndarray],

@@ -141,29 +141,22 @@ class LearnedDynamics(DynamicsModel):
                 categories[rows] = batch.categories
         probability, outputs = self.networks.predict(inputs, categories)
         self.calls += len({c for _, batch in groups for c in batch.present})
-        com = np.zeros((n, 3))
-        velocity = np.zeros((n, 3))
-        for rows, batch in groups:
-            target = slice(None) if rows is None else rows
-            com[target] = batch.point_out(outputs[target, 1:4])
-            velocity[target] = batch.vector_out(outputs[target, 4:7])
+        if len(groups) == 1:
+            com, velocity = groups[0][1].com_out(outputs[:, 1:7])
+        else:
+            com, velocity = np.zeros((n, 3)), np.zeros((n, 3))
+            for rows, batch in groups:
+                com[rows], velocity[rows] = batch.com_out(outputs[rows, 1:7])
         probability = probability.astype(float)
         return Predictions(probability, np.maximum(outputs[:, 0], 0.0).astype(float), com, velocity,
                            probability >= self.threshold, categories.astype(np.int64))
 
     def _encode(self, parent: State, transitions: Sequence[Transition]) -> EncodedBatch:
         """The network inputs of one parent's transitions (one Python pass, then :func:`encode_batch`)."""
-        moves = []
-        positions = []
-        rotations = []
-        for t in transitions:
-            action = t.action
-            ee, kind = action.end_effector, action.type
-            moves.append((ee, kind))
-            if kind is not _BREAK:
-                contact = t.child.stance.contacts[ee]
-                positions.append(contact.position)
-                rotations.append(contact.rotation)
+        moves = [(t.action.end_effector, t.action.type) for t in transitions]
+        new = [t.child.stance.contacts[ee] for t, (ee, kind) in zip(transitions, moves) if kind is not _BREAK]
+        positions = [contact.position for contact in new]
+        rotations = [contact.rotation for contact in new]
         stance = parent.stance
         state = parent.get(COM_STATE)
         r0 = nominal_com(stance, self.robot) if state is None else state.com

@@ -160,12 +160,11 @@ def test_batch_encoding_is_encode_row_by_row(batches) -> None:  # type: ignore[n
             np.testing.assert_allclose(encoded.inputs[i, :len(x)], x, rtol=0.0, atol=1e-12)
             assert not np.any(encoded.inputs[i, len(x):])
             local = np.array([[0.1, -0.2, 0.9], [0.3, 0.1, -0.05]])
-            rows = np.zeros((len(batch), 3))
-            for k in range(2):
-                rows[i] = local[k]
-                expected = frame.point_out(local[k]) if k == 0 else frame.vector_out(local[k])
-                got = encoded.point_out(rows)[i] if k == 0 else encoded.vector_out(rows)[i]
-                np.testing.assert_allclose(got, expected, rtol=0.0, atol=1e-12)
+            rows = np.zeros((len(batch), 6))
+            rows[i] = local.ravel()
+            com, velocity = encoded.com_out(rows)
+            np.testing.assert_allclose(com[i], frame.point_out(local[0]), rtol=0.0, atol=1e-12)
+            np.testing.assert_allclose(velocity[i], frame.vector_out(local[1]), rtol=0.0, atol=1e-12)
 
 
 # --- networks ---------------------------------------------------------------------------------------
