@@ -92,3 +92,10 @@ def test_a_contact_off_the_original_plane_by_more_than_5_mm_is_named_by_the_cont
     assert (violation.stance, violation.end_effector) == (last, moved)
     found = re.match(r"contact (\d\.\d{3}) m above surface \d+ \(tolerance 0\.005 m\)", violation.message)
     assert found and math.isclose(float(found.group(1)), 0.012, abs_tol=0.003), violation.message
+
+
+def test_an_unknown_contacts_mode_is_bad_input(camera_plan, capsys):
+    _, path, _ = camera_plan
+    assert main(["validate", str(path), "contacts=nearest"]) == 2
+    (line,) = capsys.readouterr().err.strip().splitlines()
+    assert line.startswith("clamber: error: ") and "contacts" in line and "nearest" in line
