@@ -15,7 +15,8 @@ failure rejects the candidate; the motion found is reported in ``stats.motion``
 — the motion generator interface has no plan-file form of its trajectory, which
 ``clamber motion PLAN method=ces`` writes). The first candidate that passes wins; when
 none does the status is ``library_exhausted``, and ``timeout`` when the time
-limit or an interrupt comes first.
+limit or an interrupt comes first. The candidates' repairs share one
+:class:`~clamber_library.repair.StepCache` per environment (``stats.repair_cache_hits``).
 """
 from __future__ import annotations
 
@@ -150,6 +151,7 @@ class RetrieveAndAdapt(Planner):
         candidates = self.library.candidates(environment)
         retrieval_s = time.monotonic() - started
         failures: Counter[str] = Counter()
+        cache = StepCache()   # the repairs of this environment share expansions and verdicts
         stats: dict[str, Any] = {"library_size": len(self.library), "candidates": len(candidates),
                                  "retrieval_time_s": retrieval_s, "tried": 0, "failures": failures,
                                  "motion": None}
@@ -160,11 +162,11 @@ class RetrieveAndAdapt(Planner):
             stats["failures"] = dict(sorted(failures.items()))
             stats["rejections"] = dict(sorted(self.rejections.items()))
             stats["optimisation_failures"] = sum(n for reason, n in failures.items() if reason.endswith(":motion"))
+            stats["repair_cache_hits"] = cache.hits
             stats["motion"] = dict(self.motion_note)
             return PlanOutcome(status, message, stances, steps, solutions, stats)
 
         start = environment.start
-        cache = StepCache()   # the repairs of this environment share expansions and verdicts
         for retrieved in candidates:
             if limits.stop.is_set() or time.monotonic() - started >= limits.time_limit:
                 reason = "interrupted" if limits.stop.is_set() else f"time limit of {limits.time_limit:g} s reached"

@@ -42,7 +42,7 @@ W_R = 0.5
 NUDGES = np.array([(dx, dy, math.radians(dt)) for dx in (0.0, -0.03, 0.03, -0.06, 0.06)
                    for dy in (0.0, -0.03, 0.03, -0.06, 0.06) for dt in (0.0, -10.0, 10.0)])[1:]
 """Offsets (m, m, rad) of a foot's nearby placements in its own frame (x, y, yaw), the unchanged one left out."""
-ALTERNATIVES = 3
+ALTERNATIVES = 2
 """Feasible replacements of one step kept for backtracking."""
 BUDGET = 2
 """Steps a repair may try, per step of the plan."""
