@@ -90,12 +90,14 @@ class StepCache:
     """The transition model's steps and the checkers' verdicts of one environment's repairs, by exact contacts.
 
     Valid for one environment, transition model and set of checkers (one
-    :meth:`RetrieveAndAdapt.plan` call): the checkers' verdict on a transition
-    depends only on its stances (the quasi-static pipeline), so it is kept. A
-    transition is keyed by its parent state (stance bit for bit, last moved)
-    and the contact it places (bit for bit; none for a break): the child is
-    the parent with that contact. ``hits`` counts the verdicts and expansions
-    served from the cache.
+    :meth:`RetrieveAndAdapt.plan` call). A transition is keyed by its parent
+    state (stance bit for bit, last moved) and the contact it places (bit for
+    bit; none for a break): the child is the parent with that contact. A
+    state that carries values its strategies attached (a dynamics model's CoM
+    state, which a checker may read) is never cached, nor is a transition
+    from it: only verdicts that depend on the stances alone (the quasi-static
+    pipeline) are kept. ``hits`` counts the verdicts and expansions served
+    from the cache.
     """
 
     def __init__(self) -> None:
@@ -104,7 +106,10 @@ class StepCache:
         self._verdicts: dict[tuple[Any, ...], Transition | None] = {}   # the transition passed, or None
         self.hits = 0
 
-    def _state_key(self, state: State) -> tuple[Any, ...]:
+    def _state_key(self, state: State) -> tuple[Any, ...] | None:
+        """The exact key of ``state``; ``None`` (not cached) when it carries values."""
+        if state.values:
+            return None
         known = self._states.get(id(state))
         if known is not None and known[0] is state:
             return known[1]
@@ -113,14 +118,19 @@ class StepCache:
         self._states[id(state)] = (state, key)
         return key
 
-    def _key(self, transition: Transition) -> tuple[Any, ...]:
+    def _key(self, transition: Transition) -> tuple[Any, ...] | None:
+        parent = self._state_key(transition.parent)
+        if parent is None:
+            return None
         contact = transition.contact
         placed = None if contact is None else (contact.surface, contact.position.tobytes(), contact.rotation.tobytes())
-        return self._state_key(transition.parent), transition.action.end_effector, transition.action.type, placed
+        return parent, transition.action.end_effector, transition.action.type, placed
 
     def steps(self, state: State, transition: TransitionModel) -> list[Transition]:
         """``transition.candidates(state)``, computed once per exact stance and last moved end effector."""
         key = self._state_key(state)
+        if key is None:
+            return transition.candidates(state)
         found = self._steps.get(key)
         if found is None:
             found = self._steps[key] = transition.candidates(state)
@@ -136,13 +146,22 @@ class StepCache:
         (with whatever they attached to its states).
         """
         keys = [self._key(t) for t in transitions]
-        fresh = [k for k, key in enumerate(keys) if key not in self._verdicts]
+        fresh = [k for k, key in enumerate(keys) if key is None or key not in self._verdicts]
         self.hits += len(transitions) - len(fresh)
+        passed: set[int] = set()
         if fresh:
             passed = {id(t) for t in feasible([transitions[k] for k in fresh], checkers, rejections)}
             for k in fresh:
-                self._verdicts[keys[k]] = transitions[k] if id(transitions[k]) in passed else None
-        return [t for t in (self._verdicts[key] for key in keys) if t is not None]
+                if keys[k] is not None:
+                    self._verdicts[keys[k]] = transitions[k] if id(transitions[k]) in passed else None
+        out = []
+        for t, key in zip(transitions, keys):
+            if key is None:
+                if id(t) in passed:
+                    out.append(t)
+            elif (kept := self._verdicts[key]) is not None:
+                out.append(kept)
+        return out
 
 
 def feasible(transitions: list[Transition], checkers: Sequence[FeasibilityChecker],

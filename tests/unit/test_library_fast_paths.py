@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import io
+from collections import Counter
 
 import numpy as np
 import pytest
@@ -90,3 +91,28 @@ def test_repairs_sharing_a_step_cache_find_the_plans_of_uncached_ones() -> None:
             assert environment.reached_goal(together[0][-1].child.stance)
     assert shared.hits > 0
     assert repaired >= 1
+
+
+def test_a_state_carrying_values_is_never_served_from_the_step_cache() -> None:
+    """An exact stance expanded twice is served from the cache; the same stance with a value attached (what a
+    checker may read) is expanded afresh."""
+    from clamber.builtin.transition import ContactProjection
+    from clamber.interfaces import PlanningContext
+    from clamber.model.extensions import StateExtension
+    from clamber.model.robot import load_robot
+    from clamber.model.types import State
+    from clamber.scenes import load_scene
+    from clamber_library.repair import StepCache
+
+    environment = load_scene("random_surfaces", 100004)
+    transition = ContactProjection(ContactProjection.Config(), PlanningContext(environment, load_robot("talos")))
+    cache = StepCache()
+    first = cache.steps(State(environment.start), transition)
+    assert cache.steps(State(environment.start), transition) is first and cache.hits == 1
+    mark = StateExtension("step_cache_test_mark", float, "a test value", in_key=False)
+    marked = State(environment.start, None, {mark: 1.0})
+    again = cache.steps(marked, transition)
+    assert again is not first and [t.child.stance.key() for t in again] == [t.child.stance.key() for t in first]
+    assert cache.hits == 1
+    assert cache.feasible(list(again[:3]), [], Counter()) == list(again[:3]) and cache.hits == 1
+
