@@ -261,14 +261,8 @@ def encode_batch(parent: Stance, moves: Sequence[tuple[str, ActionType]], positi
     # shows the pose of `c`, or of its mirror image `swap(c)`), then the new contacts
     seen = [parent[ee] for ee in _CANONICAL if ee in parent]
     seen += [parent[_SWAP[ee]] for ee in _CANONICAL if _SWAP[ee] in parent]
-    all_positions = np.empty((2 * p + m, 3))
-    all_rotations = np.empty((2 * p + m, 3, 3))
-    for k, contact in enumerate(seen):
-        all_positions[k] = contact.position
-        all_rotations[k] = contact.rotation
-    if m:
-        all_positions[2 * p:] = np.concatenate(positions).reshape(m, 3)
-        all_rotations[2 * p:] = np.concatenate(rotations).reshape(m, 3, 3)
+    all_positions = np.concatenate([*(contact.position for contact in seen), *positions]).reshape(2 * p + m, 3)
+    all_rotations = np.concatenate([*(contact.rotation for contact in seen), *rotations]).reshape(2 * p + m, 3, 3)
     pose_side = np.empty(2 * p + m, dtype=np.int8)
     pose_side[:p] = 0
     pose_side[p:2 * p] = 1

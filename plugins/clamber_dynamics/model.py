@@ -148,8 +148,9 @@ class LearnedDynamics(DynamicsModel):
             for rows, batch in groups:
                 com[rows], velocity[rows] = batch.com_out(outputs[rows, 1:7])
         probability = probability.astype(float)
-        return Predictions(probability, np.maximum(outputs[:, 0], 0.0).astype(float), com, velocity,
-                           probability >= self.threshold, categories.astype(np.int64))
+        # the objective is already ≥ 0 (the networks' ReLU); the categories are the encoding's int64 array
+        return Predictions(probability, outputs[:, 0].astype(float), com, velocity,
+                           probability >= self.threshold, np.asarray(categories, dtype=np.int64))
 
     def _encode(self, parent: State, transitions: Sequence[Transition]) -> EncodedBatch:
         """The network inputs of one parent's transitions (one Python pass, then :func:`encode_batch`)."""
