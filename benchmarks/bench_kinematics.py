@@ -233,7 +233,8 @@ def compare(args: argparse.Namespace) -> dict[str, Any]:
         b_all, c_all = float(np.median(all_base)) * 1e3, float(np.median(all_cur)) * 1e3
         report["summary"] = {"solved_candidates_per_run": len(all_cur) // args.repeats,
                              "baseline_median_ms": round(b_all, 4), "current_median_ms": round(c_all, 4),
-                             "ratio": round(b_all / c_all, 2), "identical_verdicts": identical,
+                             "ratio": round(b_all / c_all, 2), "ratio_new_to_old": round(c_all / b_all, 3),
+                             "identical_verdicts": identical,
                              "load_average": [round(min(load), 2), round(float(np.median(load)), 2),
                                               round(max(load), 2)]}
     return report
