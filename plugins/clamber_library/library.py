@@ -128,8 +128,8 @@ class SqlitePlanLibrary(PlanLibrary):
         members and representatives as indices into that list; it returns
         ``(index, cluster, Ξ, (x, y, z, θ))`` in Alg. 3 order. The candidates
         come back as a :class:`RetrievedCandidates` sequence in that order,
-        whose plans are built when first read (RA usually stops at one of the
-        first few).
+        whose plans are built when first read (RA reads them in order and
+        stops at the first that passes).
         """
         from clamber_library.retrieval import retrieve
 
