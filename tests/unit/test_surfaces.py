@@ -239,3 +239,23 @@ def test_merged_planes_without_the_split_are_one_tilted_region():
     split = point_regions(SceneGeometry(points), np.radians(10.0), 0.02, 0.02, 0.005, None, Counter())
     assert len(merged) == 1 and len(split) == 2
     assert 1.5 <= np.degrees(np.arccos(merged[0].normal[2])) <= 4.5
+
+
+def test_a_dense_floor_on_a_voxel_face_is_averaged_onto_its_plane_not_into_two_layers():
+    """A floor at z = 0 with 5 mm noise, 100 points per 2 cm voxel: the voxel means alone form two layers
+    about ±4 mm (the noise split by the face z = 0); moved onto the 3 x 3 x 3 block means they lie within
+    a fraction of a millimetre of the plane (voxels 4 cm or more inside the patch's edges)."""
+    from clamber.surfaces.planes import voxel_average
+
+    rng = np.random.default_rng(3)
+    points = np.column_stack([rng.random((250_000, 2)) * 0.5, rng.normal(0.0, 0.005, 250_000)])
+    cells = np.floor((points - points.mean(axis=0)) / 0.02).astype(np.int64)   # voxel_average's grid
+    _, inverse = np.unique(cells, axis=0, return_inverse=True)
+    voxel_means = np.stack([np.bincount(inverse.ravel(), points[:, k]) for k in range(3)], axis=1) \
+        / np.bincount(inverse.ravel())[:, None]
+    averaged, _, noise = voxel_average(points, None, 0.02)
+    assert len(averaged) == len(voxel_means)
+    inner = np.all((voxel_means[:, :2] > 0.04) & (voxel_means[:, :2] < 0.46), axis=1) \
+        & (np.abs(voxel_means[:, 2]) < 0.01)          # not the few voxels of 1-3 outlying points
+    assert np.median(np.abs(voxel_means[inner, 2])) > 0.003                       # the two layers
+    assert np.max(np.abs(averaged[inner, 2])) < 0.0005 and np.nanmedian(noise) < 0.0005

@@ -27,6 +27,7 @@ PROGRESS_SIZE = 200_000   # inputs at least this large report progress on stderr
 NOISE_FACTOR = 3.0        # a region is flat within this many times its points' median noise
 FRAGMENT_AREA = 0.08      # m^2: a piece split off a merged region below it is a crease strip, dropped
 DENSE_VOXEL = 4           # voxels of this many points are averaged across their 3 x 3 x 3 block
+PLANARITY = 0.25          # ... when that block is a plane: its smallest variance below this share of the next
 CLOSING = 2.0             # outlines are closed over gaps of up to this many cells (unsampled cells)
 
 
@@ -150,7 +151,7 @@ def voxel_average(points: np.ndarray, normals: np.ndarray | None,
     across the block's plane (its covariance's smallest-eigenvalue direction)
     is taken, so that the point keeps its place along the surface and
     outlines do not shrink, and only in voxels of :data:`DENSE_VOXEL` points
-    or more (a sparse cloud's voxel holds one or two points: no layers, and a
+    or more whose block is planar (:data:`PLANARITY`: not a sliver at an edge) (a sparse cloud's voxel holds one or two points: no layers, and a
     block of a dozen would only correlate their noise). Also returned, the
     noise of each point: the standard error of its mean across the block's
     plane (the block's spread ``sqrt(λ_min n / (n - 3))`` over the root of the
@@ -185,7 +186,7 @@ def voxel_average(points: np.ndarray, normals: np.ndarray | None,
     across = eigenvectors[:, :, 0]
     planar = number > 3
     spread = np.sqrt(np.maximum(eigenvalues[:, 0], 0.0) * number / np.maximum(number - 3, 1))  # one point's
-    moved = planar & (counts >= DENSE_VOXEL)
+    moved = planar & (counts >= DENSE_VOXEL) & (eigenvalues[:, 0] < PLANARITY * eigenvalues[:, 1])
     shift = np.einsum("ij,ij->i", means - own, across)
     averaged = own + np.where(moved, shift, 0.0)[:, None] * across   # moved across the plane only
     noise = np.where(planar, spread / np.sqrt(np.where(moved, number, counts)), np.nan)
