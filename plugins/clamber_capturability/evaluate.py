@@ -136,6 +136,11 @@ def spread(items: list[Any], limit: int | None) -> list[Any]:
     return [items[i] for i in np.linspace(0, len(items) - 1, limit).round().astype(int)]
 
 
+def within(peak: float, bound: float) -> bool:
+    """Whether a capture of least peak ‖k‖ ``peak`` (+inf: none capturable) counts under ``bound`` (+inf: any)."""
+    return math.isfinite(peak) and peak <= bound
+
+
 def peak_angular_momentum(held: Stance, capture: Contact | None, com: np.ndarray, momentum: np.ndarray,
                           robot: RobotModel, environment: Environment, bound: float) -> float:
     """The optimiser on one capture (zero-step when ``capture`` is None): the least peak ‖k‖ (kg·m²/s) over
@@ -149,7 +154,7 @@ def peak_angular_momentum(held: Stance, capture: Contact | None, com: np.ndarray
         norms = np.linalg.norm(result.amom, axis=1)
         if np.all(norms[-2:] <= ANGULAR_TOLERANCE):
             best = min(best, float(norms.max()))
-            if best <= bound:
+            if within(best, bound):
                 break
     return best
 
@@ -182,13 +187,13 @@ def evaluate_plan(document: dict[str, Any], environment: Environment, robot: Rob
         for delta, p in zip(found.samples, found.probabilities):
             momentum = step.momentum + delta
             peak = peak_angular_momentum(step.held, None, step.com, momentum, robot, environment, bound)
-            if peak > bound:
+            if not within(peak, bound):   # zero-step failed: one-step capture poses, the first success counts
                 candidates = candidates if candidates is not None else spread(capture_candidates(step, poses),
                                                                               capture_poses)
                 for held, contact in candidates:
                     peak = min(peak, peak_angular_momentum(held, contact, step.com, momentum, robot, environment,
                                                            bound))
-                    if peak <= bound:
+                    if within(peak, bound):
                         break
             peaks.append((j, delta, float(p), peak))
     report = verdicts(steps, peaks, math.inf, samples, seed)
@@ -209,7 +214,7 @@ def verdicts(steps: Sequence[TimeStep], peaks: Sequence[tuple[int, np.ndarray, f
     for j, delta, p, peak in peaks:
         step = steps[j]
         counts[step.phase][1] += 1
-        if (peak <= bound) if math.isfinite(bound) else math.isfinite(peak):
+        if within(peak, bound):
             continue
         fail[j] += p
         counts[step.phase][0] += 1
@@ -273,4 +278,4 @@ def main(argv: Sequence[str]) -> int:
     return 0
 
 
-__all__ = ["evaluate_plan", "main", "timeline", "wilson"]
+__all__ = ["evaluate_plan", "main", "timeline", "wilson", "within"]

@@ -128,3 +128,41 @@ def test_an_angular_momentum_bound_only_removes_captures():
     assert bounded["p_success"] == pytest.approx(0.99 ** len(strict), rel=1e-12)
     assert bounded["p_success"] < report["p_success"]
 
+
+
+#: m/s sideways: beyond zero-step capture on one foot here, within reach of a capture step
+PUSH = 1.5
+
+
+def test_a_push_beyond_zero_step_capture_is_rejected_by_a_capture_step():
+    from clamber.interfaces.capturability_model import CaptureOption, CaptureQueries
+    from clamber.model.types import Stance
+    from clamber_capturability.evaluate import capture_candidates
+    from clamber_capturability.labels import capture_feasible
+
+    env = environment(-PUSH, [0.0, 0.0, 1.0])   # towards the swing (right) foot while standing on the left one
+    document = stepping_plan(env)
+    from clamber.formats.plan_reader import plan_stances
+
+    stances = [Stance(c) for c in plan_stances(document)]
+    steps = timeline(stances, [(t["end_effector"], ActionType(t["type"])) for t in document["transitions"]], ROBOT)
+    first = steps[0]                           # the first swing sample: standing on the left foot alone
+    push = first.momentum + np.array([0.0, -PUSH * ROBOT.mass, 0.0])
+    zero = CaptureQueries([first.held], np.array([CaptureOption.ZERO_STEP]), [None], first.com[None], push[None],
+                          np.zeros((1, 3)))
+    assert not capture_feasible(zero, ROBOT, env)[0]        # no capture without a step
+    report = evaluate_plan(document, env, ROBOT, samples=1000, capture_poses=3)
+    assert all(p["time_s"] != 0.0 for p in report["failed_pairs"])   # ... but a capture step rejects it
+    assert report["pairs"]["swing"]["failed"] < report["pairs"]["swing"]["total"]
+    from clamber.model.types import FEET
+
+    assert any(contact.end_effector in FEET for _, contact in capture_candidates(first, _poses(env)))
+
+
+def _poses(env):
+    from clamber.interfaces import PlanningContext
+    from clamber.registry import build_registry
+    from clamber_capturability.cost import CapturabilityCostConfig, CapturePoses
+
+    context = PlanningContext(env, ROBOT, 0, strategies=build_registry())
+    return CapturePoses(context, dict(CapturabilityCostConfig().capture_transition))
