@@ -32,6 +32,7 @@ from clamber.formats.environment import load_environment
 from clamber.scenes import list_scenes, load_scene
 from clamber.surfaces import scene_mesh
 from clamber.surfaces.camera import default_viewpoint, depth_camera
+from clamber.surfaces.command import surface_sources
 from clamber.surfaces.compare import recovery
 
 
@@ -84,9 +85,13 @@ def cloud_benchmark(folder: Path, points: int, plan: bool) -> None:
     np.save(path, cloud)
     start = start_file(scene, folder / "rc_start.yaml")
     out = folder / "rubble_corridor_camera.yaml"
-    for label, options in (("region growing alone (flatness=1)", ["flatness=1"]), ("default", [])):
+    # region growing alone tilts the start floor with the stone it merges (the start then lies on no
+    # surface): it is placed near the start point instead
+    near = ["start_near=[0,0,0]", f"goal={[float(c) for c in scene.goal.position]}".replace(" ", "")]
+    for label, options in (("region growing alone (flatness=1)", ["flatness=1", *near]),
+                           ("default", [f"start={start}"])):
         began = time.perf_counter()
-        rc = clamber(["surfaces", str(path), f"out={out}", f"start={start}", *options])
+        rc = clamber(["surfaces", str(path), f"out={out}", *options])
         seconds = time.perf_counter() - began
         print(f"depth camera rubble_corridor, {label}: {len(cloud)} points, exit {rc}, {seconds:.2f} s "
               f"in process", flush=True)
@@ -135,6 +140,7 @@ def main() -> None:
     parser.add_argument("--only", choices=("roundtrip", "cloud", "heightmap"))
     args = parser.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    surface_sources()   # plugins loaded once, before anything is timed in process
     with tempfile.TemporaryDirectory() as folder:
         if args.only in (None, "roundtrip"):
             round_trips(Path(folder))

@@ -66,8 +66,9 @@ def test_a_noisy_point_cloud_of_the_stairs_gives_an_environment_that_loads(tmp_p
     environment = load_environment(out)
     assert {s.kind for s in environment.surfaces} == {"ground"}
     figures = recovery(scene, environment)
-    # measured: 98.0 % of the area, offsets 1.2 mm, normals 0.2 deg, largest spurious 0.019 m^2
-    assert figures.area_fraction >= 0.85 and figures.worst_offset <= 0.01 and figures.worst_angle <= 1.0
+    # measured: 85.5 % of the area (inset one cell), offsets 1.5 mm, normals 0.33 deg, spurious 1.4e-6 m^2
+    assert figures.area_fraction >= 0.8 and figures.worst_offset <= 0.005 and figures.worst_angle <= 1.0
+    assert figures.largest_spurious <= 1e-3
 
 
 def test_a_height_map_of_a_step_gives_its_two_levels(tmp_path):
