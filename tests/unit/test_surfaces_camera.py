@@ -99,3 +99,17 @@ def test_an_unknown_contacts_mode_is_bad_input(camera_plan, capsys):
     assert main(["validate", str(path), "contacts=nearest"]) == 2
     (line,) = capsys.readouterr().err.strip().splitlines()
     assert line.startswith("clamber: error: ") and "contacts" in line and "nearest" in line
+
+
+def test_each_start_foot_of_the_extracted_environment_lies_inside_one_surface(camera_plan):
+    """The given start's feet are kept on one convex piece (the start pad), so the plan's first stance
+    passes the footprint rule on the extracted environment as well as on the original."""
+    from clamber.formats.plan_reader import plan_environment
+    from clamber.model.geometry import rectangle_corners
+
+    _, _, plan = camera_plan
+    extracted = plan_environment(plan)
+    for contact in extracted.start:
+        corners = contact.position + rectangle_corners((0.2, 0.12)) @ contact.rotation.T
+        assert max(float(np.min(s.inside_margin(corners))) for s in extracted.surfaces
+                   if abs(float(s.signed_distance(contact.position))) < 1e-3) >= 0.0

@@ -46,6 +46,7 @@ OPTIONS = {
     "method": Option("hertel_mehlhorn", str, choices=METHODS), "undersides": Option(False, bool), "name": Option(None, str),
 }
 FOOT_HALF_SPACING = 0.1   # m: the feet stand ±0.1 m either side of the start point
+START_PAD = (0.34, 0.40)  # m: under a given start's feet (a foot up to 0.3 x 0.18 m, feet 0.2 m apart)
 
 
 def surface_sources() -> dict[str, SurfaceSource]:
@@ -83,6 +84,23 @@ def start_block(path: str) -> tuple[dict[str, Any], dict[str, Any] | None]:
     if not isinstance(document.get("start"), dict):
         raise InputError("holds no start: block", path)
     return document["start"], document.get("goal")
+
+
+def start_pad(start: Mapping[str, Any]) -> np.ndarray | None:
+    """World corners of the rectangle under a given start's two feet (:data:`START_PAD` m, feet frame).
+
+    It is kept whole as one convex surface where a region holds it entirely, so
+    that the convex split never runs a piece boundary under a start foot.
+    """
+    feet = [start.get(f) for f in ("left_foot", "right_foot")]
+    if not all(isinstance(f, dict) and "position" in f and "quaternion" in f for f in feet):
+        return None
+    from scipy.spatial.transform import Rotation
+
+    centre = 0.5 * (np.asarray(feet[0]["position"], dtype=float) + np.asarray(feet[1]["position"], dtype=float))
+    rotation = Rotation.from_quat(feet[0]["quaternion"]).as_matrix()
+    half = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * np.asarray(START_PAD) / 2
+    return centre + half @ rotation[:, :2].T
 
 
 def place_start(surfaces: list[ExtractedSurface], near: np.ndarray, goal: np.ndarray) -> dict[str, Any]:
@@ -133,14 +151,15 @@ def build_document(path: Path, options: Mapping[str, Any]) -> tuple[dict[str, An
             if any(steep):
                 dropped["steeper than ground_slope in a height map (risers)"] += sum(steep)
             regions = [dataclasses.replace(r, contact=False) if s else r for r, s in zip(regions, steep)]
-    surfaces = extract_surfaces(regions, options["min_area"], options["ground_slope"],
-                                options["wall_tolerance"], options["method"], dropped, options["undersides"])
-    if not surfaces:
-        raise InputError(f"no planar region of at least min_area={options['min_area']:g} m^2 was found "
-                         f"({sum(dropped.values())} dropped: {dict(dropped)})", str(path))
     goal_block = None
     if options["start"] is not None:
         start, goal_block = start_block(options["start"])
+    pad = start_pad(start) if options["start"] is not None else None
+    surfaces = extract_surfaces(regions, options["min_area"], options["ground_slope"],
+                                options["wall_tolerance"], options["method"], dropped, options["undersides"], pad)
+    if not surfaces:
+        raise InputError(f"no planar region of at least min_area={options['min_area']:g} m^2 was found "
+                         f"({sum(dropped.values())} dropped: {dict(dropped)})", str(path))
     if options["goal"] is not None:
         goal_block = {"position": _point(options["goal"], "goal").tolist(), "radius": options["goal_radius"]}
     if goal_block is None:

@@ -20,6 +20,7 @@ from clamber.surfaces.convex import convex_pieces
 from clamber.surfaces.planes import Region
 
 MIN_TRIANGLE_AREA = 1e-8   # m^2: obstacle triangles below it (rounding to 1 µm) are left out
+PAD_DISTANCE = 0.02       # m: a start pad this close to a region's plane is kept whole in it
 SLIVER_AREA = 2e-4   # m^2: convex pieces below it are rounding slivers (the loader's MIN_AREA is 1e-4)
 
 
@@ -44,10 +45,13 @@ def label(normal: np.ndarray, ground_slope: float, wall_tolerance: float) -> str
 
 
 def extract_surfaces(regions: list[Region], min_area: float, ground_slope: float, wall_tolerance: float,
-                     method: str, dropped: Counter, undersides: bool = False) -> list[ExtractedSurface]:
+                     method: str, dropped: Counter, undersides: bool = False,
+                     pad: np.ndarray | None = None) -> list[ExtractedSurface]:
     """Convex, labelled surfaces of ``regions``; what is left out is counted in ``dropped``.
 
     With ``undersides`` a region facing down is kept as ``any`` (a palm may push on a ceiling).
+    ``pad`` (world corners of a convex polygon, the given start's feet) is kept
+    as one piece of the region whose outline holds it within 2 cm of its plane.
     """
     surfaces = []
     for index, region in enumerate(regions):
@@ -62,13 +66,23 @@ def extract_surfaces(regions: list[Region], min_area: float, ground_slope: float
         if region.outline.area < min_area:
             dropped[f"smaller than min_area={min_area:g} m^2"] += 1
             continue
-        for ring in convex_pieces(region.outline, method):
+        for ring in pieces_around(region, pad, method):
             area = float(shapely.Polygon(ring).area)
             if area < SLIVER_AREA:
                 dropped["convex sliver"] += 1
                 continue
             surfaces.append(ExtractedSurface(index, region.lift(ring), kind, area))
     return surfaces
+
+
+def pieces_around(region: Region, pad: np.ndarray | None, method: str) -> list[np.ndarray]:
+    """The convex pieces of ``region``'s outline, ``pad`` one of them when the outline holds it."""
+    if pad is not None and float(np.max(np.abs(pad @ region.normal - region.offset))) <= PAD_DISTANCE:
+        local = shapely.Polygon(np.column_stack([(pad - region.origin) @ region.u, (pad - region.origin) @ region.v]))
+        if region.outline.contains(local):
+            ring = np.asarray(shapely.orient_polygons(local).exterior.coords)[:-1]
+            return [ring, *convex_pieces(region.outline.difference(local), method)]
+    return convex_pieces(region.outline, method)
 
 
 def boundary_samples(vertices: np.ndarray, spacing: float = 0.05) -> np.ndarray:
