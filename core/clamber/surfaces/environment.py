@@ -76,13 +76,16 @@ def extract_surfaces(regions: list[Region], min_area: float, ground_slope: float
 
 
 def pieces_around(region: Region, pad: np.ndarray | None, method: str) -> list[np.ndarray]:
-    """The convex pieces of ``region``'s outline, ``pad`` one of them when the outline holds it."""
+    """The convex pieces of ``region``'s outline; ``pad`` is made one of them when the outline holds it
+    but no piece does (a mesh's convex region is left whole)."""
+    pieces = convex_pieces(region.outline, method)
     if pad is not None and float(np.max(np.abs(pad @ region.normal - region.offset))) <= PAD_DISTANCE:
         local = shapely.Polygon(np.column_stack([(pad - region.origin) @ region.u, (pad - region.origin) @ region.v]))
-        if region.outline.contains(local):
+        if region.outline.contains(local) and not any(shapely.Polygon(r).buffer(1e-9).contains(local)
+                                                      for r in pieces):
             ring = np.asarray(shapely.orient_polygons(local).exterior.coords)[:-1]
             return [ring, *convex_pieces(region.outline.difference(local), method)]
-    return convex_pieces(region.outline, method)
+    return pieces
 
 
 def boundary_samples(vertices: np.ndarray, spacing: float = 0.05) -> np.ndarray:
