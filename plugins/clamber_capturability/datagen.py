@@ -10,7 +10,8 @@ the domain part: :func:`label_shard` draws capture problems
 options; ``networks=[0,1]`` spends the optimiser's time on the zero-step and
 other-foot classifiers only), and labels each with
 :func:`~clamber_capturability.labels.capture_feasible`. A folder made before
-``networks=`` existed holds all four options (its shards' options lack the key).
+``networks=`` existed holds all four options (its shards' options lack the key,
+which the core driver reads as the default: it resumes and trains as before).
 
 Held-out data comes from a **reserved seed range**, :data:`TEST_SEEDS`:
 ``split=test`` must use a ``seed=`` in it and ``split=train`` one outside it

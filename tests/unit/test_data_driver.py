@@ -1,6 +1,7 @@
 """The core data driver (clamber.data): sharding, seeding, resume, corrupt shards, manifest, backends, CLI."""
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -16,11 +17,13 @@ import pytest
 
 from clamber.app.arguments import parse_arguments
 from clamber.app.cli import main as cli
-from clamber.data import datagen_options, generate, read_shard, shard_path
+from clamber.data import datagen_options, generate, open_dataset, read_shard, shard_path
 from clamber.data.backends import slurm_chunks, slurm_executor
 from clamber.data.shards import file_sha256
-from clamber.data.spec import ShardTask
+from clamber.data.spec import Shard, ShardTask
+from clamber.errors import InputError
 from clamber.testing import SUPPORT_POINTS, check_dataset_spec
+from clamber.testing.datasets import make_support_points
 
 RAY = Path(sys.executable).with_name("ray")
 
@@ -70,6 +73,30 @@ def test_resume_makes_only_the_missing_shards(tmp_path, capsys) -> None:
     assert "1 of 3 shards to make" in err and "shard 2 done (1/1)" in err
     assert shard_path(out, 0).stat().st_mtime_ns == stamp and second["complete"] is True
     assert "0 of 3 shards to make" in (run(out, "n=9", "shards=3"), capsys.readouterr().err)[1]
+
+
+def fixed_square(task: ShardTask) -> Shard:
+    """The test kind as it was before it gained ``half_width``: the square of half-width 0.5."""
+    return make_support_points(dataclasses.replace(task, options={"half_width": 0.5}))
+
+
+def test_a_kind_that_gains_an_option_resumes_and_reads_its_old_folders(tmp_path, capsys) -> None:
+    out = tmp_path / "old"
+    older = dataclasses.replace(SUPPORT_POINTS, options={}, make_shard=fixed_square)  # before half_width existed
+    older_run = parse_arguments([f"out={out}", "workers=1", "n=9", "shards=3", "range=0:2"],
+                                datagen_options(older), "datagen test")
+    generate(older, older_run.options)
+    assert "options" in json.loads((out / "manifest.json").read_text()) and \
+        read_shard(shard_path(out, 0), older)[1]["options"] == {}
+    stamp = shard_path(out, 0).stat().st_mtime_ns
+    capsys.readouterr()
+    resumed = run(out, "n=9", "shards=3")                                 # default half_width=0.5: the same data
+    assert "1 of 3 shards to make" in capsys.readouterr().err and resumed["complete"] is True
+    assert shard_path(out, 0).stat().st_mtime_ns == stamp
+    assert {read_shard(shard_path(out, i), SUPPORT_POINTS)[1]["options"]["half_width"] for i in range(3)} == {0.5}
+    assert len(list(open_dataset(out, SUPPORT_POINTS))) == 3              # one set of options across old and new
+    with pytest.raises(InputError, match=r"made with other settings \(options\)"):
+        run(out, "n=9", "shards=3", "half_width=0.25")                    # a non-default value is other data
 
 
 def _truncate(path: Path) -> str:

@@ -93,8 +93,11 @@ def _write_json(path: Path, document: Mapping[str, Any]) -> None:
     os.replace(temporary, path)
 
 
-def _manifest(out: Path, identity: dict[str, Any]) -> dict[str, Any]:
-    """The folder's manifest: a fresh one, or the existing one when it was made with the same identity."""
+def _manifest(out: Path, identity: dict[str, Any], spec: DatasetSpec) -> dict[str, Any]:
+    """The folder's manifest: a fresh one, or the existing one when it was made with the same identity.
+
+    Options the existing manifest lacks count as their defaults (:meth:`DatasetSpec.with_defaults`).
+    """
     path = out / MANIFEST
     if not path.exists():
         return {"manifest": MANIFEST_FORMAT, **identity, "shards_made": {}}
@@ -102,7 +105,8 @@ def _manifest(out: Path, identity: dict[str, Any]) -> dict[str, Any]:
         previous = json.loads(path.read_text())
     except json.JSONDecodeError:
         raise InputError(f"{path}: not valid JSON; remove it to start afresh") from None
-    changed = sorted(key for key in identity if previous.get(key) != identity[key])
+    recorded = {**previous, "options": spec.with_defaults(previous.get("options", {}))}
+    changed = sorted(key for key in identity if recorded.get(key) != identity[key])
     if changed:
         raise InputError(f"{path}: made with other settings ({', '.join(changed)}); "
                          f"use another out= or the same settings to resume")
@@ -162,7 +166,7 @@ def generate(spec: DatasetSpec, options: Mapping[str, Any], provider: str = "") 
     fingerprint = hashlib.sha256(json.dumps(identity["settings"], sort_keys=True).encode()).hexdigest()
     out = Path(str(options["out"]))
     out.mkdir(parents=True, exist_ok=True)
-    manifest = _manifest(out, identity)
+    manifest = _manifest(out, identity, spec)
     start, stop = _range(str(options["range"]), shards)
     sizes = shard_sizes(n, shards)
     progress = Progress(spec.kind, 0)

@@ -77,6 +77,8 @@ def read_shard(path: Path, spec: DatasetSpec,
     expect
         Record fields that must match (``index``, ``seed``, ``size``, ``options``,
         ``settings_sha256``) — the driver's, when it decides whether to make a shard again.
+        A declared option the record lacks counts as its default
+        (:meth:`~clamber.data.spec.DatasetSpec.with_defaults`).
     """
     try:
         with np.load(path, allow_pickle=False) as data:
@@ -90,6 +92,7 @@ def read_shard(path: Path, spec: DatasetSpec,
     if record.get("format") != spec.format or record.get("kind") != spec.kind:
         raise ValueError(f"{path}: {record.get('kind')!r} data of format {record.get('format')!r}, "
                          f"expected {spec.kind!r} data of format {spec.format!r}")
+    record["options"] = spec.with_defaults(record.get("options", {}))
     for key, value in (expect or {}).items():
         if record.get(key) != value:
             raise ValueError(f"{path}: {key} is {record.get(key)!r}, expected {value!r}")

@@ -122,5 +122,14 @@ class DatasetSpec:
         if not callable(self.make_shard) or self.default_n <= 0 or self.shard_size <= 0:
             raise ValueError(f"dataset {self.kind!r}: make_shard must be callable, default_n and shard_size > 0")
 
+    def with_defaults(self, recorded: Mapping[str, Any]) -> dict[str, Any]:
+        """Recorded kind options with every declared option they lack set to its default.
+
+        A kind that gains an option (its default reproducing the old data) keeps
+        the folders made before it resumable and trainable: their manifests and
+        shards lack the key, and mean the default.
+        """
+        return {**{key: option.default for key, option in self.options.items()}, **recorded}
+
 
 __all__ = ["DatasetSpec", "Shard", "ShardTask"]
