@@ -9,6 +9,7 @@ outline as a shapely polygon in that plane's frame.
 """
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from collections import Counter
@@ -216,21 +217,6 @@ def cloud_graph(points: np.ndarray, normals: np.ndarray | None, viewpoint: np.nd
     return normals, pairs, cell
 
 
-def grid_graph(points: np.ndarray, grid: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """A height map's cell normals (central differences of the heights) and its 4-neighbour pairs."""
-    rows, cols = grid
-    progress(f"{rows} x {cols} cells: normals from the height gradient", rows * cols)
-    z = points[:, 2].reshape(rows, cols)
-    step_x, step_y = points[1, 0] - points[0, 0], points[cols, 1] - points[0, 1]
-    dz_dy, dz_dx = np.gradient(z, step_y, step_x)
-    normals = np.stack([-dz_dx, -dz_dy, np.ones_like(z)], axis=-1).reshape(-1, 3)
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    index = np.arange(rows * cols).reshape(rows, cols)
-    pairs = np.concatenate([np.column_stack([index[:, :-1].ravel(), index[:, 1:].ravel()]),
-                            np.column_stack([index[:-1, :].ravel(), index[1:, :].ravel()])])
-    return normals, pairs
-
-
 def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: float, flatness: float,
                   inset: float | None, dropped: Counter, seed: int = 0, min_points: int = 30,
                   neighbours: int = 12) -> list[Region]:
@@ -250,38 +236,52 @@ def point_regions(geometry: SceneGeometry, angle: float, offset: float, cell: fl
     ``inset`` inwards (default: one cell, as far as a sampled edge can lie
     outside the true one).
     """
-    from clamber.surfaces.split import settle, split_region
+    from clamber.surfaces.grid import grid_graph
+    from clamber.surfaces.split import crossing_pairs, settle, split_region
 
     points, normals = geometry.points, geometry.normals
     if geometry.grid is None:
         progress(f"{len(points)} points: averaged in {cell:g} m voxels", len(points))
         points, normals, noise = voxel_average(points, normals, cell)
         normals, pairs, cell = cloud_graph(points, normals, geometry.viewpoint, cell, neighbours)
+        progress("growing planar regions", len(points))
+        gap = points[pairs[:, 1]] - points[pairs[:, 0]]
+        distance = np.abs(np.einsum("ij,ij->i", gap, normals[pairs[:, 0]]))
+        grown_pairs = agreeing(pairs, normals, distance, np.zeros(len(pairs)), angle, offset)
+        labels = components(len(points), grown_pairs)
+        pair_order = np.argsort(labels[grown_pairs[:, 0]], kind="stable")
+        pair_labels = labels[grown_pairs[pair_order, 0]]
+
+        def region_pairs(label: int, members: np.ndarray) -> np.ndarray:
+            first, last = np.searchsorted(pair_labels, [label, label + 1])
+            return grown_pairs[pair_order[first:last]]
+
+        def crossing(owner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return crossing_pairs(pairs, owner)
     else:
-        normals, pairs = grid_graph(points, geometry.grid)
+        rows, cols = geometry.grid
+        progress(f"{rows} x {cols} cells: normals from the height gradient", rows * cols)
+        normals, graph = grid_graph(points, geometry.grid, angle, offset)
+        progress("growing planar regions", rows * cols)
+        labels = graph.labels()
         noise = np.zeros(len(points))
+
+        def region_pairs(label: int, members: np.ndarray) -> np.ndarray:
+            return graph.pairs(members)
+        crossing = graph.crossing
     inset = cell if inset is None else inset
-    count = len(points)
-    progress("growing planar regions", count)
-    gap = points[pairs[:, 1]] - points[pairs[:, 0]]
-    distance = np.abs(np.einsum("ij,ij->i", gap, normals[pairs[:, 0]]))
-    grown_pairs = agreeing(pairs, normals, distance, np.zeros(len(pairs)), angle, offset)
-    labels = components(count, grown_pairs)
-    pair_order = np.argsort(labels[grown_pairs[:, 0]], kind="stable")
-    pair_labels = labels[grown_pairs[pair_order, 0]]
     rng = np.random.default_rng(seed)
     parts: list[tuple[np.ndarray, bool]] = []   # the points of each plane, and whether it was split off
     for grown in groups(labels):
         if len(grown) < min_points:
             continue
-        first, last = np.searchsorted(pair_labels, [labels[grown[0]], labels[grown[0]] + 1])
         noisy = noise[grown][np.isfinite(noise[grown])]
         bound = max(flatness, NOISE_FACTOR * float(np.median(noisy)) if len(noisy) else 0.0)
-        found = split_region(points, normals, grown, grown_pairs[pair_order[first:last]], bound, angle,
-                             min_points, rng)
+        found = split_region(points, normals, grown, functools.partial(region_pairs, int(labels[grown[0]]), grown),
+                             bound, angle, min_points, rng)
         split = len(found) > 1 or (len(found) == 1 and len(found[0]) < len(grown))
         parts.extend((members, split) for members in found)
-    settled = settle(points, normals, [members for members, _ in parts], pairs, angle)
+    settled = settle(points, normals, [members for members, _ in parts], crossing, angle)
     regions = []
     for members, (_, split) in zip(settled, parts):
         if len(members) < min_points:

@@ -15,6 +15,7 @@ import numpy as np
 
 from clamber.errors import InputError
 from clamber.interfaces.surface_source import SceneGeometry, SurfaceSource
+from clamber.surfaces.grid import grid_points
 
 #: what trimesh's parsers raise on a malformed file (it has no exception of its own)
 PARSE_ERRORS = (ValueError, KeyError, IndexError, TypeError, AttributeError, struct.error, zlib.error,
@@ -108,10 +109,7 @@ def heightmap_geometry(heights: np.ndarray, path: Path, options: Mapping[str, An
     origin = np.asarray(options.get("origin") or [0.0, 0.0, 0.0], dtype=float)
     if origin.shape != (3,):
         raise InputError(f"origin must be [x, y, z], got {options.get('origin')}", str(path))
-    rows, cols = heights.shape
-    y, x = np.mgrid[0:rows, 0:cols].astype(float) * float(resolution)
-    points = np.column_stack([x.ravel() + origin[0], y.ravel() + origin[1], heights.ravel() + origin[2]])
-    return SceneGeometry(points, grid=(rows, cols))
+    return SceneGeometry(grid_points(heights, float(resolution), origin), grid=heights.shape)
 
 
 class NpySource(SurfaceSource):

@@ -21,6 +21,7 @@ crease) belong to no region.
 from __future__ import annotations
 
 import math
+from typing import Callable
 
 import numpy as np
 
@@ -46,12 +47,15 @@ def flat(points: np.ndarray, normals: np.ndarray, members: np.ndarray, flatness:
     return float(off.mean()) <= OUTLIER_SHARE
 
 
-def split_region(points: np.ndarray, normals: np.ndarray, members: np.ndarray, pairs: np.ndarray,
-                 flatness: float, angle: float, min_points: int, rng: np.random.Generator) -> list[np.ndarray]:
-    """The planes of one grown region (module docstring); ``pairs`` are the region's agreeing neighbour pairs."""
+def split_region(points: np.ndarray, normals: np.ndarray, members: np.ndarray,
+                 region_pairs: Callable[[], np.ndarray], flatness: float, angle: float, min_points: int,
+                 rng: np.random.Generator) -> list[np.ndarray]:
+    """The planes of one grown region (module docstring); ``region_pairs()`` gives the region's agreeing
+    neighbour pairs (asked for only when the region is not flat)."""
     cos_angle = math.cos(angle)
     done: list[np.ndarray] = []
     work = [members]
+    pairs = None
     while work:
         part = work.pop()
         if len(part) < min_points:
@@ -70,6 +74,7 @@ def split_region(points: np.ndarray, normals: np.ndarray, members: np.ndarray, p
         keep = (np.abs(points[part] @ normal - offset) <= flatness) & (normals[part] @ normal >= cos_angle)
         if not keep.any():
             continue
+        pairs = region_pairs() if pairs is None else pairs
         for piece in pieces(part[keep], pairs, len(points)):
             if len(piece) >= min_points:
                 done.append(piece)
@@ -77,14 +82,16 @@ def split_region(points: np.ndarray, normals: np.ndarray, members: np.ndarray, p
     return done
 
 
-def settle(points: np.ndarray, normals: np.ndarray, parts: list[np.ndarray], pairs: np.ndarray, angle: float,
+def settle(points: np.ndarray, normals: np.ndarray, parts: list[np.ndarray],
+           crossing: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]], angle: float,
            rounds: int = REASSIGN_ROUNDS) -> list[np.ndarray]:
     """Points along a boundary moved to the neighbouring plane they lie nearer to (k-planes refinement).
 
     A threshold (``flatness``) lets the first plane found claim a strip of its
     neighbour along their crease, as wide as the planes take to diverge by
     that much (9 cm for two walls 3° apart at 5 mm). Each round, a point with a
-    neighbour (``pairs``, the k-NN graph) in another part joins that part when
+    neighbour (``crossing(owner)``: the pairs ``(i, j)`` of the k-NN graph, or
+    a height map's 4-neighbours, whose points two different parts own) in another part joins that part when
     it lies nearer to its plane and agrees with its normal within ``angle``;
     the planes are refitted between rounds, so the boundary walks to the
     crease a neighbourhood per round.
@@ -98,9 +105,8 @@ def settle(points: np.ndarray, normals: np.ndarray, parts: list[np.ndarray], pai
                 for m in members_of(owner, len(parts))]
         plane_normals = np.array([f[0] for f in fits])
         plane_offsets = np.array([f[1] for f in fits])
-        i, j = pairs[:, 0], pairs[:, 1]
-        across = (owner[i] >= 0) & (owner[j] >= 0) & (owner[i] != owner[j])
-        i, other = i[across], owner[j[across]]
+        i, j = crossing(owner)
+        other = owner[j]
         residual_own = np.abs(np.einsum("ij,ij->i", points[i], plane_normals[owner[i]]) - plane_offsets[owner[i]])
         residual_other = np.abs(np.einsum("ij,ij->i", points[i], plane_normals[other]) - plane_offsets[other])
         better = (residual_other < residual_own) \
@@ -114,6 +120,13 @@ def settle(points: np.ndarray, normals: np.ndarray, parts: list[np.ndarray], pai
     return members_of(owner, len(parts))
 
 
+def crossing_pairs(pairs: np.ndarray, owner: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs ``(i, j)`` of ``pairs`` whose points are owned by two different parts (``owner`` ≥ 0)."""
+    i, j = pairs[:, 0], pairs[:, 1]
+    across = (owner[i] >= 0) & (owner[j] >= 0) & (owner[i] != owner[j])
+    return i[across], j[across]
+
+
 def members_of(owner: np.ndarray, count: int) -> list[np.ndarray]:
     """The points of each part ``0 … count-1`` of the ``owner`` labels (``-1``: none)."""
     order = np.argsort(owner, kind="stable")
@@ -121,4 +134,4 @@ def members_of(owner: np.ndarray, count: int) -> list[np.ndarray]:
     return [order[bounds[k]:bounds[k + 1]] for k in range(count)]
 
 
-__all__ = ["settle", "split_region"]
+__all__ = ["crossing_pairs", "settle", "split_region"]
