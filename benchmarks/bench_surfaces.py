@@ -10,9 +10,12 @@
    growing alone (``flatness=1``: merged stones are not split) and by default; the command's wall
    time in a fresh process; then ``clamber plan`` on the extracted environment and
    ``clamber validate plan.json env=<original> contacts=geometry`` (and, for contrast, by index).
-3. A 1000 × 1000 height map (a step field) through ``resolution=0.01``.
+3. A 1000 × 1000 height map (a step field) through ``resolution=0.01``; with ``--baseline DIR``
+   timed alternately against an older tree in fresh processes, and the environments compared.
 
     .venv/bin/python benchmarks/bench_surfaces.py [--points 1000000] [--skip-plan]
+    git archive REV core conf | tar -x -C DIR
+    .venv/bin/python benchmarks/bench_surfaces.py --only heightmap --baseline DIR [--repeats 3]
 """
 from __future__ import annotations
 
@@ -120,17 +123,58 @@ def cloud_benchmark(folder: Path, points: int, plan: bool) -> None:
             print(f"    {line}")
 
 
-def heightmap_benchmark(folder: Path) -> None:
+HEIGHTMAP_RUN = ("import sys, time\n"
+                 "from clamber.app.cli import main\n"
+                 "from clamber.surfaces.command import surface_sources\n"
+                 "surface_sources()\n"
+                 "began = time.perf_counter()\n"
+                 "rc = main(sys.argv[1:])\n"
+                 "print('seconds', rc, time.perf_counter() - began)\n")
+
+
+def heightmap_in_fresh_process(command: list[str], tree: Path | None) -> tuple[int, float]:
+    """``clamber COMMAND`` timed inside a fresh process (imports and plugins loaded first), with the
+    ``clamber`` package of ``tree`` (``git archive REV core conf`` unpacked there) when it is given."""
+    env = dict(os.environ)
+    if tree is not None:
+        env["PYTHONPATH"] = os.pathsep.join([str(tree / "core"), *filter(None, [env.get("PYTHONPATH")])])
+    done = subprocess.run([sys.executable, "-c", HEIGHTMAP_RUN, *command], capture_output=True, text=True,
+                          env=env, check=True)
+    _, rc, seconds = done.stdout.strip().splitlines()[-1].split()
+    return int(rc), float(seconds)
+
+
+def heightmap_benchmark(folder: Path, baseline: Path | None, repeats: int) -> None:
+    """A 10 x 10 field of 1 m blocks as a 1000 x 1000 map; with ``baseline`` (an older tree), the two
+    are run alternately in fresh processes and their environments compared."""
     rng = np.random.default_rng(0)
     blocks = rng.integers(0, 4, size=(10, 10)) * 0.1   # a 10 x 10 field of 1 m blocks, 0-30 cm high
     heights = np.kron(blocks, np.ones((100, 100)))
     path = folder / "field.npy"
     np.save(path, heights)
+    options = ["resolution=0.01", "start_near=[0.5,0.5,0.3]", "goal=[9.5,9.5,0.3]", "goal_radius=0.5"]
     out = folder / "field.yaml"
     began = time.perf_counter()
-    rc = clamber(["surfaces", str(path), f"out={out}", "resolution=0.01", "start_near=[0.5,0.5,0.3]",
-                  "goal=[9.5,9.5,0.3]", "goal_radius=0.5"])
-    print(f"height map 1000 x 1000: exit {rc}, {time.perf_counter() - began:.2f} s", flush=True)
+    rc = clamber(["surfaces", str(path), f"out={out}", *options])
+    print(f"height map 1000 x 1000: exit {rc}, {time.perf_counter() - began:.2f} s in process "
+          f"(load average {os.getloadavg()[0]:.2f})", flush=True)
+    if baseline is None:
+        return
+    seconds: dict[str, list[float]] = {"new": [], "old": []}
+    for _ in range(repeats):
+        for label, tree in (("new", None), ("old", baseline)):
+            rc, took = heightmap_in_fresh_process(["surfaces", str(path), f"out={folder / label}.yaml", *options],
+                                                  tree)
+            seconds[label].append(took)
+            print(f"  {label}: exit {rc}, {took:.2f} s (load average {os.getloadavg()[0]:.2f})", flush=True)
+    ratios = [n / o for n, o in zip(seconds["new"], seconds["old"])]
+    same = (folder / "new.yaml").read_text() == (folder / "old.yaml").read_text()
+    environments = {label: load_environment(folder / f"{label}.yaml") for label in seconds}
+    print(f"  new/old {np.median(ratios):.2f} (median of {repeats}; each {', '.join(f'{r:.2f}' for r in ratios)}); "
+          f"median new {np.median(seconds['new']):.2f} s, old {np.median(seconds['old']):.2f} s; "
+          f"environments {'identical' if same else 'DIFFER'}: "
+          + ", ".join(f"{label} {len(e.surfaces)} surfaces {sum(s.area for s in e.surfaces):.4f} m2"
+                      for label, e in environments.items()), flush=True)
 
 
 def main() -> None:
@@ -138,6 +182,9 @@ def main() -> None:
     parser.add_argument("--points", type=int, default=1_000_000)
     parser.add_argument("--skip-plan", action="store_true")
     parser.add_argument("--only", choices=("roundtrip", "cloud", "heightmap"))
+    parser.add_argument("--baseline", type=Path, help="an older tree (git archive REV core conf | tar -x -C DIR): "
+                        "the height map is timed alternately against it")
+    parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     surface_sources()   # plugins loaded once, before anything is timed in process
@@ -147,7 +194,7 @@ def main() -> None:
         if args.only in (None, "cloud"):
             cloud_benchmark(Path(folder), args.points, not args.skip_plan)
         if args.only in (None, "heightmap"):
-            heightmap_benchmark(Path(folder))
+            heightmap_benchmark(Path(folder), args.baseline, args.repeats)
 
 
 if __name__ == "__main__":

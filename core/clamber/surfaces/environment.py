@@ -8,6 +8,7 @@ every region connected to the start; each drop is counted by reason.
 """
 from __future__ import annotations
 
+import itertools
 import math
 from collections import Counter
 from dataclasses import dataclass
@@ -108,8 +109,9 @@ def reachable(surfaces: list[ExtractedSurface], seeds: set[int], reach: float) -
     found, frontier = set(seeds), list(seeds)
     while frontier:
         region = frontier.pop()
-        near = tree.query_ball_point(np.concatenate(by_region[region]), reach)
-        for other in {int(owner[i]) for hits in near for i in hits} - found:
+        near = tree.query_ball_point(np.concatenate(by_region[region]), reach, return_sorted=False)
+        hits = np.fromiter(itertools.chain.from_iterable(near), dtype=np.int64)
+        for other in set(np.unique(owner[hits]).tolist()) - found:
             found.add(other)
             frontier.append(other)
     return found

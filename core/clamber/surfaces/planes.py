@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-import shapely.affinity
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
@@ -133,9 +132,8 @@ def cell_outline(xy: np.ndarray, cell: float) -> shapely.Geometry:
     _, stops = np.nonzero(steps == -1)   # row-major order: the k-th stop ends the k-th run
     boxes = shapely.box(rows, starts, rows + 1, stops)
     base = np.floor((xy / cell).min(axis=0))
-    union = shapely.union_all(boxes)
-    return shapely.affinity.scale(shapely.affinity.translate(union, base[0], base[1]), cell, cell,
-                                  origin=(0, 0))
+    # to plane coordinates in one pass (as shapely.affinity's translate, then scale, round them)
+    return shapely.transform(shapely.union_all(boxes), lambda corners: (corners + base) * cell + 0.0)
 
 
 def voxel_average(points: np.ndarray, normals: np.ndarray | None,
