@@ -1,39 +1,28 @@
 """The Eq. 7.3 capturability edge cost: Eqs. 7.4–7.7 against an independent computation, and the planner."""
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
-import torch
 
 from clamber.app.cli import compose, run_plan
 from clamber.interfaces import PlanningContext
-from clamber.interfaces.capturability_model import CaptureOption, CaptureQueries
+from clamber.interfaces.capturability_model import CaptureQueries
 from clamber.model.robot import load_robot
 from clamber.model.types import FEET, ActionType, State
 from clamber.registry import build_registry
 from clamber.scenes import load_scene
 from clamber.testing.strategies import check_edge_cost, sample_transitions
 from clamber_capturability.cost import CapturabilityCost, plan_capturability
-from clamber_capturability.features import DIMENSIONS
-from clamber_capturability.networks import CaptureNetwork, network_file, save_network
+
+from tests.unit.capture_models import write_sharp_models
 
 
 @pytest.fixture(scope="module")
 def sharp_models(tmp_path_factory):
-    """Untrained Fig. 7.3 networks (fixed seed) with a sharpened output: a deterministic stand-in model
-    whose outputs lie far from 0.5, so that the counts n_c of Eq. 7.4 are well defined."""
-    folder = tmp_path_factory.mktemp("capture_models")
-    torch.manual_seed(3)
-    for option in CaptureOption:
-        network = CaptureNetwork(DIMENSIONS[option])
-        with torch.no_grad():
-            network.body[-1].weight.mul_(200.0)
-        save_network(network, network_file(folder, option))
-    (folder / "metadata.json").write_text(json.dumps({"robot": "talos"}))
-    return str(folder)
+    """Sharpened untrained networks (:func:`write_sharp_models`, seed 3)."""
+    return write_sharp_models(tmp_path_factory.mktemp("capture_models"), seed=3)
 
 
 def cost_on(scene: str, models: str, **options) -> CapturabilityCost:

@@ -7,13 +7,11 @@ option) through the ``CapturabilityModel`` interface.
 """
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
-import torch
 
 from clamber.hookspecs import hookimpl
 from clamber.interfaces import PlanningContext, StrategyConfig
@@ -24,24 +22,16 @@ from clamber.registry import Registry, build_registry
 from clamber.scenes import load_scene
 from clamber_capturability.cost import CapturabilityCost
 from clamber_capturability.estimators import SWING, step_cycle
-from clamber_capturability.features import DIMENSIONS, OptionTable, encode, encode_states
+from clamber_capturability.features import OptionTable, encode, encode_states
 from clamber_capturability.model import LearnedCapturability
-from clamber_capturability.networks import CaptureNetwork, network_file, save_network
+
+from tests.unit.capture_models import write_sharp_models
 
 
 @pytest.fixture(scope="module")
 def sharp_models(tmp_path_factory):
-    """Untrained Fig. 7.3 networks (fixed seed) with a sharpened output, so that outputs lie far from the
-    0.5 threshold and the counts n_c do not hinge on the last bits of float32 arithmetic."""
-    folder = tmp_path_factory.mktemp("capture_models_batched")
-    torch.manual_seed(11)
-    for option in CaptureOption:
-        network = CaptureNetwork(DIMENSIONS[option])
-        with torch.no_grad():
-            network.body[-1].weight.mul_(200.0)
-        save_network(network, network_file(folder, option))
-    (folder / "metadata.json").write_text(json.dumps({"robot": "talos"}))
-    return str(folder)
+    """Sharpened untrained networks (:func:`write_sharp_models`, seed 11)."""
+    return write_sharp_models(tmp_path_factory.mktemp("capture_models_batched"), seed=11)
 
 
 class PerQuery(CapturabilityModel):
