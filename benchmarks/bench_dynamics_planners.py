@@ -74,10 +74,30 @@ correlation that is not due to differences between scenes and seeds.
 Dynamics-optimization times are this script's, measured after the search (the
 plan's own for ``feasible_kept_s``), on whatever else the machine is running.
 
+``--models DIR`` plans the ``pfs_dynamic`` runs with the models in ``DIR``
+(``feasibility.dynamics.models`` and ``edge_cost.dynamics.models``; e.g.
+``plugins/clamber_dynamics/models/talos/boundary``), the shipped default
+otherwise; ``--dynamic-only`` skips the quasi-static baselines;
+``--gap-seeds N`` runs ``wide_gap`` with seeds ``0 .. N-1``; ``--check
+certify`` decides each anytime sequence with one convex solve
+(``CentroidalProblem.certify``, exact for feasibility, 2–3× cheaper; no
+optimized objective, so no Fig. 6.11 sample) instead of the whole SCP.
+
+``proposals`` (issue #15, item 4): per scene, over the ``pfs_dynamic`` runs,
+``found`` (plans that passed ``clamber validate``), the median
+``first_feasible_s`` over the runs with one, and ``infeasible_share`` — of
+the evenly spread anytime sequences checked (``--max-sequences``; the prefix
+optimized up to the first feasible one is left out, since it holds only
+infeasible ones by construction), the share the whole-sequence optimizer
+finds infeasible (undecided ``time_limit`` verdicts excluded) — pooled over
+the runs, with ``rejected_before_first`` (the planner's own
+``stats.first_feasible.attempts − 1`` summed over the runs: sequences it
+certified infeasible before its first feasible one).
+
 Prints one JSON object on stdout, progress on stderr. Usage::
 
     .venv/bin/python benchmarks/bench_dynamics_planners.py [--seeds 2] [--time-limit 30] [--markdown PATH]
-        [--scenes rubble_field ...]
+        [--scenes rubble_field ...] [--models DIR] [--dynamic-only] [--gap-seeds 1] [--check solve|certify]
 """
 from __future__ import annotations
 
@@ -108,14 +128,29 @@ def log(message: str) -> None:
     print(f"bench_dynamics: {message}", file=sys.stderr, flush=True)
 
 
-def cases(seeds: int, scenes: Sequence[str] | None = None) -> list[tuple[str, int, tuple[str, ...], list[str]]]:
+DYNAMIC_EXPERIMENTS = (DYNAMIC, "ch6_dynamic_wide_gap")
+
+
+def cases(seeds: int, scenes: Sequence[str] | None = None, gap_seeds: int = 1,
+          dynamic_only: bool = False) -> list[tuple[str, int, tuple[str, ...], list[str]]]:
     """(scene, seed, experiments, extra overrides) of every case (of ``scenes`` only, when given)."""
-    out = [("steep_slope", 0, (DYNAMIC, BASELINE), []), ("slope_25", 0, (DYNAMIC, BASELINE), []),
-           ("wide_gap", 0, ("ch6_dynamic_wide_gap", "ch6_quasistatic_wide_gap"), []),
-           ("wide_gap", 0, ("ch6_quasistatic_wide_gap",), ["transition=contact_projection"])]
+    out = [("steep_slope", 0, (DYNAMIC, BASELINE), []), ("slope_25", 0, (DYNAMIC, BASELINE), [])]
+    for s in range(gap_seeds):
+        out += [("wide_gap", s, ("ch6_dynamic_wide_gap", "ch6_quasistatic_wide_gap"), []),
+                ("wide_gap", s, ("ch6_quasistatic_wide_gap",), ["transition=contact_projection"])]
     for scene in RUBBLE:
         out += [(scene, s, (DYNAMIC, BASELINE), []) for s in range(seeds)]
-    return [case for case in out if not scenes or case[0] in scenes]
+    if dynamic_only:
+        out = [(scene, seed, tuple(e for e in experiments if e in DYNAMIC_EXPERIMENTS), extra)
+               for scene, seed, experiments, extra in out]
+    return [case for case in out if case[2] and (not scenes or case[0] in scenes)]
+
+
+def model_overrides(experiment: str, models: Path | None) -> list[str]:
+    """The overrides planning a ``pfs_dynamic`` experiment with the models in ``models`` (none: shipped)."""
+    if models is None or experiment not in DYNAMIC_EXPERIMENTS:
+        return []
+    return [f"feasibility.dynamics.models={models}", f"edge_cost.dynamics.models={models}"]
 
 
 @contextlib.contextmanager
@@ -167,10 +202,11 @@ def sequence_key(stances: Sequence[Stance], actions: Sequence[tuple[str, ActionT
 class Optimizer:
     """Whole-sequence optimization with a cache (identical sequences are solved once, timed once)."""
 
-    def __init__(self, robot: Any, environment: Any) -> None:
+    def __init__(self, robot: Any, environment: Any, check: str = "solve") -> None:
         from clamber.physics.centroidal import OptimizerSettings
 
         self.robot, self.environment, self.settings = robot, environment, OptimizerSettings()
+        self.check = check
         self.cache: dict[tuple, tuple[Any, float]] = {}
 
     def __call__(self, stances: list[Stance], actions: list[tuple[str, ActionType]]) -> tuple[Any, float, bool]:
@@ -181,7 +217,8 @@ class Optimizer:
         if key in self.cache:
             return (*self.cache[key], True)
         started = time.perf_counter()
-        result = sequence_problem(stances, actions, self.robot, self.settings, self.environment).solve()
+        problem = sequence_problem(stances, actions, self.robot, self.settings, self.environment)
+        result = problem.certify() if self.check == "certify" else problem.solve()
         self.cache[key] = (result, time.perf_counter() - started)
         return (*self.cache[key], False)
 
@@ -200,8 +237,10 @@ def predicted_objective(states: Sequence[Any]) -> float | None:
 
 def optimize_solutions(solutions: Sequence[Any], optimizer: Optimizer, dynamic: bool,
                        cap: int) -> list[dict[str, Any]]:
-    """One record per optimized anytime solution, in the order found."""
+    """One record per optimized anytime solution, in the order found (``spread``: in the even sample)."""
     records: dict[int, dict[str, Any]] = {}
+    n = len(solutions)
+    spread = set(range(n)) if cap <= 0 or n <= cap else {int(i) for i in np.linspace(0, n - 1, cap).round()}
 
     def record(i: int) -> dict[str, Any]:
         stances, actions = sequence_of(solutions[i])
@@ -209,8 +248,8 @@ def optimize_solutions(solutions: Sequence[Any], optimizer: Optimizer, dynamic: 
         predicted = predicted_objective(solutions[i].states) if dynamic else None
         return {"index": i, "time_s": solutions[i].time_s, "cost": solutions[i].cost, "transitions": len(actions),
                 "status": result.status, "feasible": result.feasible, "opt_s": 0.0 if cached else seconds,
-                "objective": result.objective if result.feasible else None, "predicted": predicted,
-                "key": hash(sequence_key(stances, actions))}
+                "objective": result.objective if result.feasible and result.status != "certified" else None,
+                "predicted": predicted, "spread": i in spread, "key": hash(sequence_key(stances, actions))}
 
     prefix = 0                                  # optimize in order until the first feasible one
     while prefix < len(solutions):
@@ -301,12 +340,13 @@ def motion(doc: dict[str, Any], result: Any, robot: Any) -> dict[str, Any] | Non
 def bench_run(scene: str, seed: int, experiment: str, extra: Sequence[str], args: argparse.Namespace,
               robot: Any, tmp: Path) -> dict[str, Any]:
     started = time.perf_counter()
-    doc, planner, cfg = run_once(scene, seed, experiment, extra, args.time_limit, tmp)
+    doc, planner, cfg = run_once(scene, seed, experiment, [*extra, *model_overrides(experiment, args.models)],
+                                 args.time_limit, tmp)
     dynamic = str(cfg.planner.name) == "pfs_dynamic"
     row = base_row(scene, seed, experiment, extra, doc, time.perf_counter() - started)
     search = planner.search_result
     solutions = list(search.solutions) if search is not None else []
-    optimizer = Optimizer(robot, planner.context.environment)
+    optimizer = Optimizer(robot, planner.context.environment, args.check)
     records = optimize_solutions(solutions, optimizer, dynamic, args.max_sequences)
     if dynamic:
         row.update(dynamic_timing(doc, solutions))
@@ -316,6 +356,8 @@ def bench_run(scene: str, seed: int, experiment: str, extra: Sequence[str], args
         row.update(timing)
     row["feasible_online_s"] = online_time(records)
     row["anytime_found"], row["anytime"] = len(solutions), records
+    first = doc["stats"].get("first_feasible")
+    row["rejected_before_first"] = first["attempts"] - 1 if first else None
     if scene in RUBBLE:
         row["motion"] = motion(doc, result, robot)
     return row
@@ -326,8 +368,9 @@ def bench_planners(args: argparse.Namespace) -> list[dict[str, Any]]:
     rows = []
     with TemporaryDirectory() as tmp:
         log("warm-up (imports, model loading; not measured): ch6_dynamic on flat")
-        run_once("flat", 0, DYNAMIC, ["search.stop_at_first=true"], 10.0, Path(tmp))
-        for scene, seed, experiments, extra in cases(args.seeds, args.scenes):
+        run_once("flat", 0, DYNAMIC, ["search.stop_at_first=true", *model_overrides(DYNAMIC, args.models)],
+                 10.0, Path(tmp))
+        for scene, seed, experiments, extra in cases(args.seeds, args.scenes, args.gap_seeds, args.dynamic_only):
             for experiment in experiments:
                 log(f"{experiment} on {scene} seed {seed} {' '.join(extra)}")
                 row = bench_run(scene, seed, experiment, extra, args, robot, Path(tmp))
@@ -403,13 +446,14 @@ def correlation(samples: Sequence[dict[str, Any]]) -> dict[str, Any]:
 def fig_6_11(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Σ predicted vs optimized objective over the feasible anytime solutions of the rubble pfs_dynamic runs."""
     samples = {scene: [a for r in rows if r["scene"] == scene and r["experiment"] == DYNAMIC
-                       for a in r["anytime"] if a["feasible"] and a["predicted"] is not None] for scene in RUBBLE}
+                       for a in r["anytime"] if a["objective"] is not None and a["predicted"] is not None]
+               for scene in RUBBLE}
     infeasible = sum(not a["feasible"] for r in rows if r["scene"] in RUBBLE and r["experiment"] == DYNAMIC
                      for a in r["anytime"])
     runs = []
     for r in rows:
         if r["scene"] in RUBBLE and r["experiment"] == DYNAMIC:
-            run = [a for a in r["anytime"] if a["feasible"] and a["predicted"] is not None]
+            run = [a for a in r["anytime"] if a["objective"] is not None and a["predicted"] is not None]
             runs.append({"scene": r["scene"], "seed": r["seed"], **correlation(run)})
     return {"pooled": correlation([s for scene in RUBBLE for s in samples[scene]]),
             **{scene: correlation(samples[scene]) for scene in RUBBLE},
@@ -485,8 +529,10 @@ def fig_6_11_table(fig: dict[str, Any]) -> list[str]:
 def markdown(report: dict[str, Any]) -> str:
     a = report["arguments"]
     parts = [f"# Ch. VI §6.7 planners (seeds {a['seeds']}, time limit {a['time_limit']:g} s, "
-             f"max sequences {a['max_sequences']})", "", "Times in s from the start of `run_plan`; "
-             "see the script's docstring for each definition.", "", "## Runs", "", *runs_table(report["planners"]),
+             f"max sequences {a['max_sequences']}, models {a['models'] or 'shipped'}, check {a['check']})", "",
+             "Times in s from the start of `run_plan`; "
+             "see the script's docstring for each definition.", "", "## Proposals (pfs_dynamic)", "",
+             *proposals_table(report["proposals"]), "", "## Runs", "", *runs_table(report["planners"]),
              "", "## Fig. 6.9: motion of the paired rubble plans (means over seeds)", "",
              *fig_6_9_table(report["fig_6_9"]), "",
              "## Fig. 6.11: Σ predicted transition objectives vs whole-sequence objective", "",
@@ -506,6 +552,46 @@ def first_feasible(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def proposals(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """Per scene, over the ``pfs_dynamic`` runs: found, median first feasible, infeasible share (docstring)."""
+    out: dict[str, Any] = {}
+    for scene in sorted({r["scene"] for r in rows}):
+        runs = [r for r in rows if r["scene"] == scene and r["experiment"] in DYNAMIC_EXPERIMENTS
+                and not r["overrides"]]
+        if not runs:
+            continue
+        checked = [a for r in runs for a in r["anytime"] if a["spread"] and a["status"] != "time_limit"]
+        times = [r["first_feasible_s"] for r in runs if r["first_feasible_s"] is not None]
+        infeasible = sum(not a["feasible"] for a in checked)
+        out[scene] = {"runs": len(runs), "found": sum(r["status"] == "success" and r["validation_ok"] for r in runs),
+                      "invalid": sum(r["status"] == "success" and not r["validation_ok"] for r in runs),
+                      "first_feasible_s": float(np.median(times)) if times else None,
+                      "first_feasible_runs": len(times),
+                      "first_solution_s": _median([r["first_solution_s"] for r in runs]),
+                      "anytime": sum(r["anytime_found"] for r in runs), "checked": len(checked),
+                      "infeasible": infeasible, "infeasible_share": infeasible / len(checked) if checked else None,
+                      "rejected_before_first": sum(r["rejected_before_first"] or 0 for r in runs),
+                      "dynamics_rejections": _median([(r["rejections"] or {}).get("dynamics", 0) for r in runs])}
+    return out
+
+
+def _median(values: Sequence[float | None]) -> float | None:
+    kept = [v for v in values if v is not None]
+    return float(np.median(kept)) if kept else None
+
+
+def proposals_table(summary: dict[str, Any]) -> list[str]:
+    lines = ["| scene | found (valid) / runs | median first feasible (s) [runs] | median first solution (s) | "
+             "anytime found | checked | infeasible share | certified infeasible before first feasible | "
+             "median edges rejected by `dynamics` |", "|" + "---|" * 9]
+    for scene, e in summary.items():
+        share = "–" if e["infeasible_share"] is None else f"{100 * e['infeasible_share']:.0f} % ({e['infeasible']})"
+        lines.append(f"| {scene} | {e['found']} / {e['runs']} | {_f(e['first_feasible_s'])} "
+                     f"[{e['first_feasible_runs']}] | {_f(e['first_solution_s'])} | {e['anytime']} | "
+                     f"{e['checked']} | {share} | {e['rejected_before_first']} | {_f(e['dynamics_rejections'], 0)} |")
+    return lines
+
+
 def _public(rows: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
     """Rows for the JSON: sequence keys (process-specific hashes) dropped."""
     return [{**r, "anytime": [{k: v for k, v in a.items() if k != "key"} for a in r["anytime"]]} for r in rows]
@@ -519,14 +605,22 @@ def main() -> int:
                         help="anytime solutions optimized per run (evenly spread; 0: all)")
     parser.add_argument("--scenes", nargs="*", default=None, help="only the cases on these scenes")
     parser.add_argument("--markdown", type=Path, default=None, help="also write the tables to this file")
+    parser.add_argument("--models", type=Path, default=None,
+                        help="models folder for the pfs_dynamic runs (default: the shipped models)")
+    parser.add_argument("--dynamic-only", action="store_true", help="skip the quasi-static baselines")
+    parser.add_argument("--gap-seeds", type=int, default=1, help="wide_gap seeds 0..N-1")
+    parser.add_argument("--check", choices=("solve", "certify"), default="solve",
+                        help="how each anytime sequence is decided: the whole SCP or one convex solve")
     args = parser.parse_args()
     started = time.perf_counter()
     rows = bench_planners(args)
     report: dict[str, Any] = {
         "machine": {"python": platform.python_version(), "processor": platform.processor(),
                     "machine": platform.machine()},
-        "arguments": {"seeds": args.seeds, "time_limit": args.time_limit, "max_sequences": args.max_sequences},
-        "first_feasible": first_feasible(rows), "fig_6_9": fig_6_9(rows), "fig_6_11": fig_6_11(rows),
+        "arguments": {"seeds": args.seeds, "time_limit": args.time_limit, "max_sequences": args.max_sequences,
+                      "models": str(args.models) if args.models else None, "gap_seeds": args.gap_seeds,
+                      "dynamic_only": args.dynamic_only, "check": args.check, "scenes": args.scenes},
+        "first_feasible": first_feasible(rows), "proposals": proposals(rows), "fig_6_9": fig_6_9(rows), "fig_6_11": fig_6_11(rows),
         "planners": _public(rows),
         "total_s": time.perf_counter() - started}
     if args.markdown is not None:
