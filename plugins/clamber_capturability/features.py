@@ -148,6 +148,12 @@ def encode(queries: CaptureQueries) -> dict[CaptureOption, tuple[np.ndarray, np.
         i = int(wrong[0])
         raise ValueError(f"capture query {i}: option {CaptureOption(int(given[i])).name} but its contacts make "
                          f"{CaptureOption(int(options[i])).name}")
+    return by_option(options, x)
+
+
+def by_option(options: np.ndarray, x: np.ndarray) -> dict[CaptureOption, tuple[np.ndarray, np.ndarray]]:
+    """Per capture option present in ``options``: its row indices and their inputs, cut to the option's
+    Fig. 7.3 dimension (rows of ``x`` are padded to the widest option)."""
     out = {}
     for option in CaptureOption:
         rows = np.flatnonzero(options == option)
@@ -224,12 +230,7 @@ def encode_states(table: OptionTable, rows: np.ndarray, com: np.ndarray,
     zero = options == CaptureOption.ZERO_STEP
     x[~zero, 12:] = state[~zero]
     x[zero, 6:12] = state[zero]
-    out = {}
-    for option in CaptureOption:
-        found = np.flatnonzero(options == option)
-        if len(found):
-            out[option] = (found, x[found, :DIMENSIONS[option]])
-    return out
+    return by_option(options, x)
 
 
 def duplicate_wrapped(x: np.ndarray, y: np.ndarray,

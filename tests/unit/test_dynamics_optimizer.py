@@ -230,3 +230,20 @@ def test_certify_decides_feasibility_as_the_full_solve_does() -> None:
     stances, actions = cases[-1][:2]
     past = sequence_problem(stances, actions, ROBOT, OptimizerSettings()).certify(deadline=time.monotonic() - 1.0)
     assert past.status == "time_limit" and not past.feasible
+
+
+def test_a_first_solve_stopped_by_the_solver_is_a_solver_error_not_infeasible(monkeypatch) -> None:
+    """A first convex solve that ends without a point for a reason other than infeasibility or the deadline
+    (here clarabel's iteration cap of 1) is ``solver_error`` in both ``solve`` and ``certify``: never a claim
+    of infeasibility."""
+    from clamber.physics import centroidal
+
+    capped = centroidal._clarabel_settings()
+    capped.max_iter = 1
+    monkeypatch.setattr(centroidal, "_SETTINGS", capped)
+    parent = _stance()
+    child = parent.replace(Contact(LEFT_FOOT, np.array([0.3, 0.1, 0.0]), parent[LEFT_FOOT].rotation, 0))
+    for run in ("solve", "certify"):
+        problem = transition_problem(parent, child, LEFT_FOOT, ActionType.MOVE, ROBOT, None, None, OptimizerSettings())
+        result = getattr(problem, run)()
+        assert result.status == "solver_error" and not result.feasible and result.iterations == 1, run
