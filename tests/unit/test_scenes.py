@@ -126,9 +126,14 @@ def test_walls_face_the_path(name):
     walls = [s for s in env.surfaces if s.kind == "wall"]
     assert walls
     for s in walls:
-        if name in ("two_corridor", "two_staircase"):  # corridor rows are centred at y = ±1.5
-            centre = 1.5 * np.sign(s.origin[1])
-            assert s.normal[1] * (centre - s.origin[1]) > 0
+        if name in ("two_corridor", "two_staircase"):  # rooms x ∈ [-1.5, 3] and [7.5, 12], corridors y = ±2.25
+            if abs(s.normal[0]) > abs(s.normal[1]):  # a room's end wall faces its room
+                centre_x = 0.75 if s.origin[0] < 5.25 else 9.75
+                assert s.normal[0] * (centre_x - s.origin[0]) > 0
+            else:
+                in_corridor = 3.0 < s.origin[0] < 7.5
+                centre = 2.25 * np.sign(s.origin[1]) if in_corridor else 0.0
+                assert s.normal[1] * (centre - s.origin[1]) > 0
         else:
             assert s.normal[1] * s.origin[1] < 0
 
@@ -217,20 +222,20 @@ def test_random_surfaces_lengths_vary():
 @pytest.mark.parametrize("seed", range(3))
 def test_two_rooms(name, seed):
     env = load_scene(name, seed)
-    assert -1.5 < env.start.feet_midpoint[0] < 1.5, "start in the lower room"
-    assert 6.0 < env.goal.position[0] < 9.0, "goal in the upper room"
+    assert -1.5 < env.start.feet_midpoint[0] < 3.0, "start in the lower room"
+    assert 7.5 < env.goal.position[0] < 12.0, "goal in the upper room"
     rise = env.goal.position[2]
     if name == "two_corridor":
         assert rise == 0.0
     else:
         assert 1.0 <= rise <= 1.5
         # 9 stairs per corridor, 0.5 m deep, the rise split equally
-        for row in (-1.5, 1.5):
+        for row in (-2.25, 2.25):
             levels = set()
             for s in env.surfaces:
-                if s.kind == "ground" and 1.5 < s.origin[0] < 6.0 and abs(s.origin[1] - row) < 0.75:
-                    levels.add(math.floor((s.origin[0] - 1.5) / 0.5))
-                    step = math.floor((s.origin[0] - 1.5) / 0.5) + 1
+                if s.kind == "ground" and 3.0 < s.origin[0] < 7.5 and abs(s.origin[1] - row) < 0.75:
+                    step = math.floor((s.origin[0] - 3.0) / 0.5)
+                    levels.add(step)
                     assert step * rise / 9 - 0.2 < s.origin[2] < step * rise / 9 + 0.2
             assert levels == set(range(9))
 
@@ -245,7 +250,7 @@ def test_two_corridor_patches_are_half_rubble():
         small = len(ground) - big
         tiled += small // 9
         total += big + small // 9
-    assert total == 5 * 18
+    assert total == 5 * 30  # two rooms of 3 x 4 patches, two corridors of 3
     assert 0.3 < tiled / total < 0.7
 
 
