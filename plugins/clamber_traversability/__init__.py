@@ -30,6 +30,14 @@ def clamber_segmenters():  # type: ignore[no-untyped-def]
 
 
 @hookimpl
+def clamber_planners():  # type: ignore[no-untyped-def]
+    """``planner=segmented``: guiding path, segments, PFS / RA per segment (Alg. 6, :mod:`.segmented`)."""
+    from clamber_traversability.segmented import Segmented
+
+    return {"segmented": Segmented}
+
+
+@hookimpl
 def clamber_datasets():  # type: ignore[no-untyped-def]
     """The ``traversability`` data kind of ``clamber datagen`` / ``clamber train`` (:mod:`.datagen`)."""
     from clamber_traversability.datagen import TRAVERSABILITY_DATA
