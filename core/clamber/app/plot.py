@@ -19,11 +19,12 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
+from clamber.formats.guiding_path import GuidingPathBlock
 from clamber.formats.plan_reader import plan_footprint_sizes, plan_stances
 from clamber.model.geometry import rectangle_corners
 from clamber.model.types import END_EFFECTORS, LEFT_FOOT, RIGHT_FOOT, Environment, Surface
 
-__all__ = ["plot_plan", "plot_environment", "EE_COLOURS"]
+__all__ = ["plot_plan", "plot_environment", "plan_figure", "EE_COLOURS"]
 
 #: One colour per end effector (the dissertation's Fig. 4.4).
 EE_COLOURS: dict[str, str] = {
@@ -59,8 +60,18 @@ def plot_plan(document: Mapping[str, Any], environment: Environment, path: str |
     still shows the environment, the start stance and the goal, with the status in
     the title. Stances and footprint sizes are read by
     :mod:`clamber.formats.plan_reader` (a malformed one raises its
-    :class:`~clamber.errors.InputError`). Returns the path written.
+    :class:`~clamber.errors.InputError`). A ``guiding_path`` block (Ch. V,
+    :mod:`clamber.formats.guiding_path`) is drawn too
+    (:mod:`clamber.app.plot_guiding_path`). Returns the path written.
     """
+    return _save(plan_figure(document, environment, title), path)
+
+
+def plan_figure(document: Mapping[str, Any], environment: Environment, title: str | None = None) -> Any:
+    """The :class:`matplotlib.figure.Figure` that :func:`plot_plan` writes (its axes: top view, 3-D view)."""
+    from clamber.formats.guiding_path import read_guiding_path
+
+    guide = read_guiding_path(document)
     stances = _plan_poses(document)
     if not stances:
         stances = [_stance_from_environment(environment)]
@@ -68,7 +79,7 @@ def plot_plan(document: Mapping[str, Any], environment: Environment, path: str |
     placed = _new_contacts(stances)
     if title is None:
         title = _plan_title(document, environment, len(stances))
-    return _render(environment, path, title, stances, placed, sizes)
+    return _figure(environment, title, stances, placed, sizes, guide)
 
 
 def plot_environment(environment: Environment, path: str | Path, title: str | None = None) -> Path:
@@ -79,7 +90,7 @@ def plot_environment(environment: Environment, path: str | Path, title: str | No
     if title is None:
         title = (f"{environment.name} — {len(environment.surfaces)} surfaces, "
                  f"{len(environment.obstacles) + len(environment.mesh_obstacles)} obstacles")
-    return _render(environment, path, title, stances, placed, sizes)
+    return _save(_figure(environment, title, stances, placed, sizes), path)
 
 
 # --------------------------------------------------------------------------- plan reading
@@ -208,9 +219,9 @@ def _colour(ee: str) -> str:
 
 # --------------------------------------------------------------------------- drawing
 
-def _render(environment: Environment, path: str | Path, title: str,
-            stances: list[dict[str, _Pose]], placed: list[tuple[str, _Pose, list[int]]],
-            sizes: Mapping[str, tuple[float, float]]) -> Path:
+def _figure(environment: Environment, title: str, stances: list[dict[str, _Pose]],
+            placed: list[tuple[str, _Pose, list[int]]], sizes: Mapping[str, tuple[float, float]],
+            guide: GuidingPathBlock | None = None) -> Any:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     import mpl_toolkits.mplot3d  # noqa: F401  (registers the "3d" projection)
@@ -243,6 +254,14 @@ def _render(environment: Environment, path: str | Path, title: str,
     if meshes:
         _draw_meshes(top, ax3, meshes)
     handles = _legend_handles(surfaces, obstacles or meshes, footprints, len(midpoints) > 1)
+    if guide is not None:
+        from clamber.app.plot_guiding_path import draw_guiding_path, guiding_path_legend
+
+        heat = draw_guiding_path(top, ax3, guide, environment)
+        if heat is not None:
+            bar = fig.colorbar(heat, ax=top, shrink=0.6, pad=0.01)
+            bar.set_label("predicted traversability (heat map)", fontsize=9)
+        handles += guiding_path_legend(guide)
     if environment.disturbances:
         _draw_disturbances(top, environment.disturbances)
         from matplotlib.patches import Patch
@@ -252,7 +271,7 @@ def _render(environment: Environment, path: str | Path, title: str,
 
     fig.suptitle(title, fontsize=13)
     fig.legend(handles=handles, loc="lower center", ncol=6, fontsize=10, frameon=False)
-    return _save(fig, path)
+    return fig
 
 
 _PUSH_COLOUR = "#e67e22"

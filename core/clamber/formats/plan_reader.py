@@ -186,6 +186,10 @@ def check_plan_structure(document: Any, source: str = "plan") -> None:
             r.number(solution["cost"], f"solutions[{i}].cost")
     if doc.get("dynamics") is not None:
         _check_dynamics(r, r.mapping(doc["dynamics"], "dynamics"))
+    if doc.get("guiding_path") is not None:   # Ch. V extension (clamber.formats.guiding_path)
+        from clamber.formats.guiding_path import read_guiding_path
+
+        read_guiding_path(doc, source)
 
 
 def load_plan_document(path: str | Path) -> dict[str, Any]:
