@@ -182,3 +182,16 @@ def test_a_real_guiding_path_and_its_segments_draw(tmp_path) -> None:
     (image,) = _by_gid(figure, "guiding_path_heat_map")
     assert image.get_array().shape == (ny, nx) and np.ma.count_masked(image.get_array()) > 0
     assert plot_plan(plan, context.environment, tmp_path / "real.png").stat().st_size > 10_000
+
+
+def test_a_block_without_poses_is_read_and_draws_no_path(plan, environment) -> None:
+    """planner=segmented found no guiding path: one PFS segment over the whole problem, the heat map only."""
+    empty = copy.deepcopy(plan)
+    empty["guiding_path"].update(poses=[], modes=[], traversability=[], segments=[
+        {"start": 0, "end": 0, "mode": "all", "method": "pfs", "planned_by": "pfs_fallback", "stances": [0, 7],
+         "status": "success"}])
+    block = read_guiding_path(empty)
+    assert len(block.poses) == 0 and block.count("pfs") == 1 and block.count("ra") == 0
+    figure = plan_figure(empty, environment)
+    assert not _by_gid(figure, "guiding_path") and not _by_gid(figure, "guiding_path_segments")
+    assert len(_by_gid(figure, "guiding_path_heat_map")) == 1

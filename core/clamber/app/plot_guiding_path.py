@@ -77,7 +77,7 @@ def draw_guiding_path(top: Any, ax3: Any, block: GuidingPathBlock, environment: 
         path3 = Line3DCollection(list(edges3), colors=colours, linewidths=2.2, zorder=8)
         path3.set_gid("guiding_path")
         ax3.add_collection3d(path3)
-    if block.segments:
+    if block.segments and len(poses):
         at = [s.start for s in block.segments] + [block.segments[-1].end]
         markers = top.plot(poses[at, 0], poses[at, 1], linestyle="none", marker="D", markersize=7,
                            markerfacecolor=_BOUNDARY_FACE, markeredgecolor=_BOUNDARY_EDGE, zorder=9.5)
@@ -98,7 +98,7 @@ def guiding_path_legend(block: GuidingPathBlock) -> list[Any]:
     handles: list[Any] = [Line2D([], [], color=MODE_COLOURS[m], linewidth=2.6,
                                  label=f"guiding path: {m.replace('_', ' ')}")
                           for m in MODE_COLOURS if m in block.modes]
-    if block.segments:
+    if block.segments and len(block.poses):
         handles.append(Line2D([], [], linestyle="none", marker="D", markerfacecolor=_BOUNDARY_FACE,
                               markeredgecolor=_BOUNDARY_EDGE, label="segment boundary (method)"))
     return handles

@@ -5,10 +5,10 @@ in its plan so that pictures (``plot=``), ``clamber view`` and benchmarks can
 show and count it; the core reads it here and knows no planner::
 
     "guiding_path": {
-      "poses": [[x, y, θ], ...],                 # n torso cells (m, m, rad), start to goal
+      "poses": [[x, y, θ], ...],                 # n torso cells (m, m, rad), start to goal; [] if none found
       "modes": ["feet", ...],                    # n - 1: the contact mode of each edge i → i + 1
       "traversability": [0.12, ...],             # n - 1: Δg_tr = exp(-|Γ+|_pred) of each edge
-      "segments": [{"start": 0, "end": 7,        # pose indices, start ≤ end
+      "segments": [{"start": 0, "end": 7,        # pose indices, start ≤ end (0, 0 without poses)
                     "mode": "feet", "method": "pfs" | "ra",
                     "planned_by": "pfs" | "ra" | "pfs_fallback" | "pfs_bridge",   # optional
                     "stances": [first, last] | null,                              # optional
@@ -97,8 +97,9 @@ def _segment(r: FieldReader, raw: Any, n: int, where: str) -> PathSegmentRecord:
         if key not in seg:
             raise r.fail(f"{where}.{key} is missing")
     start, end = r.integer(seg["start"], f"{where}.start"), r.integer(seg["end"], f"{where}.end")
-    if not 0 <= start <= end <= n - 1:
-        raise r.fail(f"{where}: start {start}, end {end} must satisfy 0 ≤ start ≤ end ≤ {n - 1} (the last pose)")
+    last = max(n - 1, 0)
+    if not 0 <= start <= end <= last:
+        raise r.fail(f"{where}: start {start}, end {end} must satisfy 0 ≤ start ≤ end ≤ {last} (the last pose)")
     method = _choice(r, seg["method"], SEGMENT_METHODS, f"{where}.method")
     planned_by = method if seg.get("planned_by") is None else _choice(r, seg["planned_by"], PLANNED_BY,
                                                                       f"{where}.planned_by")
@@ -143,13 +144,12 @@ def read_guiding_path(document: Mapping[str, Any], source: str = "plan") -> Guid
     block = r.mapping(raw, "guiding_path")
     poses = r.series(block.get("poses"), 3, "guiding_path.poses")
     n = len(poses)
-    if n == 0:
-        raise r.fail("guiding_path.poses is empty")
+    edges = max(n - 1, 0)   # no poses: no guiding path was found (the whole problem planned in one segment)
     modes = r.list(block.get("modes"), "guiding_path.modes")
     costs = r.list(block.get("traversability"), "guiding_path.traversability")
     for name, values in (("modes", modes), ("traversability", costs)):
-        if len(values) != n - 1:
-            raise r.fail(f"guiding_path.{name} has {len(values)} entries; expected {n - 1} (one per edge)")
+        if len(values) != edges:
+            raise r.fail(f"guiding_path.{name} has {len(values)} entries; expected {edges} (one per edge)")
     mode_names = tuple(_choice(r, m, CONTACT_MODES, f"guiding_path.modes[{i}]") for i, m in enumerate(modes))
     traversability = np.array([r.number(c, f"guiding_path.traversability[{i}]") for i, c in enumerate(costs)])
     segments = tuple(_segment(r, s, n, f"guiding_path.segments[{k}]")
