@@ -76,7 +76,12 @@ class SegmentedConfig(StrategyConfig):
         The per-segment planners: a registry name (``name``) with that planner's options; a key
         naming one of its components (``plan_library: {name: sqlite, path: lib.sqlite}``) configures
         that component, the others (search, transition, feasibility, edge costs, heuristic) are this
-        run's, rebuilt for each segment. ``ra_planner: null``: every segment PFS.
+        run's, rebuilt for each segment. ``ra_planner: null``: every segment PFS. RA runs without a motion
+        generator by default (``motion: ""``): CES on every candidate costs seconds each here, more than a
+        segment's budget; ``planner.ra_planner.motion=ces`` restores it.
+    ra_share
+        Each RA call (look-ahead or adaptation) gets at most this share of the time left, so that a
+        slow RA leaves PFS time to fall back.
     first_solution
         Each segment's search stops at its first plan (the search's ``stop_at_first`` where it has one,
         ANA*): an anytime search would spend the whole budget on the first segment.
@@ -88,7 +93,8 @@ class SegmentedConfig(StrategyConfig):
 
     name: str = "segmented"
     pfs_planner: dict[str, Any] = field(default_factory=lambda: {"name": "pfs"})
-    ra_planner: Optional[dict[str, Any]] = field(default_factory=lambda: {"name": "ra"})
+    ra_planner: Optional[dict[str, Any]] = field(default_factory=lambda: {"name": "ra", "motion": ""})
+    ra_share: float = option(0.5, gt=0, le=1)
     first_solution: bool = True
     palm_limit: Optional[int] = option(None, ge=1)
     w_s: float = option(3.0, ge=0)
@@ -184,10 +190,23 @@ class Segmented(Planner):
         """A per-segment planner's class, checked config and component nodes (checked before planning)."""
         if not isinstance(node, dict) or not isinstance(node.get("name"), str):
             raise InputError(f"{key} must be a mapping with a planner 'name', got {node!r}")
+        if node["name"] not in self.registry.names("planner"):
+            raise InputError(f"{key}.name: unknown planner {node['name']!r}; available: "
+                             f"{self.registry.names('planner')}")
         cls = self.registry.get("planner", node["name"]).cls
         groups = tuple(getattr(cls, "components", ()))
         options = {k: v for k, v in node.items() if k not in groups}
-        config = self.registry.make_config("planner", options)
+        try:
+            config = self.registry.make_config("planner", options)
+            nodes = self._component_nodes(key, cls, node, groups)
+        except InputError as exc:
+            raise InputError(str(exc), key) from None
+        return cls, config, nodes
+
+    def _component_nodes(self, key: str, cls: type, node: dict[str, Any],
+                         groups: tuple[str, ...]) -> dict[str, Any]:
+        """The config nodes of a per-segment planner's components (its node's, else this run's, else its
+        defaults), each checked."""
         nodes: dict[str, Any] = {}
         for group in groups:
             given = node.get(group)
@@ -207,7 +226,7 @@ class Segmented(Planner):
             else:
                 self.registry.make_config(group, given)
                 nodes[group] = given
-        return cls, config, nodes
+        return nodes
 
     def _segment_planner(self, which: tuple[type, Any, dict[str, Any]], context: PlanningContext,
                          hands: tuple[str, ...], blocked: str | None) -> Planner:
@@ -299,6 +318,13 @@ class SegmentRun:
         """The end effector of the plan's last transition so far."""
         return self.steps[-1].transition.action.end_effector if self.steps else None
 
+    def ra_limits(self) -> SearchLimits:
+        """The limits of one RA call: at most ``ra_share`` of the time left, from now."""
+        now = time.monotonic()
+        left = max(self.limits.time_limit - (now - self.started), 0.0)
+        share = self.planner.config.ra_share  # type: ignore[attr-defined]
+        return dataclasses.replace(self.limits, started=now, time_limit=max(share * left, 1e-3))
+
     def expired(self) -> bool:
         return self.limits.stop.is_set() or time.monotonic() - self.started >= self.limits.time_limit
 
@@ -328,8 +354,8 @@ class SegmentRun:
     def ra(self, k: int, segment: Segment, goal: Goal) -> bool:
         """Plan one RA segment from the last stance so far; on failure, PFS from there (Alg. 6 fallback)."""
         self.order.append(f"ra:{k}")
-        outcome = self.planner._run(self.planner.ra_node, self.stances[-1], goal, segment.mode, self.limits,
-                                    self.last_moved)
+        outcome = self.planner._run(self.planner.ra_node, self.stances[-1], goal, segment.mode,
+                                    self.ra_limits(), self.last_moved)
         if outcome.status == "success" and outcome.steps and self.last_moved is not None \
                 and outcome.steps[0].transition.action.end_effector == self.last_moved:
             outcome = dataclasses.replace(outcome, status="no_plan", message=(
@@ -350,7 +376,7 @@ class SegmentRun:
         self.order.append(f"ra_look_ahead:{k}")
         if stance is None:
             return None
-        outcome = self.planner._run(self.planner.ra_node, stance, goal, segment.mode, self.limits)
+        outcome = self.planner._run(self.planner.ra_node, stance, goal, segment.mode, self.ra_limits())
         self.stats.setdefault("ra_look_ahead", []).append({"segment": k, "status": outcome.status,
                                                            "message": outcome.message})
         if outcome.status != "success":
