@@ -6,8 +6,10 @@ For a torso window ``p_t``, a direction ``v`` and a mode ``m``:
    ``p_t`` whose both feet project onto a foot surface (the core transition
    model's vertical projection, footprints snapped inside as it does);
 2. for each γ ∈ Γ, ``ContactSequenceExists``: PFS from the stance γ to the
-   torso cell of ``p_t + v`` (the feet mid-point within half a cell of the
-   cell's centre, at the height of the surface under it) using only the
+   torso cell of ``p_t + v`` (the feet mid-point within half a cell of
+   ``p_t + R(θ) v`` itself, at the height of the surface under it — not of a
+   global grid's cell, which would move the target by up to half a cell from
+   the move the features describe) using only the
    mode's palms, with at most ``palm_limit`` palm contacts per expansion
    (n_p,lim) and ``max_expansions`` expansions: "the planner returns failure
    only when the search tree is exhausted" within that budget;
@@ -134,7 +136,6 @@ def label(context: PlanningContext, window: np.ndarray, direction: np.ndarray, m
     x, y, theta = (float(v) for v in window)
     c, s = math.cos(theta), math.sin(theta)
     target = np.array([x + c * direction[0] - s * direction[1], y + s * direction[0] + c * direction[1]])
-    target = np.round(target / resolution) * resolution
     found, heights = context.environment.index.project_down_batch(target[None, :], 0.0, np.inf)
     steps = None if settings.steps is None else np.asarray(settings.steps, dtype=float)
     starts = feasible_combinations(context, window, steps, settings.step_height_max)
