@@ -28,5 +28,6 @@ progress: true       # progress line on stderr
 bench:               # what `clamber bench` runs when no scenes=/seeds= are given (set by experiments)
   scenes: null
   seeds: null
+  variants: null     # named plan-override sets run side by side (clamber.app.bench_variants)
 plugins:
   block: []          # plugin names not to load

@@ -1,4 +1,4 @@
-"""The §5.11 scene families against the text's and the released code's parameters (core/clamber/scenes/corridors.py)."""
+"""The §5.11 scene families against the text's and the released code's parameters (clamber.scenes.corridors)."""
 from __future__ import annotations
 
 import math

@@ -17,8 +17,11 @@ Bench-only keys: ``scenes`` (a name, a list, or ``all``; default: every builtin
 scene except the Ch. VII disturbance scenes), ``seeds`` (a positive int N for
 seeds 0..N-1, or an explicit list of non-negative ints), ``out_dir``,
 ``keep_plans`` (keep each plan file as ``<out_dir>/plans/<scene>-<seed>.json``)
-and ``warmup`` (one short unrecorded plan first, so that import and first-call
-costs do not land on the first scene). ``time_limit`` defaults to 10 s here
+``warmup`` (one short unrecorded plan first, so that import and first-call
+costs do not land on the first scene) and ``variants`` (the names of the
+experiment's ``bench.variants`` to run: :mod:`clamber.app.bench_variants`,
+each a named set of plan overrides, all run side by side with a Table 5.1-style
+summary). ``time_limit`` defaults to 10 s here
 (30 s in ``clamber plan``). ``env``, ``seed``, ``out``, ``plot`` and
 ``progress`` are set by the benchmark and may not be given.
 """
@@ -38,11 +41,12 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from clamber.app.arguments import override_key, parse_overrides, split_positional
+from clamber.app.bench_variants import Variant, parse_variants, segment_counts, variant_markdown, variant_rows
 from clamber.app.cli import run_plan
 from clamber.formats.plan import write_atomic
 from clamber.errors import InputError
 
-BENCH_KEYS = ("scenes", "seeds", "out_dir", "keep_plans", "warmup")
+BENCH_KEYS = ("scenes", "seeds", "out_dir", "keep_plans", "warmup", "variants")
 #: plan keys the benchmark sets itself, with the bench key to use instead
 RESERVED = {"env": "scenes=", "seed": "seeds=", "out": "out_dir=", "plot": None, "progress": None}
 #: the Ch. VII scenes are about disturbances (dynamic balance): left out of the default set
@@ -116,7 +120,7 @@ def parse_args(argv: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
                          "(see docs/benchmarks.md)")
     parsed = parse_overrides(argv, "bench")
     options: dict[str, Any] = {"scenes": None, "seeds": DEFAULT_SEEDS, "out_dir": DEFAULT_OUT_DIR,
-                               "keep_plans": False, "warmup": True}
+                               "keep_plans": False, "warmup": True, "variants": None}
     plan_overrides: list[str] = []
     seen: set[str] = set()
     for override in parsed:
@@ -148,6 +152,7 @@ def parse_args(argv: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
         raise InputError(f"out_dir must be a folder path, got {options['out_dir']!r}")
     options["keep_plans"] = _flag("keep_plans", options["keep_plans"])
     options["warmup"] = _flag("warmup", options["warmup"])
+    options["variants"] = parse_variants(preset.get("variants"), options["variants"])
     return options, plan_overrides
 
 
@@ -207,6 +212,7 @@ def record_of(scene: str, seed: int, code: int, document: dict[str, Any], wall_s
         "expansions_per_s": _finite(stats.get("expansions_per_s")),
         "rejections": dict(stats.get("rejections", {})),
         "end_reason": stats.get("end_reason"),
+        "segments": segment_counts(document),
         "wall_s": round(wall_s, 4),
         "error": None,
     }
@@ -218,14 +224,14 @@ def error_record(scene: str, seed: int, exc: BaseException, wall_s: float) -> di
             "message": text, "time_to_first_s": None, "time_to_best_s": None, "first_cost": None,
             "best_cost": None, "solutions": [], "steps": None, "palm_contacts": None, "planning_time_s": None,
             "expansions": None, "generated": None, "expansions_per_s": None, "rejections": {},
-            "end_reason": None, "wall_s": round(wall_s, 4), "error": text}
+            "end_reason": None, "segments": None, "wall_s": round(wall_s, 4), "error": text}
 
 
 def _progress_line(index: int, total: int, record: dict[str, Any]) -> str:
     def num(value: Any, fmt: str) -> str:
         return "-" if value is None else format(value, fmt)
 
-    head = f"clamber bench: [{index}/{total}] {record['scene']} seed {record['seed']}: "
+    head = f"clamber bench: [{index}/{total}] {group_of(record)} seed {record['seed']}: "
     if record["error"]:
         return head + f"ERROR {record['error'][:200]}"
     verdict = "success" if record["success"] else (
@@ -367,6 +373,9 @@ def markdown(results: dict[str, Any]) -> str:
             f"| {_fmt(agg['median_best_cost'])} | {_fmt(agg['median_steps'], 'g')} "
             f"| {_fmt(agg['median_palm_contacts'], 'g')} | {_fmt(agg['median_expansions_per_s'], '.0f')} "
             f"| {_top_rejections(agg['rejections'])} |")
+    if results.get("variants_table"):
+        lines += ["", "## Variants (Table 5.1's columns: means over the successful runs)", "",
+                  variant_markdown(results["variants_table"]).rstrip("\n")]
     if results["targets"]:
         lines += ["", "## Targets", "", "| scene | target | value | met | note |", "|---|---|---|---|---|"]
         for t in results["targets"]:
@@ -378,7 +387,7 @@ def markdown(results: dict[str, Any]) -> str:
                   "| seed | result | first (s) | best (s) | first cost | best cost | steps | palms "
                   "| expansions | exp/s | end | rejections |",
                   "|---|---|---|---|---|---|---|---|---|---|---|---|"]
-        for r in (r for r in results["runs"] if r["scene"] == scene):
+        for r in (r for r in results["runs"] if group_of(r) == scene):
             result = "success" if r["success"] else ("error" if r["error"] else
                                                      "invalid" if r["status"] == "success" else r["status"])
             rejections = ", ".join(f"{k} {v}" for k, v in sorted(r["rejections"].items(), key=lambda kv: -kv[1]))
@@ -387,7 +396,7 @@ def markdown(results: dict[str, Any]) -> str:
                          f"| {_fmt(r['palm_contacts'], 'd')} | {_fmt(r['expansions'], 'd')} "
                          f"| {_fmt(r['expansions_per_s'], '.0f')} | {r['end_reason'] or '–'} "
                          f"| {rejections or '–'} |")
-        errors = [r for r in results["runs"] if r["scene"] == scene and (r["error"] or
+        errors = [r for r in results["runs"] if group_of(r) == scene and (r["error"] or
                   (r["status"] == "success" and not r["success"]))]
         for r in errors:
             detail = r["error"] or "; ".join(r["validation"] if isinstance(r["validation"], list) else [])
@@ -425,7 +434,7 @@ def plot_results(results: dict[str, Any], path: Path) -> Path:
     grid = np.linspace(0.0, time_limit, 501)
     for number, scene in enumerate(scenes):
         colour = f"C{number % 10}"
-        runs = [r for r in results["runs"] if r["scene"] == scene]
+        runs = [r for r in results["runs"] if group_of(r) == scene]
         times = np.array(first_times(runs))
         rate = [(times <= t).mean() for t in grid]
         success.step(grid, rate, where="post", color=colour,
@@ -517,10 +526,14 @@ def run_bench(argv: Sequence[str]) -> int:
 
     options, plan_overrides = parse_args(argv)
     scenes, seeds = options["scenes"], options["seeds"]
+    variants: list[Variant | None] = list(options["variants"]) or [None]
     with tempfile.TemporaryDirectory(prefix="clamber-bench-") as scratch:
         # Compose (and check: clamber.app.compose.check_config) once up front: a bad plan override or value
         # fails here, before anything runs.
-        cfg, _ = _compose_run(plan_overrides, scenes[0], seeds[0], Path(scratch) / "plan.json")
+        for variant in variants[1:]:
+            _compose_run(_overrides_of(plan_overrides, variant), scenes[0], seeds[0], Path(scratch) / "plan.json")
+        cfg, _ = _compose_run(_overrides_of(plan_overrides, variants[0]), scenes[0], seeds[0],
+                              Path(scratch) / "plan.json")
         time_limit = cfg.time_limit
         config = OmegaConf.to_container(cfg, resolve=True)
         for key in ("env", "seed", "out"):
@@ -536,14 +549,16 @@ def run_bench(argv: Sequence[str]) -> int:
             "command": "clamber bench " + " ".join(argv),
             "machine": machine_info(),
             "bench": {"scenes": scenes, "seeds": seeds, "time_limit": float(time_limit),
-                      "plan_overrides": options["plan_overrides"]},
+                      "plan_overrides": options["plan_overrides"],
+                      "variants": [{"name": v.name, "overrides": list(v.overrides)} for v in variants if v]},
             "config": config,
-            "scenes": {}, "targets": [], "runs": [],
+            "scenes": {}, "targets": [], "variants_table": [], "runs": [],
         }
         if options["warmup"]:
             unlimited = [o for o in plan_overrides
                          if override_key(o) not in ("time_limit", "max_expansions")]
-            warm, registry = _compose_run(unlimited, scenes[0], seeds[0], Path(scratch) / "warmup.json",
+            warm, registry = _compose_run(_overrides_of(unlimited, variants[0]), scenes[0], seeds[0],
+                                          Path(scratch) / "warmup.json",
                                           time_limit=min(1.0, float(time_limit)), max_expansions=20)
             try:
                 run_plan(warm, registry, quiet=True)
@@ -552,48 +567,66 @@ def run_bench(argv: Sequence[str]) -> int:
             except Exception as exc:  # not bad input: the real runs will record what goes wrong
                 print(f"clamber bench: warm-up failed: {type(exc).__name__}: {exc}", file=sys.stderr)
 
-        total = len(scenes) * len(seeds)
+        total = len(variants) * len(scenes) * len(seeds)
         index = 0
         interrupted = False
         try:
-            for scene in scenes:
-                for seed in seeds:
-                    index += 1
-                    out = (plans_dir or Path(scratch)) / f"{scene}-{seed}.json"
-                    started = time.perf_counter()
-                    try:
-                        run_cfg, registry = _compose_run(plan_overrides, scene, seed, out)
-                        code, document = run_plan(run_cfg, registry, quiet=True)
-                        record = record_of(scene, seed, code, document, time.perf_counter() - started)
-                    except InputError:
-                        if not results["runs"]:
-                            raise
-                        record = error_record(scene, seed, sys.exc_info()[1],  # type: ignore[arg-type]
-                                              time.perf_counter() - started)
-                    except Exception as exc:
-                        record = error_record(scene, seed, exc, time.perf_counter() - started)
-                    if record["end_reason"] == "interrupted":  # Ctrl-C inside the search: not a result
-                        raise KeyboardInterrupt
-                    results["runs"].append(record)
-                    print(_progress_line(index, total, record), file=sys.stderr, flush=True)
-                    _update(results, scenes, seeds, float(time_limit))
-                    write_results(results, out_dir, picture=False)
+            for variant, scene, seed in ((v, sc, se) for v in variants for sc in scenes for se in seeds):
+                index += 1
+                prefix = f"{variant.name}-" if variant else ""
+                out = (plans_dir or Path(scratch)) / f"{prefix}{scene}-{seed}.json"
+                started = time.perf_counter()
+                try:
+                    run_cfg, registry = _compose_run(_overrides_of(plan_overrides, variant), scene, seed, out)
+                    code, document = run_plan(run_cfg, registry, quiet=True)
+                    record = record_of(scene, seed, code, document, time.perf_counter() - started)
+                except InputError:
+                    if not results["runs"]:
+                        raise
+                    record = error_record(scene, seed, sys.exc_info()[1],  # type: ignore[arg-type]
+                                          time.perf_counter() - started)
+                except Exception as exc:
+                    record = error_record(scene, seed, exc, time.perf_counter() - started)
+                if record["end_reason"] == "interrupted":  # Ctrl-C inside the search: not a result
+                    raise KeyboardInterrupt
+                record["variant"] = variant.name if variant else None
+                results["runs"].append(record)
+                print(_progress_line(index, total, record), file=sys.stderr, flush=True)
+                _update(results, scenes, seeds, float(time_limit), variants)
+                write_results(results, out_dir, picture=False)
         except KeyboardInterrupt:
             interrupted = True
             print("clamber bench: interrupted; writing the runs so far", file=sys.stderr)
         results["interrupted"] = interrupted
         results["finished_at"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
-        _update(results, scenes, seeds, float(time_limit))
+        _update(results, scenes, seeds, float(time_limit), variants)
         write_results(results, out_dir, picture=True)
+    if results["variants_table"]:
+        print(variant_markdown(results["variants_table"]), end="")
     print(f"clamber bench: {len(results['runs'])} runs -> {out_dir / 'results.json'}, {out_dir / 'results.md'}, "
           f"{out_dir / 'results.png'}", file=sys.stderr)
     return 130 if interrupted else 0
 
 
-def _update(results: dict[str, Any], scenes: Sequence[str], seeds: Sequence[int], time_limit: float) -> None:
-    results["scenes"] = {scene: aggregate([r for r in results["runs"] if r["scene"] == scene])
-                         for scene in scenes if any(r["scene"] == scene for r in results["runs"])}
+def group_of(record: dict[str, Any]) -> str:
+    """The summary row of a run: its scene, and its variant where the benchmark runs variants."""
+    variant = record.get("variant")
+    return record["scene"] if variant is None else f"{record['scene']} · {variant}"
+
+
+def _overrides_of(plan_overrides: Sequence[str], variant: Variant | None) -> list[str]:
+    """The command's plan overrides, then the variant's (a variant's value wins)."""
+    return [*plan_overrides, *(variant.overrides if variant else ())]
+
+
+def _update(results: dict[str, Any], scenes: Sequence[str], seeds: Sequence[int], time_limit: float,
+            variants: Sequence[Variant | None] = (None,)) -> None:
+    groups = [s if v is None else f"{s} · {v.name}" for v in variants for s in scenes]
+    results["scenes"] = {group: aggregate([r for r in results["runs"] if group_of(r) == group])
+                         for group in groups if any(group_of(r) == group for r in results["runs"])}
     results["targets"] = evaluate_targets(results["scenes"], results["runs"], len(seeds), time_limit)
+    named = [v for v in variants if v is not None]
+    results["variants_table"] = variant_rows(results["runs"], named, scenes) if named else []
 
 
 __all__ = ["run_bench", "parse_args", "aggregate", "record_of", "plot_results", "markdown", "default_scenes"]
