@@ -295,6 +295,10 @@ def build_html(data: PlanData, meshes: str = "collision", fps: float = 20.0) -> 
         summary = f"{len(data.stances)} stances, robot animated over {shown} frames"
     else:
         summary = f"{len(data.stances)} stances, contacts only (the plan has no trajectory)"
+    from clamber_kinematics.viewer_guiding_path import add_guiding_path   # Ch. V's guiding_path block
+
+    guided = add_guiding_path(scene, data.document, data.environment)
+    summary += f"; {guided}" if guided else ""
     _camera(scene, data)
     bundle_path = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
     bundle = bundle_path.read_text(encoding="utf-8")

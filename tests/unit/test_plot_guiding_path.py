@@ -195,3 +195,32 @@ def test_a_block_without_poses_is_read_and_draws_no_path(plan, environment) -> N
     figure = plan_figure(empty, environment)
     assert not _by_gid(figure, "guiding_path") and not _by_gid(figure, "guiding_path_segments")
     assert len(_by_gid(figure, "guiding_path_heat_map")) == 1
+
+
+def test_clamber_view_draws_the_path_boundaries_and_heat_map(plan, tmp_path) -> None:
+    import base64
+    import re
+
+    import umsgpack
+
+    def commands(document: dict) -> dict[str, dict]:
+        path = tmp_path / "plan.json"
+        path.write_text(json.dumps(document))
+        page = tmp_path / "plan.html"
+        assert main(["view", str(path), f"out={page}"]) == 0
+        found = [umsgpack.unpackb(base64.b64decode(m))
+                 for m in re.findall(r'"([A-Za-z0-9+/]{40,}={0,2})"', page.read_text())]
+        return {str(c.get("path")): c for c in found if c.get("type") == "set_object"}
+
+    drawn = commands(plan)
+    edges = sorted(p for p in drawn if p.startswith("/guiding_path/edge_"))
+    assert edges == [f"/guiding_path/edge_{k:03d}" for k in range(4)]
+    colours = [drawn[p]["object"]["materials"][0]["color"] for p in edges]
+    assert colours == [int(MODE_COLOURS[m].lstrip("#"), 16) for m in plan["guiding_path"]["modes"]]
+    assert {p for p in drawn if "/segment_" in p} == {"/guiding_path/segment_00_pfs",
+                                                     "/guiding_path/segment_01_pfs_fallback",
+                                                     "/guiding_path/segment_02_pfs"}
+    heat = drawn["/guiding_path/heat_map"]["object"]["geometries"][0]["data"]
+    assert len(heat["index"]["array"].data) == 2 * 24 * 3 * 4   # 24 valid cells, two uint32 triangles each
+    bare = commands({k: v for k, v in plan.items() if k != "guiding_path"})
+    assert not [p for p in bare if p.startswith("/guiding_path")]

@@ -19,7 +19,7 @@ import numpy as np
 from clamber.formats.guiding_path import GuidingPathBlock
 from clamber.model.types import Environment
 
-__all__ = ["MODE_COLOURS", "HEAT_MAP_CMAP", "draw_guiding_path", "guiding_path_legend"]
+__all__ = ["MODE_COLOURS", "HEAT_MAP_CMAP", "draw_guiding_path", "guiding_path_legend", "path_heights"]
 
 #: One colour per contact mode (CONTACT_MODES): the palms' colours follow the hands' (plot.EE_COLOURS).
 MODE_COLOURS: dict[str, str] = {
@@ -40,8 +40,8 @@ def _segment_label(k: int, method: str, planned_by: str) -> str:
     return label
 
 
-def _heights(environment: Environment, xy: np.ndarray) -> np.ndarray:
-    """The highest surface below each point (the environment's start height where none is)."""
+def path_heights(environment: Environment, xy: np.ndarray) -> np.ndarray:
+    """The highest surface below each ``(x, y)`` point (the goal's height where none is)."""
     fallback = float(np.asarray(environment.goal.position, dtype=float)[2])
     out = np.full(len(xy), fallback)
     for i, (x, y) in enumerate(xy):
@@ -71,7 +71,7 @@ def draw_guiding_path(top: Any, ax3: Any, block: GuidingPathBlock, environment: 
         path = LineCollection(list(edges), colors=colours, linewidths=2.6, zorder=8.5, capstyle="round")
         path.set_gid("guiding_path")
         top.add_collection(path)
-        z = _heights(environment, poses[:, :2]) + _LIFT
+        z = path_heights(environment, poses[:, :2]) + _LIFT
         edges3 = np.stack([np.column_stack([poses[:-1, :2], z[:-1]]), np.column_stack([poses[1:, :2], z[1:]])],
                           axis=1)
         path3 = Line3DCollection(list(edges3), colors=colours, linewidths=2.2, zorder=8)
