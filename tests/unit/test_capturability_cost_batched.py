@@ -145,7 +145,7 @@ def test_a_model_known_only_by_its_interface_prices_the_same(registry, sharp_mod
 def test_states_encoded_from_a_table_equal_the_query_encoding(registry, sharp_models):
     cost = cost_on(registry, "rubble_with_wall", sharp_models)
     sets = {id(c): c for c in (cost.poses.of(t.parent.stance, t.action.end_effector)
-                               for t in random_transitions(cost, 2, 14))}.values()
+                               for t in random_transitions(cost, 6, 14))}.values()
     sets = list(sets)
     assert {int(o) for c in sets for o in c.options} == {int(o) for o in CaptureOption}   # palms of both sides
     table = OptionTable.concatenate([c.table for c in sets])

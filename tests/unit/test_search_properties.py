@@ -135,3 +135,23 @@ def test_infinite_start_heuristic_respects_the_flag(cls, sound: bool) -> None:  
         assert result.best is None and result.reason == "exhausted" and result.expansions == 0
     else:
         assert result.best is not None and result.best.cost == 2.0
+
+
+
+def test_a_first_solution_costs_the_path_it_returns_after_its_ancestor_is_re_parented() -> None:
+    """0→1→A costs 6, 0→2→A costs 2, then A→B→G. With ε = 0.9 ANA* often reaches G through the dear route,
+    then finds the cheap route to A (A is re-parented) and pops G before A is expanded again: the path it
+    returns runs through 2, and its cost is that path's (4), not G's stale g (8)."""
+    arcs = [(0, 1, 1.0), (1, 3, 5.0), (0, 2, 1.0), (2, 3, 1.0), (3, 4, 1.0), (4, 5, 1.0)]
+    routes = set()
+    for seed in range(200):
+        class Seeded:
+            rng = np.random.default_rng(seed)
+
+        graph = ExplicitGraph(6, arcs, {5}, [0.0] * 6)
+        config = AnaStar.Config(epsilon=0.9, stop_at_first=True)
+        result = AnaStar(config, Seeded()).search(graph, SearchLimits(time_limit=5.0))
+        check_solution_path(graph, result)
+        first = result.solutions[0]
+        routes.add((first.states[1], first.cost))
+    assert routes == {(1, 8.0), (2, 4.0)}

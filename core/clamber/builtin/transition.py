@@ -134,11 +134,14 @@ class ContactProjection(TransitionModel):
         return out
 
     def _foot_steps(self, state: State, feet: list[str]) -> list[Transition]:
-        """Every step of ``feet`` (Fig. 3.1 middle), in step order per foot, duplicates dropped.
+        """Every step of ``feet`` (Fig. 3.1 middle), in step order per foot, duplicates and null moves dropped.
 
         All steps of all moving feet are projected, framed and snapped as one
         batch; a step whose identity (:attr:`Contact.identity`) repeats an
-        earlier step of the same foot is dropped.
+        earlier step of the same foot is dropped, and so is a step onto the
+        pose the foot already holds (:func:`null_moves`): after a palm
+        transition both feet may move, and the lattice step that placed a foot
+        from the unchanged other foot would otherwise "move" it onto itself.
         """
         if not feet:
             return []
@@ -174,6 +177,8 @@ class ContactProjection(TransitionModel):
         if config.snap_max > 0.0:
             corners = np.stack([self._foot_corners[foot] for foot in feet])
             positions = snap_inside(index, surfaces, positions, rotations, corners, mover, config.snap_max)
+        held = [stance[foot] for foot in feet]
+        null = null_moves(held, mover, surfaces, positions, rotations)
         identities = contact_keys(surfaces, positions, rotations)
         actions = [self._actions[foot, ActionType.MOVE] for foot in feet]
         supports = [stance.without(foot) for foot in feet]
@@ -181,9 +186,9 @@ class ContactProjection(TransitionModel):
         contacts = stance.contacts
         out: list[Transition] = []
         # ``mover`` is sorted: the steps come out foot by foot, in step order
-        for slot, identity, position, rotation, surface in zip(mover.tolist(), identities, list(positions),
-                                                               list(rotations), surfaces.tolist()):
-            if identity in seen[slot]:
+        for slot, identity, position, rotation, surface, still in zip(
+                mover.tolist(), identities, list(positions), list(rotations), surfaces.tolist(), null.tolist()):
+            if still or identity in seen[slot]:
                 continue
             seen[slot].add(identity)
             foot = feet[slot]
@@ -197,7 +202,9 @@ class ContactProjection(TransitionModel):
 
         Rays start at the shoulder points of the torso pose of Eq. 3.1; a hit
         whose contact key at 1 cm repeats an earlier hit of the same hand is
-        dropped.
+        dropped, and so is a hit on the contact the hand already holds
+        (:func:`null_moves`; the shoulders stay put while only the other hand
+        moves).
         """
         if not hands:
             return {}
@@ -216,13 +223,20 @@ class ContactProjection(TransitionModel):
         frames = [self._palm_frame(surface) for surface in surfaces]
         points = points[hit]
         rotations = np.array(frames).reshape(-1, 3, 3)
+        slots = hit // rays
+        held = [stance.contacts.get(hand) for hand in hands]
+        null = null_moves(held, slots, np.asarray(surfaces, dtype=np.int64), points, rotations)
         coarse = contact_keys(surfaces, points, rotations, 1e-2)
         identities = contact_keys(surfaces, points, rotations)
         out: dict[str, list[Transition]] = {hand: [] for hand in hands}
+        # a hit within the 1 cm key of the contact a hand holds is no new contact either
         seen: dict[str, set[tuple[int, ...]]] = {hand: set() for hand in hands}
-        for j, ray in enumerate(hit.tolist()):
-            hand = hands[ray // rays]
-            if coarse[j] in seen[hand]:
+        for hand, contact in zip(hands, held):
+            if contact is not None:
+                seen[hand].add(contact_keys(contact.surface, contact.position, contact.rotation, 1e-2))
+        for j, slot in enumerate(slots.tolist()):
+            hand = hands[slot]
+            if null[j] or coarse[j] in seen[hand]:
                 continue
             seen[hand].add(coarse[j])
             kind = ActionType.MOVE if hand in stance else ActionType.ADD
@@ -238,6 +252,33 @@ class ContactProjection(TransitionModel):
             frame.flags.writeable = False
             self._palm_frames[surface] = frame
         return frame
+
+
+#: A candidate within this distance (m) and rotation (each rotation-matrix entry) of the contact its end
+#: effector holds is no move; the validator's "unchanged" (1 µm, 1 µrad) lies well inside it.
+NULL_MOVE_TOLERANCE = 1e-3
+
+
+def null_moves(held: list[Contact | None], slots: np.ndarray, surfaces: np.ndarray, positions: np.ndarray,
+               rotations: np.ndarray) -> np.ndarray:
+    """Which candidates put an end effector back onto the contact it holds, as a boolean ``(m,)`` mask.
+
+    ``slots[i]`` indexes ``held`` (the contact of candidate ``i``'s end
+    effector, ``None`` when it is free); a candidate is a null move when it
+    lies on the same surface within :data:`NULL_MOVE_TOLERANCE` in position
+    and in every entry of its rotation matrix.
+    """
+    null = np.zeros(len(slots), dtype=bool)
+    for slot, contact in enumerate(held):
+        if contact is None:
+            continue
+        mine = np.flatnonzero((slots == slot) & (surfaces == contact.surface))
+        if not len(mine):
+            continue
+        near = (np.abs(positions[mine] - contact.position).max(axis=1) <= NULL_MOVE_TOLERANCE) \
+            & (np.abs(rotations[mine] - contact.rotation).reshape(len(mine), 9).max(axis=1) <= NULL_MOVE_TOLERANCE)
+        null[mine[near]] = True
+    return null
 
 
 def frames_from_normals_and_headings(normals: np.ndarray, cosines: np.ndarray, sines: np.ndarray) -> np.ndarray:

@@ -100,24 +100,25 @@ class SearchRun:
         edges = self.problem.expand(node.state)
         self.generated += len(edges)
         g, key_of, nodes = node.g, self.problem.key, self.nodes
-        cheapest: dict[Hashable, tuple[float, Edge]] = {}
+        cheapest: dict[Hashable, tuple[float, Edge, float]] = {}
         for edge, cost in zip(edges, self._checked_costs(edges)):
             g_new = g + cost
             child_key = key_of(edge.child)
             kept = cheapest.get(child_key)
             if kept is None or g_new < kept[0]:
-                cheapest[child_key] = (g_new, edge)
-        improved = [(child_key, g_new, edge) for child_key, (g_new, edge) in cheapest.items()
+                cheapest[child_key] = (g_new, edge, cost)
+        improved = [(child_key, g_new, edge, cost) for child_key, (g_new, edge, cost) in cheapest.items()
                     if child_key not in nodes or g_new < nodes[child_key].g]
-        fresh = [edge.child for child_key, _, edge in improved if child_key not in nodes]
+        fresh = [edge.child for child_key, _, edge, _ in improved if child_key not in nodes]
         fresh_h = iter(self._heuristic(fresh).tolist()) if fresh else iter(())
         result = []
-        for child_key, g_new, edge in improved:
+        for child_key, g_new, edge, cost in improved:
             known = nodes.get(child_key)
             if known is None:
-                known = nodes[child_key] = SearchNode(edge.child, g_new, next(fresh_h), key, edge)
+                known = nodes[child_key] = SearchNode(edge.child, g_new, next(fresh_h), key, edge, cost)
             else:
                 known.g, known.parent, known.edge, known.state = g_new, key, edge, edge.child
+                known.edge_cost = cost
             result.append((child_key, known))
         self._progress()
         return result
@@ -127,8 +128,12 @@ class SearchRun:
 
         The walk up the parent pointers visits each node at most once: with
         costs ≥ 0 they form a tree, and a cycle (a bug) raises instead of looping.
+        The solution's cost is that of the path walked (the sum of its edge
+        costs), which is below the goal's ``g`` when an ancestor was reached
+        more cheaply after the goal's ``g`` was set.
         """
         states, edges = [], []
+        cost = 0.0
         seen: set[Hashable] = set()
         cursor: Hashable | None = key
         while cursor is not None:
@@ -139,8 +144,9 @@ class SearchRun:
             states.append(node.state)
             if node.edge is not None:
                 edges.append(node.edge)
+                cost += node.edge_cost
             cursor = node.parent
-        solution = Solution(tuple(reversed(states)), tuple(reversed(edges)), self.nodes[key].g, self.elapsed)
+        solution = Solution(tuple(reversed(states)), tuple(reversed(edges)), cost, self.elapsed)
         self.solutions.append(solution)
         if self.limits.on_solution is not None:
             self.limits.on_solution(solution)

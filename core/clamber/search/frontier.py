@@ -69,13 +69,21 @@ class Frontier:
 
 
 class SearchNode:
-    """Book-keeping of one state: g, h, predecessor edge."""
+    """Book-keeping of one state: g, h, predecessor edge and that edge's cost.
 
-    __slots__ = ("state", "g", "h", "parent", "edge")
+    ``g`` is the cost of the path by which the state was last reached; when an
+    ancestor is reached more cheaply later, ``g`` stays until the state is
+    reached again, while the parent pointers already trace the cheaper path:
+    the cost of the path they trace is the sum of ``edge_cost`` along it.
+    """
 
-    def __init__(self, state: Any, g: float, h: float, parent: Hashable | None, edge: Any) -> None:
+    __slots__ = ("state", "g", "h", "parent", "edge", "edge_cost")
+
+    def __init__(self, state: Any, g: float, h: float, parent: Hashable | None, edge: Any,
+                 edge_cost: float = 0.0) -> None:
         self.state = state
         self.g = g
         self.h = h
         self.parent = parent
         self.edge = edge
+        self.edge_cost = edge_cost
