@@ -29,5 +29,6 @@ bench:               # what `clamber bench` runs when no scenes=/seeds= are give
   scenes: null
   seeds: null
   variants: null     # named plan-override sets run side by side (clamber.app.bench_variants)
+  select: null       # the names of the variants to run (null: all)
 plugins:
   block: []          # plugin names not to load

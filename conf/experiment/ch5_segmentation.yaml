@@ -1,7 +1,7 @@
 # @package _global_
 # Ch. V §5.11, Table 5.1 at this machine's scale: the four methods on the two-corridor and two-staircase
 # families, 20 environments each (seeds 0-19), 120 s per run (the dissertation: 50 environments, 500 s).
-#   clamber bench experiment=ch5_segmentation [variants=[pfs_only,seg_pfs]] [seeds=2 time_limit=30]
+#   clamber bench experiment=ch5_segmentation [bench.select=[pfs_only,seg_pfs]] [seeds=2 time_limit=30]
 # runs every (variant, scene, seed) and prints Table 5.1's columns beside the seed's numbers
 # (docs/plugins/traversability.md, "Experiment"). The PFS settings are PFS Only's (ch5_corridors_pfs_only):
 # ANA*, the Ch. V Dijkstra grid heuristic, the Ch. V distance cost; planner=segmented runs each segment's

@@ -27,7 +27,7 @@ def test_the_experiment_lists_table_5_1s_methods_with_the_seeds_numbers():
     assert (reference.success, reference.runs, reference.pfs, reference.ra, reference.total, reference.time_s) \
         == (42, 50, 2.78, 2.93, 5.71, 152.95)
     assert variants[0].reference["two_staircase"].success == 23
-    chosen, _ = parse_args(["experiment=ch5_segmentation", "variants=[seg_pfs,pfs_only]"])
+    chosen, _ = parse_args(["experiment=ch5_segmentation", "bench.select=[seg_pfs,pfs_only]"])
     assert [v.name for v in chosen["variants"]] == ["seg_pfs", "pfs_only"]
     plain, _ = parse_args(["scenes=[flat]"])
     assert plain["variants"] == []
@@ -50,9 +50,9 @@ def test_a_bad_variant_list_names_the_field(raw, words):
 
 def test_choosing_variants_needs_an_experiment_that_lists_them():
     with pytest.raises(InputError, match="lists no variants"):
-        parse_args(["scenes=[flat]", "variants=[pfs_only]"])
+        parse_args(["scenes=[flat]", "bench.select=[pfs_only]"])
     with pytest.raises(InputError, match="unknown variant 'rrt'"):
-        parse_args(["experiment=ch5_segmentation", "variants=[rrt]"])
+        parse_args(["experiment=ch5_segmentation", "bench.select=rrt"])
 
 
 def _segment(start, end, planned_by, method="pfs"):
@@ -88,7 +88,7 @@ def test_rows_average_the_successful_runs_beside_the_reference():
 
 def test_one_bench_command_runs_each_variant_and_prints_the_table(tmp_path, capsys):
     out_dir = tmp_path / "bench"
-    code = run_bench(["experiment=ch5_segmentation", "variants=[pfs_only,seg_pfs]", "scenes=[flat]", "seeds=1",
+    code = run_bench(["experiment=ch5_segmentation", "bench.select=[pfs_only,seg_pfs]", "scenes=[flat]", "seeds=1",
                       "time_limit=2", "search.stop_at_first=true", "keep_plans=true", f"out_dir={out_dir}",
                       "warmup=false"])
     assert code == 0

@@ -17,11 +17,11 @@ Bench-only keys: ``scenes`` (a name, a list, or ``all``; default: every builtin
 scene except the Ch. VII disturbance scenes), ``seeds`` (a positive int N for
 seeds 0..N-1, or an explicit list of non-negative ints), ``out_dir``,
 ``keep_plans`` (keep each plan file as ``<out_dir>/plans/<scene>-<seed>.json``)
-``warmup`` (one short unrecorded plan first, so that import and first-call
-costs do not land on the first scene) and ``variants`` (the names of the
-experiment's ``bench.variants`` to run: :mod:`clamber.app.bench_variants`,
-each a named set of plan overrides, all run side by side with a Table 5.1-style
-summary). ``time_limit`` defaults to 10 s here
+and ``warmup`` (one short unrecorded plan first, so that import and first-call
+costs do not land on the first scene). An experiment's ``bench.variants``
+(:mod:`clamber.app.bench_variants`: named sets of plan overrides) are all run
+side by side with a Table 5.1-style summary; ``bench.select=[a,b]`` runs only
+those (a plan override, so ``-m`` sweeps it). ``time_limit`` defaults to 10 s here
 (30 s in ``clamber plan``). ``env``, ``seed``, ``out``, ``plot`` and
 ``progress`` are set by the benchmark and may not be given.
 """
@@ -46,7 +46,7 @@ from clamber.app.cli import run_plan
 from clamber.formats.plan import write_atomic
 from clamber.errors import InputError
 
-BENCH_KEYS = ("scenes", "seeds", "out_dir", "keep_plans", "warmup", "variants")
+BENCH_KEYS = ("scenes", "seeds", "out_dir", "keep_plans", "warmup")
 #: plan keys the benchmark sets itself, with the bench key to use instead
 RESERVED = {"env": "scenes=", "seed": "seeds=", "out": "out_dir=", "plot": None, "progress": None}
 #: the Ch. VII scenes are about disturbances (dynamic balance): left out of the default set
@@ -120,7 +120,7 @@ def parse_args(argv: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
                          "(see docs/benchmarks.md)")
     parsed = parse_overrides(argv, "bench")
     options: dict[str, Any] = {"scenes": None, "seeds": DEFAULT_SEEDS, "out_dir": DEFAULT_OUT_DIR,
-                               "keep_plans": False, "warmup": True, "variants": None}
+                               "keep_plans": False, "warmup": True}
     plan_overrides: list[str] = []
     seen: set[str] = set()
     for override in parsed:
@@ -139,7 +139,8 @@ def parse_args(argv: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
         else:
             plan_overrides.append(override.input_line)
     options["plan_overrides"] = list(plan_overrides)  # as given, for the record
-    preset = experiment_preset(plan_overrides) if "experiment" in seen else {}
+    composed = "experiment" in seen or any(key.startswith("bench.") for key in seen)
+    preset = experiment_preset(plan_overrides) if composed else {}
     if "time_limit" not in seen and not preset:
         plan_overrides.append(f"time_limit={DEFAULT_TIME_LIMIT}")
     if options["scenes"] is None and preset.get("scenes") is not None:
@@ -152,7 +153,7 @@ def parse_args(argv: Sequence[str]) -> tuple[dict[str, Any], list[str]]:
         raise InputError(f"out_dir must be a folder path, got {options['out_dir']!r}")
     options["keep_plans"] = _flag("keep_plans", options["keep_plans"])
     options["warmup"] = _flag("warmup", options["warmup"])
-    options["variants"] = parse_variants(preset.get("variants"), options["variants"])
+    options["variants"] = parse_variants(preset.get("variants"), preset.get("select"))
     return options, plan_overrides
 
 

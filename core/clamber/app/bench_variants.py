@@ -14,8 +14,9 @@ per scene to print beside the measured ones::
         - name: framework_mean
           overrides: [planner=segmented, segmenter=eq59, segmenter.decision=mean]
 
-``clamber bench experiment=X`` then runs every (variant, scene, seed); the
-command line's ``variants=[a,b]`` runs only those. Each run record gains
+``clamber bench experiment=X`` then runs every (variant, scene, seed);
+``bench.select=[a,b]`` (or one name) runs only those, in that order — a plan
+override, so that ``clamber bench -m`` can sweep it (one job per variant). Each run record gains
 ``variant`` and ``segments`` (counted from the plan's ``guiding_path`` block,
 :mod:`clamber.formats.guiding_path`: ``pfs`` the segments PFS planned, RA's
 fallbacks included, ``ra`` those RA planned, ``total`` both, ``bridges`` the
@@ -85,7 +86,7 @@ def parse_variants(raw: Any, select: Any = None) -> list[Variant]:
 
     if raw is None:
         if select is not None:
-            raise InputError("variants=: the experiment's bench block lists no variants to choose from")
+            raise InputError("bench.select: the experiment's bench block lists no variants to choose from")
         return []
     if not isinstance(raw, list) or not raw:
         raise InputError(f"bench.variants must be a non-empty list of {{name, overrides, reference}}, got {raw!r}")
@@ -119,11 +120,11 @@ def parse_variants(raw: Any, select: Any = None) -> list[Variant]:
         return variants
     names = [select] if isinstance(select, str) else select
     if not isinstance(names, list) or not names or not all(isinstance(n, str) for n in names):
-        raise InputError(f"variants must be a variant name or a list of names, got {select!r}")
+        raise InputError(f"bench.select must be a variant name or a list of names, got {select!r}")
     known = {v.name: v for v in variants}
     for n in names:
         if n not in known:
-            raise InputError(f"variants: unknown variant {n!r}; the experiment has {', '.join(known)}")
+            raise InputError(f"bench.select: unknown variant {n!r}; the experiment has {', '.join(known)}")
     return [known[n] for n in dict.fromkeys(names)]
 
 
