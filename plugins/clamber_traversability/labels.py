@@ -7,7 +7,8 @@ For a torso window ``p_t``, a direction ``v`` and a mode ``m``:
    model's vertical projection, footprints snapped inside as it does);
 2. for each γ ∈ Γ, ``ContactSequenceExists``: PFS from the stance γ to the
    torso cell of ``p_t + v`` (the feet mid-point within half a cell of
-   ``p_t + R(θ) v`` itself, at the height of the surface under it — not of a
+   ``p_t + R(θ) v`` itself, at the height of the surface under it or, over a
+   gap, of those within half a cell: :func:`goal_height` — not of a
    global grid's cell, which would move the target by up to half a cell from
    the move the features describe) using only the
    mode's palms, with at most ``palm_limit`` palm contacts per expansion
@@ -136,21 +137,34 @@ def label(context: PlanningContext, window: np.ndarray, direction: np.ndarray, m
     x, y, theta = (float(v) for v in window)
     c, s = math.cos(theta), math.sin(theta)
     target = np.array([x + c * direction[0] - s * direction[1], y + s * direction[0] + c * direction[1]])
-    found, heights = context.environment.index.project_down_batch(target[None, :], 0.0, np.inf)
+    height = goal_height(context.environment.index, target, resolution / 2)
     steps = None if settings.steps is None else np.asarray(settings.steps, dtype=float)
     starts = feasible_combinations(context, window, steps, settings.step_height_max)
     total = len(starts)
     if settings.max_starts and total > settings.max_starts:
         starts = [starts[i] for i in np.unique(np.linspace(0, total - 1, settings.max_starts).astype(int))]
-    if found[0] < 0:
+    if height is None:
         return LabelResult(0, len(starts), total)
-    goal = Goal(np.array([target[0], target[1], float(heights[0])]), resolution / 2)
+    goal = Goal(np.array([target[0], target[1], height]), resolution / 2)
     useful = 0
     for stance in starts:
         environment = dataclasses.replace(context.environment, start=stance, goal=goal)
         useful += contact_sequence_exists(PlanningContext(environment, context.robot, context.seed,
                                                           strategies=context.strategies), mode, settings)
     return LabelResult(useful, len(starts), total)
+
+
+def goal_height(index: Any, target: np.ndarray, radius: float) -> float | None:
+    """Height of the goal region about ``target`` (XY): the surface under it, else (a gap between two surfaces,
+    where feet on either side still put their mid-point over the target) the median height of the surfaces
+    under 16 points on the circles of ``radius / 2`` and ``radius``; ``None`` when none lies within ``radius``."""
+    angles = np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)
+    ring = np.concatenate([r * np.column_stack([np.cos(angles), np.sin(angles)]) for r in (radius / 2, radius)])
+    found, heights = index.project_down_batch(np.vstack([target, target + ring]), 0.0, np.inf)
+    if found[0] >= 0:
+        return float(heights[0])
+    hits = heights[1:][found[1:] >= 0]
+    return float(np.median(hits)) if len(hits) else None
 
 
 def contact_sequence_exists(context: PlanningContext, mode: int, settings: LabelSettings) -> bool:

@@ -12,7 +12,8 @@ from clamber.model.robot import load_robot
 from clamber.model.types import FEET, HANDS, State
 from clamber.registry import build_registry
 from clamber.scenes._build import box_top, document, foot_stance, goal, ground, vertical_wall, wall
-from clamber_traversability.labels import LabelSettings, ModeTransitions, feasible_combinations, label
+from clamber_traversability.labels import (LabelSettings, ModeTransitions, feasible_combinations, goal_height,
+                                          label)
 
 REGISTRY = build_registry()
 #: a small step model for Γ (3 pairs: side by side, either foot 0.2 m ahead) so that a label is 3 PFS runs
@@ -47,6 +48,19 @@ def test_labels_on_an_open_floor_and_over_a_gap() -> None:
     # the next cell lies over a 1.1 m gap: no surface there, no useful start
     gap = context(ground(box_top(-2.0, 0.1, -2.0, 2.0)), ground(box_top(1.2, 3.0, -2.0, 2.0)))
     assert label(gap, np.zeros(3), np.array([0.3, 0.0]), 0, SMALL) == (0, 3, 3)
+
+
+def test_the_goal_height_over_a_seam_between_two_surfaces() -> None:
+    """A target over a 0.04 m seam between a floor at 0 and one at 0.1 m takes their median; far from both, none."""
+    seam = context(ground(box_top(-2.0, 0.0, -2.0, 2.0)), ground(box_top(0.04, 2.0, -2.0, 2.0, 0.1)))
+    index = seam.environment.index
+    assert goal_height(index, np.array([-0.5, 0.0]), 0.075) == pytest.approx(0.0)
+    assert goal_height(index, np.array([0.5, 0.0]), 0.075) == pytest.approx(0.1)
+    assert goal_height(index, np.array([0.02, 0.0]), 0.075) == pytest.approx(0.05)
+    assert goal_height(index, np.array([5.0, 0.0]), 0.075) is None
+    # a 0.1 m seam at one height: the feet straddle it and reach the cell over it
+    flat_seam = context(ground(box_top(-2.0, 0.1, -2.0, 2.0)), ground(box_top(0.2, 2.0, -2.0, 2.0)))
+    assert label(flat_seam, np.zeros(3), np.array([0.15, 0.0]), 0, SMALL).useful > 0
 
 
 def test_the_mode_restricts_the_palms() -> None:
