@@ -95,9 +95,12 @@ def test_default_and_one_component_swaps_succeed_and_validate(choice: dict[str, 
     _assert_success_and_valid(choice, short_walk, tmp_path, max_expansions=2000)
 
 
+#: planner=segmented rebuilds these same strategies for each segment (a heuristic's grid per segment goal), 1-3 s
+#: a case: it runs in the one-component swaps only (its 146 product cases all passed once, 8 min on the 2-core VM)
+PRODUCT_PLANNERS = [name for name in PLANNERS if name != "segmented"]
 PRODUCT = [dict(zip(DEFAULTS, values)) for values in itertools.product(
     REGISTRY.names("search"), REGISTRY.names("heuristic"), REGISTRY.names("edge_cost"), FEASIBILITY_SETS,
-    REGISTRY.names("transition"), PLANNERS)]
+    REGISTRY.names("transition"), PRODUCT_PLANNERS)]
 
 
 @functools.cache
