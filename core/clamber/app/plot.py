@@ -5,7 +5,9 @@ view on the right. Both show the surface polygons (ground light grey, walls
 light blue), obstacle boxes, the start stance, the goal region and each contact
 of the plan as its footprint rectangle, one colour per end effector
 (left foot red, right foot purple, left hand blue, right hand orange), labelled
-with the transition that placed it (start stance: 0).
+with the transition that placed it (start stance: 0). A plan's Ch. V
+``guiding_path`` block (torso path by mode, segment boundaries, traversability
+heat map) is drawn by :mod:`clamber.app.plot_guiding_path`.
 
 Matplotlib is used through :class:`matplotlib.figure.Figure` and the Agg canvas
 only (never ``pyplot``), so plotting needs no display, leaves the caller's global
