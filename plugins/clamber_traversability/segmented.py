@@ -32,7 +32,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Optional, Sequence
+from typing import Any, Iterator, Mapping, Optional, Sequence
 
 import numpy as np
 
@@ -153,12 +153,33 @@ def exploration_order(methods: Sequence[str]) -> list[int]:
     return order + waiting
 
 
+class SegmentedDefaults(Mapping[str, str]):
+    """``component_defaults`` of :class:`Segmented`, the traversability model chosen when looked up: ``svr``
+    where its trained regressors ship with the plugin (:data:`clamber_traversability.svr_model.SHIPPED`),
+    else the untrained ``features``; the segmenter ``eq59``."""
+
+    def _defaults(self) -> dict[str, str]:
+        from clamber_traversability.svr_model import SHIPPED
+
+        return {"traversability": "svr" if (SHIPPED / "regressors.npz").is_file() else "features",
+                "segmenter": "eq59"}
+
+    def __getitem__(self, group: str) -> str:
+        return self._defaults()[group]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._defaults())
+
+    def __len__(self) -> int:
+        return len(self._defaults())
+
+
 class Segmented(Planner):
     """``planner=segmented``: guiding path, Eq. 5.9 segments, PFS / RA per segment in Alg. 6's order (§5.6–5.9)."""
 
     Config = SegmentedConfig
     components = ("search", "transition", "feasibility", "edge_cost", "heuristic", "traversability", "segmenter")
-    component_defaults = {"traversability": "features", "segmenter": "eq59"}
+    component_defaults = SegmentedDefaults()
 
     def __init__(self, config: SegmentedConfig, context: PlanningContext, *, search: SearchAlgorithm,
                  transition: TransitionModel, feasibility: Sequence[FeasibilityChecker],
@@ -294,6 +315,7 @@ class Segmented(Planner):
             run.plan_segments(segments, environment.goal)
         outcome = run.outcome()
         outcome.stats.update(guiding_path_s=guiding_s, ra=self.ra_note or "available",
+                             traversability=self.model.config.name, segmenter=self.segmenter.config.name,
                              planned_order=run.order, guiding_path="found" if path is not None else
                              "none from the start's torso cell: the whole problem planned by PFS with every palm")
         outcome.extra["guiding_path"] = guiding_path_document(path, run.records, heat_map(grid))

@@ -20,7 +20,7 @@ from clamber.interfaces.segmenter import CONTACT_MODES
 from clamber.scenes import load_scene
 from clamber_traversability.segmented import exploration_order
 
-SCENE = ["env=two_corridor", "seed=0", "planner=segmented", "plot=null", "progress=false"]
+SCENE = ["env=two_corridor", "seed=0", "planner=segmented", "traversability=features", "plot=null", "progress=false"]
 
 
 def segmented(overrides: list[str], time_limit: float = 60.0,
@@ -155,3 +155,12 @@ def test_bad_segment_planner_options_are_refused_before_planning() -> None:
         compose([*SCENE, "planner.ra_share=0"])
     with pytest.raises(InputError, match="planner.ra_planner: planner.bogus: unknown option of planner 'ra'"):
         segmented(["+planner.ra_planner.bogus=1"])
+
+
+def test_the_default_model_is_svr_only_where_its_regressors_ship() -> None:
+    from clamber_traversability.segmented import Segmented
+    from clamber_traversability.svr_model import SHIPPED
+
+    shipped = (SHIPPED / "regressors.npz").is_file()
+    assert Segmented.component_defaults.get("traversability") == ("svr" if shipped else "features")
+    assert Segmented.component_defaults.get("segmenter") == "eq59"
