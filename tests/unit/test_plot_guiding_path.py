@@ -224,3 +224,22 @@ def test_clamber_view_draws_the_path_boundaries_and_heat_map(plan, tmp_path) -> 
     assert len(heat["index"]["array"].data) == 2 * 24 * 3 * 4   # 24 valid cells, two uint32 triangles each
     bare = commands({k: v for k, v in plan.items() if k != "guiding_path"})
     assert not [p for p in bare if p.startswith("/guiding_path")]
+
+
+def test_a_segmented_plan_carries_a_block_that_draws_and_validates(tmp_path) -> None:
+    """planner=segmented (Segmentation + PFS) on walk_flat_with_wall: its plan's block through plot= and validate."""
+    from clamber.app.cli import compose, run_plan
+
+    out = tmp_path / "segmented.json"
+    cfg, registry = compose(["env=walk_flat_with_wall", "planner=segmented", "planner.ra_planner=null",
+                             "time_limit=20", f"out={out}", f"plot={tmp_path / 'segmented.png'}", "progress=false"])
+    code, document = run_plan(cfg, registry, quiet=True)
+    assert code == 0 and document["stats"]["validation"] == "passed"
+    assert main(["validate", str(out)]) == 0
+    block = read_guiding_path(document)
+    assert block is not None and len(block.poses) >= 2 and block.segments
+    figure = plan_figure(document, environment_from_document(document["environment"]["document"]))
+    (top_path, _) = _by_gid(figure, "guiding_path")
+    assert len(top_path.get_segments()) == len(block.modes)
+    assert len(_by_gid(figure, "guiding_path_heat_map")) == 1
+    assert (tmp_path / "segmented.png").stat().st_size > 10_000
