@@ -65,9 +65,9 @@ _TABLE: list[tuple[str, str, str, bool, Generator]] = [
     ("random_surfaces", "Random surface environment: randomly tilted (±20°) overlapping quadrilaterals, "
      "2–4 m long, between flat start and goal patches, with tilted wall quads beside the path for palms.",
      "Ch. IV §4.6.1", True, random_surfaces),
-    ("two_corridor", "Two-corridor environment: two rooms joined by two parallel corridors, built of "
-     "1.5 m patches each flat or rubble (±20°) with probability 1/2, walls made the same way; "
-     "random start in the lower room, random goal in the upper room.",
+    ("two_corridor", "Two-corridor environment: two 4.5 m x 6 m rooms joined by two parallel 4.5 m corridors, "
+     "built of 1.5 m patches each flat or rubble (0.5 m quads, ±20°) with probability 1/2, walls made the "
+     "same way; random start in the lower room, random goal in the upper room.",
      "Ch. V §5.11.1", True, two_corridor),
     ("two_staircase", "Two-staircase environment: as two_corridor, but the upper room is raised a random "
      "1.0–1.5 m over 9 stairs per corridor, each stair flat or rubble with probability 1/2.",
