@@ -24,7 +24,8 @@ The result is one continuous plan, the concatenation of the segments'; the
 plan document's ``guiding_path`` block (docs/formats.md, "Extension: guiding
 path") records the path, the segments and a heat map of the predicted
 traversability. All planners share the command's clock: each segment gets
-what is left of ``time_limit``.
+what is left of ``time_limit``. :mod:`.segment_run` runs the segments in
+Alg. 6's order; :mod:`.segment_document` writes the block.
 """
 from __future__ import annotations
 
@@ -44,26 +45,20 @@ from clamber.interfaces import (
     PlanOutcome,
     Planner,
     PlanningContext,
-    PlanStep,
     SearchAlgorithm,
     SearchLimits,
     StrategyConfig,
     TransitionModel,
 )
 from clamber.interfaces.options import option
-from clamber.interfaces.segmenter import CONTACT_MODES, GuidingPath, Segment, Segmenter
+from clamber.interfaces.segmenter import GuidingPath, Segment, Segmenter
 from clamber.interfaces.traversability_model import TraversabilityModel
 from clamber.model.types import HANDS, ActionType, Goal, Stance, State, Transition
 from clamber.registry import LIST_GROUPS
 from clamber_traversability.guiding_path import GuidingPathPlanner, GuidingPathSettings
 from clamber_traversability.labels import MODE_HANDS, feasible_combinations
-from clamber_traversability.segment_document import SegmentRecord, guiding_path_document, heat_map
-
-#: the mode of every palm (CONTACT_MODES index): PFS bridges between RA segments and the no-path fallback use it
-ALL_MODES = CONTACT_MODES.index("all")
-
-#: the components of the per-segment planners that this planner's own components configure
-SHARED = ("search", "transition", "feasibility", "edge_cost", "heuristic")
+from clamber_traversability.segment_document import guiding_path_document, heat_map
+from clamber_traversability.segment_run import ALL_MODES, SegmentRun
 
 
 @dataclass
@@ -138,19 +133,6 @@ class ModeContacts(TransitionModel):
 def strategy_node(strategy: Any) -> dict[str, Any]:
     """The config node that builds ``strategy`` again (its ``Config`` as a mapping)."""
     return dataclasses.asdict(strategy.config)
-
-
-def exploration_order(methods: Sequence[str]) -> list[int]:
-    """Alg. 6: the segment indices in planning order — each RA segment before the PFS run leading to it."""
-    order: list[int] = []
-    waiting: list[int] = []
-    for k, method in enumerate(methods):
-        if method == "pfs":
-            waiting.append(k)
-        else:
-            order += [k, *waiting]
-            waiting = []
-    return order + waiting
 
 
 class SegmentedDefaults(Mapping[str, str]):
@@ -264,7 +246,7 @@ class Segmented(Planner):
                                                     self.config.palm_limit, blocked)  # type: ignore[attr-defined]
         return cls(config, context, **components)
 
-    def _run(self, which: tuple[type, Any, dict[str, Any]], start: Stance, goal: Goal, mode: int,
+    def run_planner(self, which: tuple[type, Any, dict[str, Any]], start: Stance, goal: Goal, mode: int,
              limits: SearchLimits, blocked: str | None = None) -> PlanOutcome:
         """One segment planner from ``start`` to ``goal`` with ``mode``'s palms, on the shared clock; ``blocked``
         is the end effector that moved into ``start`` (it does not move first)."""
@@ -322,145 +304,4 @@ class Segmented(Planner):
         return outcome
 
 
-class SegmentRun:
-    """One segmented planning run: the stances so far, the segments' records, Alg. 6's order as executed."""
-
-    def __init__(self, planner: Segmented, limits: SearchLimits, started: float,
-                 poses: np.ndarray | None) -> None:
-        self.planner, self.limits, self.started, self.poses = planner, limits, started, poses
-        self.stances: list[Stance] = [planner.context.environment.start]
-        self.steps: list[PlanStep] = []
-        self.records: list[SegmentRecord] = []
-        self.order: list[str] = []
-        self.failed: PlanOutcome | None = None
-        self.stats: dict[str, Any] = {"segments": []}
-
-    @property
-    def last_moved(self) -> str | None:
-        """The end effector of the plan's last transition so far."""
-        return self.steps[-1].transition.action.end_effector if self.steps else None
-
-    def ra_limits(self) -> SearchLimits:
-        """The limits of one RA call: at most ``ra_share`` of the time left, from now."""
-        now = time.monotonic()
-        left = max(self.limits.time_limit - (now - self.started), 0.0)
-        share = self.planner.config.ra_share  # type: ignore[attr-defined]
-        return dataclasses.replace(self.limits, started=now, time_limit=max(share * left, 1e-3))
-
-    def expired(self) -> bool:
-        return self.limits.stop.is_set() or time.monotonic() - self.started >= self.limits.time_limit
-
-    def _record(self, k: int, start: int, end: int, mode: int, method: str, planned_by: str,
-                outcome: PlanOutcome) -> bool:
-        """Append a segment planner's outcome (joining its stances and steps on success); False on failure."""
-        first = len(self.stances) - 1
-        if outcome.status == "success":
-            self.stances += outcome.stances[1:]
-            self.steps += outcome.steps
-        else:
-            self.failed = outcome
-        self.records.append(SegmentRecord(start, end, mode, method, planned_by, first, len(self.stances) - 1,
-                                          outcome.status))
-        self.stats["segments"].append({"segment": k, "planned_by": planned_by, "status": outcome.status,
-                                       "message": outcome.message,
-                                       "planning_time_s": outcome.stats.get("planning_time_s")})
-        return outcome.status == "success"
-
-    def pfs(self, k: int, start: int, end: int, mode: int, method: str, planned_by: str, goal: Goal) -> bool:
-        """Plan one segment (or bridge) with the PFS planner from the last stance so far."""
-        self.order.append(f"{planned_by}:{k}")
-        outcome = self.planner._run(self.planner.pfs_node, self.stances[-1], goal, mode, self.limits,
-                                    self.last_moved)
-        return self._record(k, start, end, mode, method, planned_by, outcome)
-
-    def ra(self, k: int, segment: Segment, goal: Goal) -> bool:
-        """Plan one RA segment from the last stance so far; on failure, PFS from there (Alg. 6 fallback)."""
-        self.order.append(f"ra:{k}")
-        outcome = self.planner._run(self.planner.ra_node, self.stances[-1], goal, segment.mode,
-                                    self.ra_limits(), self.last_moved)
-        if outcome.status == "success" and outcome.steps and self.last_moved is not None \
-                and outcome.steps[0].transition.action.end_effector == self.last_moved:
-            outcome = dataclasses.replace(outcome, status="no_plan", message=(
-                f"RA's plan moves {self.last_moved} first, which the plan moved last (§3.2)"))
-        if outcome.status == "success":
-            return self._record(k, segment.start, segment.end, segment.mode, "ra", "ra", outcome)
-        if self.expired():
-            return self._record(k, segment.start, segment.end, segment.mode, "ra", "ra", outcome)
-        self.stats.setdefault("ra_failures", []).append({"segment": k, "status": outcome.status,
-                                                         "message": outcome.message})
-        return self.pfs(k, segment.start, segment.end, segment.mode, "ra", "pfs_fallback", goal)
-
-    def look_ahead(self, k: int, segment: Segment, goal: Goal) -> Goal | None:
-        """Alg. 6: RA for segment ``k`` from a stance at its first torso cell, before the PFS leading to it;
-        the goal region about RA's first stance for that PFS (r_g of the segmenter), or None if RA failed."""
-        pose = self.poses[segment.start]
-        stance = self.planner.aim_stance(pose)
-        self.order.append(f"ra_look_ahead:{k}")
-        if stance is None:
-            return None
-        outcome = self.planner._run(self.planner.ra_node, stance, goal, segment.mode, self.ra_limits())
-        self.stats.setdefault("ra_look_ahead", []).append({"segment": k, "status": outcome.status,
-                                                           "message": outcome.message})
-        if outcome.status != "success":
-            return None
-        return Goal(np.asarray(outcome.stances[0].feet_midpoint, dtype=float), float(segment.goal.radius))
-
-    def plan_segments(self, segments: list[Segment], final: Goal) -> None:
-        """Every segment in Alg. 6's order, joined into one plan; stops at the first failure.
-
-        From segment ``k`` (the next to plan from the last stance so far), ``later`` is the first RA segment
-        at or after it: RA looks ahead at ``later`` (before the PFS run ``k … later − 1``, or before the
-        bridge when ``later`` follows an RA plan), the PFS run is planned in order with its last segment
-        aiming at RA's first stance, then RA is adapted from the stance reached (PFS on failure).
-        """
-        goals = [s.goal for s in segments[:-1]] + [final]
-        methods = [s.method if self.planner.ra_node is not None else "pfs" for s in segments]
-        self.stats["alg6_order"] = exploration_order(methods)
-        k = 0
-        while k < len(segments):
-            later = next((r for r in range(k, len(segments)) if methods[r] == "ra"), len(segments))
-            after_ra = bool(self.records) and self.records[-1].planned_by == "ra"
-            aim = None
-            if later < len(segments) and (later > k or after_ra):
-                aim = self.look_ahead(later, segments[later], goals[later])
-                if aim is None:
-                    methods[later] = "fallback"
-            for j in range(k, later):
-                s = segments[j]
-                if not self.pfs(j, s.start, s.end, s.mode, s.method, "pfs" if s.method == "pfs" else
-                                "pfs_fallback", aim if (j == later - 1 and aim is not None) else goals[j]):
-                    return
-            if later == len(segments):
-                return
-            s = segments[later]
-            if methods[later] == "fallback":
-                if not self.pfs(later, s.start, s.end, s.mode, s.method, "pfs_fallback", goals[later]):
-                    return
-            else:
-                if later == k and aim is not None and not self.pfs(later, s.start, s.start, ALL_MODES, "pfs",
-                                                                    "pfs_bridge", aim):
-                    return
-                if not self.ra(later, s, goals[later]):
-                    return
-            k = later + 1
-
-    def outcome(self) -> PlanOutcome:
-        """The joined plan: success when every segment succeeded, else the stances so far."""
-        elapsed = time.monotonic() - self.started
-        self.stats.update(planning_time_s=elapsed, segment_count=len(self.records),
-                          pfs_segments=sum(r.planned_by != "ra" for r in self.records),
-                          ra_segments=sum(r.planned_by == "ra" for r in self.records))
-        if self.failed is None:
-            cost = float(sum(sum(step.cost_terms.values()) for step in self.steps))
-            return PlanOutcome("success", f"{len(self.records)} segments joined", self.stances, self.steps,
-                               [{"time_s": elapsed, "cost": cost}], self.stats)
-        last = self.records[-1]
-        status = "timeout" if self.expired() or self.failed.status == "timeout" else "no_plan"
-        reason = "interrupted" if self.limits.stop.is_set() else \
-            f"time limit of {self.limits.time_limit:g} s reached" if status == "timeout" else self.failed.message
-        return PlanOutcome(status, f"segment {len(self.records)} ({last.planned_by}, guiding path poses "
-                           f"{last.start}-{last.end}) failed: {reason}; the stances of the segments before it",
-                           self.stances, self.steps, [], self.stats)
-
-
-__all__ = ["ModeContacts", "Segmented", "SegmentedConfig", "exploration_order"]
+__all__ = ["ModeContacts", "Segmented", "SegmentedConfig", "SegmentedDefaults"]

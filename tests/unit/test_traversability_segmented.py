@@ -18,7 +18,7 @@ from clamber.errors import InputError
 from clamber.interfaces import SearchLimits
 from clamber.interfaces.segmenter import CONTACT_MODES
 from clamber.scenes import load_scene
-from clamber_traversability.segmented import exploration_order
+from clamber_traversability.segment_run import exploration_order
 
 SCENE = ["env=two_corridor", "seed=0", "planner=segmented", "traversability=features", "plot=null", "progress=false"]
 
