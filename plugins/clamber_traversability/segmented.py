@@ -299,7 +299,7 @@ class Segmented(Planner):
         outcome.stats.update(guiding_path_s=guiding_s, ra=self.ra_note or "available",
                              traversability=self.model.config.name, segmenter=self.segmenter.config.name,
                              planned_order=run.order, guiding_path="found" if path is not None else
-                             "none from the start's torso cell: the whole problem planned by PFS with every palm")
+                             "none to the goal: the whole problem planned by PFS with every palm")
         outcome.extra["guiding_path"] = guiding_path_document(path, run.records, heat_map(grid))
         return outcome
 

@@ -11,9 +11,10 @@ from pathlib import Path
 from typing import Any, Callable
 
 import pytest
+import yaml
 
 from clamber.app.cli import compose
-from clamber.app.compose import build_planner, finish_plan, robot_of
+from clamber.app.compose import build_planner, finish_plan, load_env, robot_of
 from clamber.errors import InputError
 from clamber.interfaces import SearchLimits
 from clamber.interfaces.segmenter import CONTACT_MODES
@@ -164,3 +165,34 @@ def test_the_default_model_is_svr_only_where_its_regressors_ship() -> None:
     shipped = (SHIPPED / "regressors.npz").is_file()
     assert Segmented.component_defaults.get("traversability") == ("svr" if shipped else "features")
     assert Segmented.component_defaults.get("segmenter") == "eq59"
+
+
+def pad(y0: float, y1: float) -> dict[str, Any]:
+    """A 0.4 m long ground pad between ``y0`` and ``y1``."""
+    return {"vertices": [[-0.2, y0, 0.0], [0.2, y0, 0.0], [0.2, y1, 0.0], [-0.2, y1, 0.0]], "kind": "ground"}
+
+
+def test_without_a_guiding_path_the_whole_problem_is_one_pfs_segment(tmp_path: Path) -> None:
+    """Feet on two pads 0.5 m apart: no Eq. 5.5 pair (feet 0.18-0.30 m apart) stands there, so the start cell
+    is invalid and there is no guiding path; PFS alone then finds no step off the pads either."""
+    document = {"format": "clamber.environment/1", "name": "two_pads", "friction": 0.5,
+                "surfaces": [pad(0.17, 0.33), pad(-0.33, -0.17),
+                             {"vertices": [[1.0, -0.5, 0.0], [2.0, -0.5, 0.0], [2.0, 0.5, 0.0], [1.0, 0.5, 0.0]],
+                              "kind": "ground"}],
+                "start": {"left_foot": {"position": [0.0, 0.25, 0.0], "quaternion": [0, 0, 0, 1]},
+                          "right_foot": {"position": [0.0, -0.25, 0.0], "quaternion": [0, 0, 0, 1]}},
+                "goal": {"position": [1.5, 0.0, 0.0], "radius": 0.2}}
+    scene = tmp_path / "two_pads.yaml"
+    scene.write_text(yaml.safe_dump(document))
+    cfg, registry = compose([f"env={scene}", "planner=segmented", "traversability=features", "plot=null",
+                             "progress=false"])
+    environment, robot = load_env(str(scene)), robot_of(cfg)
+    outcome = build_planner(cfg, registry, environment, robot).plan(SearchLimits(time_limit=30.0))
+    plan, report = finish_plan(outcome, cfg, registry, environment, robot)
+    assert report.ok, report.summary()
+    assert plan["status"] == "no_plan" and "search exhausted" in plan["message"]
+    block = plan["guiding_path"]
+    assert block["poses"] == [] and block["modes"] == [] and block["traversability"] == []
+    assert block["segments"] == [{"start": 0, "end": 0, "mode": "all", "method": "pfs",
+                                  "planned_by": "pfs_fallback", "stances": [0, 0], "status": "no_plan"}]
+    assert plan["stats"]["guiding_path"].startswith("none to the goal")
