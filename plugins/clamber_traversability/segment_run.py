@@ -48,7 +48,7 @@ class SegmentRun:
         self.records: list[SegmentRecord] = []
         self.order: list[str] = []
         self.failed: PlanOutcome | None = None
-        self.stats: dict[str, Any] = {"segments": []}
+        self.stats: dict[str, Any] = {"segments": [], "expansions": 0}
 
     @property
     def last_moved(self) -> str | None:
@@ -78,7 +78,9 @@ class SegmentRun:
                                           outcome.status))
         self.stats["segments"].append({"segment": k, "planned_by": planned_by, "status": outcome.status,
                                        "message": outcome.message,
-                                       "planning_time_s": outcome.stats.get("planning_time_s")})
+                                       "planning_time_s": outcome.stats.get("planning_time_s"),
+                                       "expansions": outcome.stats.get("expansions")})
+        self.stats["expansions"] += int(outcome.stats.get("expansions") or 0)
         return outcome.status == "success"
 
     def pfs(self, k: int, start: int, end: int, mode: int, method: str, planned_by: str, goal: Goal) -> bool:
