@@ -167,5 +167,6 @@ TRAVERSABILITY_DATA = DatasetSpec(
                    "C": Option(1.0, float, gt=0, help="SVR C (released code: 500)"),
                    "epsilon": Option(0.1, float, ge=0, help="SVR epsilon (released code: 0.01)"),
                    "scale": Option(False, bool, help="min-max scale X and y (released code: true)"),
+                   "log_features": Option(False, bool, help="fit on log(1 + features)"),
                    "zero_cap": Option(0, int, ge=0, help="zero labels kept per regressor (0: all; code: 500)")},
     default_n=2000, shard_size=20)

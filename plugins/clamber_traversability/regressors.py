@@ -3,9 +3,9 @@
 An RBF SVR (scikit-learn's ``SVR(kernel="rbf")``, the released code's model)
 predicts, for a feature vector ``x`` (the mode's Eq. 5.7 columns),
 
-    f(x) = y_lo + y_span · (Σ_i α_i exp(−γ ‖s(x) − sv_i‖²) + b),    s(x) = (x − x_lo) / x_span
+    f(x) = y_lo + y_span · (Σ_i α_i exp(−γ ‖s(x) − sv_i‖²) + b),    s(x) = (t(x) − x_lo) / x_span
 
-with the support vectors ``sv_i``, dual coefficients ``α_i``, intercept ``b``
+(``t`` the identity, or ``log(1 + x)`` where the model was fit on log features) with the support vectors ``sv_i``, dual coefficients ``α_i``, intercept ``b``
 and kernel width ``γ`` of the fit and the min–max scaling of X and y (the
 identity where the model was fit unscaled). :class:`RBFRegressor` holds
 exactly these arrays, so a shipped model is an ``.npz`` of numbers that any
@@ -46,20 +46,23 @@ class RBFRegressor:
     y_span: float
     ceiling: float
     columns: tuple[int, ...]
+    log_features: bool = False    # t(x) = log(1 + x) before the scaling
 
     @classmethod
     def from_svr(cls, svr: Any, x_lo: np.ndarray, x_span: np.ndarray, y_lo: float, y_span: float,
-                 columns: tuple[int, ...], ceiling: float = np.inf) -> "RBFRegressor":
+                 columns: tuple[int, ...], ceiling: float = np.inf, log_features: bool = False) -> "RBFRegressor":
         """The arrays of a fitted ``sklearn.svm.SVR(kernel="rbf")`` (its ``_gamma``: ``scale`` resolved)."""
         if svr.kernel != "rbf":
             raise ValueError(f"only RBF SVRs are stored, got kernel={svr.kernel!r}")
         return cls(np.asarray(svr.support_vectors_, dtype=float), np.asarray(svr.dual_coef_, dtype=float).ravel(),
                    float(np.ravel(svr.intercept_)[0]), float(svr._gamma), np.asarray(x_lo, dtype=float),
-                   np.asarray(x_span, dtype=float), float(y_lo), float(y_span), float(ceiling), tuple(columns))
+                   np.asarray(x_span, dtype=float), float(y_lo), float(y_span), float(ceiling), tuple(columns),
+                   bool(log_features))
 
     def raw(self, x: np.ndarray) -> np.ndarray:
         """``f(x)`` unclipped for ``x`` ``(n, d)`` (the mode's columns), batched in chunks."""
-        x = (np.asarray(x, dtype=float).reshape(-1, len(self.x_lo)) - self.x_lo) / self.x_span
+        x = np.asarray(x, dtype=float).reshape(-1, len(self.x_lo))
+        x = ((np.log1p(x) if self.log_features else x) - self.x_lo) / self.x_span
         out = np.empty(len(x))
         sv_sq = np.einsum("ij,ij->i", self.support_vectors, self.support_vectors)
         for start in range(0, len(x), _CHUNK):
@@ -95,5 +98,5 @@ def load_regressors(path: Path) -> tuple[dict[str, RBFRegressor], str]:
                 values["support_vectors"].reshape(-1, len(values["x_lo"])), values["dual_coef"].ravel(),
                 float(values["intercept"]), float(values["gamma"]), values["x_lo"], values["x_span"],
                 float(values["y_lo"]), float(values["y_span"]), float(values["ceiling"]),
-                tuple(int(c) for c in values["columns"].ravel()))
+                tuple(int(c) for c in values["columns"].ravel()), bool(values["log_features"]))
         return out, str(data["geometry"])

@@ -1,14 +1,15 @@
 """``clamber train traversability``: one RBF SVR per (direction, mode) on Alg. 4 labels (Ch. V §5.5).
 
 ``clamber train traversability data=DIR [test=DIR] [out=DIR] [geometry=text|robot] [one_hand=false]
-[C=1] [epsilon=0.1] [scale=false] [zero_cap=0] [test_fraction=0.2] [seed=0]``
+[C=1] [epsilon=0.1] [scale=false] [log_features=false] [zero_cap=0] [test_fraction=0.2] [seed=0]``
 
 Each regressor reads its mode's Eq. 5.7 columns of the stored features
 (``features`` for ``geometry=text``, ``features_robot`` for ``robot``) and
 predicts ``|Γ+|``. The text gives no SVR settings: scikit-learn's (C = 1,
 ε = 0.1, γ = ``scale``) are the default; ``C=500 epsilon=0.01 scale=true
 zero_cap=500`` are the released code's (min–max scaled X and y, at most 500
-zero labels per regressor). ``one_hand=true`` is the released code's shared
+zero labels per regressor); ``log_features=true`` fits on ``log(1 + x)`` (the
+foot score spans 0 to ``|A(v)|`` ≈ 10³ with most windows near 0). ``one_hand=true`` is the released code's shared
 palm regressor: per direction ``v`` one SVR on the left-palm samples at ``v``
 and the right-palm samples at the mirrored direction with their quadrants
 mirrored (``[S_f, S_p4, S_p3]``: front-right ↔ front-left), serving the right
@@ -101,17 +102,30 @@ def fit(x: np.ndarray, y: np.ndarray, options: Mapping[str, Any], ceiling_x: np.
     """One SVR on ``(x, y)`` with the options' settings; the ceiling at ``ceiling_x`` (None: the top label)."""
     from sklearn.svm import SVR
 
-    scale = bool(options["scale"])
-    lo_x, hi_x = x.min(axis=0), x.max(axis=0)
+    scale, log_features = bool(options["scale"]), bool(options["log_features"])
+    t = np.log1p(x) if log_features else x
+    lo_x, hi_x = t.min(axis=0), t.max(axis=0)
     x_lo = lo_x if scale else np.zeros(x.shape[1])
     x_span = np.where(hi_x > lo_x, hi_x - lo_x, 1.0) if scale else np.ones(x.shape[1])
     y_lo = float(y.min()) if scale else 0.0
     y_span = float(np.ptp(y)) if scale and np.ptp(y) > 0 else 1.0
     svr = SVR(kernel="rbf", C=float(options["C"]), epsilon=float(options["epsilon"]), gamma="scale")
-    svr.fit((x - x_lo) / x_span, (y - y_lo) / y_span)
-    regressor = RBFRegressor.from_svr(svr, x_lo, x_span, y_lo, y_span, columns)
+    svr.fit((t - x_lo) / x_span, (y - y_lo) / y_span)
+    regressor = RBFRegressor.from_svr(svr, x_lo, x_span, y_lo, y_span, columns, log_features=log_features)
     ceiling = float(y.max()) if ceiling_x is None else max(float(regressor.raw(ceiling_x[None, :])[0]), 0.0)
     return RBFRegressor(**{**regressor.__dict__, "ceiling": ceiling})
+
+
+def provenance(dataset) -> dict[str, Any]:  # type: ignore[no-untyped-def]
+    """How a data folder was made, from its manifest: the command, its options, shards and label seconds."""
+    manifest = dataset.manifest or {}
+    options = manifest.get("options") or {}
+    made = (manifest.get("shards_made") or {}).values()
+    command = " ".join(["clamber datagen traversability", f"n={manifest.get('n')}", f"seed={manifest.get('seed')}",
+                        *(f"{k}={v}" for k, v in sorted(options.items()))])
+    return {"path": str(dataset.path), "sha256": dataset.sha256, "command": command, "options": options,
+            "complete": manifest.get("complete"), "shards": len(dataset.shards),
+            "label_seconds": float(sum(s.get("seconds", 0.0) for s in made)), "versions": manifest.get("versions")}
 
 
 def train(dataset, options: Mapping[str, Any]) -> int:  # type: ignore[no-untyped-def]
@@ -142,8 +156,10 @@ def train(dataset, options: Mapping[str, Any]) -> int:  # type: ignore[no-untype
             key = f"{direction}/{CONTACT_MODES[mode]}"
             x, y = _rows(data, direction, mode, geometry, one_hand, mirror)
             twin = f"{mirror[direction]}/{CONTACT_MODES[1]}"
-            if one_hand and mode == 2 and twin in regressors:
+            shared = one_hand and mode == 2 and twin in regressors
+            if shared:
                 regressor = RBFRegressor(**{**regressors[twin].__dict__, "columns": MIRRORED_RIGHT})
+                x, y = _rows(data, mirror[direction], 1, geometry, one_hand, mirror)
             elif len(y) >= 2:
                 cap = int(options["zero_cap"])
                 zero = np.flatnonzero(y == 0)
@@ -158,18 +174,16 @@ def train(dataset, options: Mapping[str, Any]) -> int:  # type: ignore[no-untype
             rows = (test_data["direction"] == direction) & (test_data["mode"] == mode)
             x_test, y_test = _features(test_data, geometry)[rows][:, list(regressor.columns)], test_data["label"][rows]
             regressors[key] = regressor
-            metrics[key] = {"samples": int(len(y)), "support_vectors": int(len(regressor.dual_coef)),
+            metrics[key] = {"samples": int(len(y)), "shared_with": twin if shared else None,
+                            "support_vectors": int(len(regressor.dual_coef)),
                             "test": int(len(y_test)), "ceiling": regressor.ceiling,
                             "train_labels": _distribution(y), "test_labels": _distribution(y_test),
                             **_scores(released_prediction(regressor, x_test), y_test)}
     out = Path(str(options["out"]))
     out.mkdir(parents=True, exist_ok=True)
     save_regressors(out / "regressors.npz", regressors, geometry)
-    record = {"data": {"path": str(dataset.path), "sha256": dataset.sha256, "train_samples": int(len(data["label"])),
-                       "manifest_options": (dataset.manifest or {}).get("options")},
-              "test": None if held is None else {"path": str(held.path), "sha256": held.sha256,
-                                                 "samples": int(len(test_data["label"])),
-                                                 "manifest_options": (held.manifest or {}).get("options")},
+    record = {"data": {**provenance(dataset), "train_samples": int(len(data["label"]))},
+              "test": None if held is None else {**provenance(held), "samples": int(len(test_data["label"]))},
               "options": dict(options), "regressors": metrics}
     (out / "metrics.json").write_text(json.dumps(record, indent=1, default=str))
     print(f"clamber train traversability: {len(regressors)} regressors, metrics in {out / 'metrics.json'}")

@@ -39,7 +39,7 @@ def test_datagen_and_train_one_regressor(tmp_path, capsys) -> None:  # type: ign
     metrics = record["regressors"]
     assert set(metrics["4/feet"]) >= {"samples", "test", "mae", "train_labels", "test_labels", "ceiling"}
     assert metrics["4/feet"]["samples"] == 2 and metrics["4/feet"]["test"] == 2
-    assert record["test"]["samples"] == 2 and record["data"]["manifest_options"]["max_starts"] == 2
+    assert record["test"]["samples"] == 2 and record["data"]["options"]["max_starts"] == 2 and "max_starts=2" in record["data"]["command"]
     regressors, geometry = load_regressors(models / "regressors.npz")
     assert list(regressors) == ["4/feet"] and regressors["4/feet"].columns == (0,) and geometry == "text"
     # training on the reserved seeds is refused
