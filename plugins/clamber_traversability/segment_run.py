@@ -14,7 +14,8 @@ import numpy as np
 
 from clamber.interfaces import PlanOutcome, PlanStep, SearchLimits
 from clamber.interfaces.segmenter import CONTACT_MODES, Segment
-from clamber.model.types import Goal, Stance
+from clamber.model.types import HANDS, ActionType, Goal, Stance
+from clamber_traversability.labels import MODE_HANDS
 from clamber_traversability.segment_document import SegmentRecord
 
 if TYPE_CHECKING:
@@ -87,18 +88,30 @@ class SegmentRun:
         """Plan one segment (or bridge) with the PFS planner from the last stance so far."""
         self.order.append(f"{planned_by}:{k}")
         outcome = self.planner.run_planner(self.planner.pfs_node, self.stances[-1], goal, mode, self.limits,
-                                    self.last_moved)
+                                           self.last_moved)
         return self._record(k, start, end, mode, method, planned_by, outcome)
+
+    def run_ra(self, start: Stance, goal: Goal, mode: int, blocked: str | None) -> PlanOutcome:
+        """The RA planner from ``start``; a plan that moves ``blocked`` first (§3.2 across the join) or places a
+        palm outside ``mode`` (the text's libraries are per mode; this one is not) is refused (``no_plan``)."""
+        outcome = self.planner.run_planner(self.planner.ra_node, start, goal, mode, self.ra_limits(), blocked)
+        if outcome.status != "success":
+            return outcome
+        actions = [step.transition.action for step in outcome.steps]
+        if actions and blocked is not None and actions[0].end_effector == blocked:
+            return dataclasses.replace(outcome, status="no_plan",
+                                       message=f"RA's plan moves {blocked} first, which the plan moved last (§3.2)")
+        outside = [a.end_effector for a in actions if a.end_effector in HANDS and a.type is not ActionType.BREAK
+                   and a.end_effector not in MODE_HANDS[mode]]
+        if outside:
+            return dataclasses.replace(outcome, status="no_plan", message=(
+                f"RA's plan places {outside[0]}, outside the segment's mode {CONTACT_MODES[mode]}"))
+        return outcome
 
     def ra(self, k: int, segment: Segment, goal: Goal) -> bool:
         """Plan one RA segment from the last stance so far; on failure, PFS from there (Alg. 6 fallback)."""
         self.order.append(f"ra:{k}")
-        outcome = self.planner.run_planner(self.planner.ra_node, self.stances[-1], goal, segment.mode,
-                                    self.ra_limits(), self.last_moved)
-        if outcome.status == "success" and outcome.steps and self.last_moved is not None \
-                and outcome.steps[0].transition.action.end_effector == self.last_moved:
-            outcome = dataclasses.replace(outcome, status="no_plan", message=(
-                f"RA's plan moves {self.last_moved} first, which the plan moved last (§3.2)"))
+        outcome = self.run_ra(self.stances[-1], goal, segment.mode, self.last_moved)
         if outcome.status == "success":
             return self._record(k, segment.start, segment.end, segment.mode, "ra", "ra", outcome)
         if self.expired():
@@ -115,7 +128,7 @@ class SegmentRun:
         self.order.append(f"ra_look_ahead:{k}")
         if stance is None:
             return None
-        outcome = self.planner.run_planner(self.planner.ra_node, stance, goal, segment.mode, self.ra_limits())
+        outcome = self.run_ra(stance, goal, segment.mode, None)
         self.stats.setdefault("ra_look_ahead", []).append({"segment": k, "status": outcome.status,
                                                            "message": outcome.message})
         if outcome.status != "success":

@@ -21,6 +21,9 @@ from clamber.interfaces.segmenter import CONTACT_MODES
 from clamber.scenes import load_scene
 from clamber_traversability.segment_run import exploration_order
 
+#: the palms each mode may place
+PALMS = {"feet": (), "feet_left_palm": ("left_hand",), "feet_right_palm": ("right_hand",),
+         "all": ("left_hand", "right_hand")}
 SCENE = ["env=two_corridor", "seed=0", "planner=segmented", "traversability=features", "plot=null", "progress=false"]
 
 
@@ -47,6 +50,11 @@ def check_joined(document: dict[str, Any]) -> list[dict[str, Any]]:
         assert after["start"] == before["end"]                     # and at its last guiding path pose
     assert segments[-1]["end"] == len(poses) - 1
     assert segments[-1]["stances"][1] == len(document["stances"]) - 1
+    for segment in segments:                                       # each planner kept to its mode's palms
+        first, last = segment["stances"]
+        placed = {t["end_effector"] for t in document["transitions"][first:last]
+                  if t["end_effector"].endswith("hand") and t["type"] != "break"}
+        assert placed <= set(PALMS[segment["mode"]]), (segment, placed)
     heat = block["heat_map"]
     assert len(heat["values"]) >= 1 and heat["resolution"] == pytest.approx(0.15)
     return segments
