@@ -150,7 +150,8 @@ class RetrievedCandidates(SequenceABC):
     aligned``; its contacts' surfaces are −1 (the adaptation assigns them)
     and its provenance gains ``retrieved`` (the library id and the 4×4 world
     motion from the stored plan's frame, for moving its joint trajectory).
-    The records the plans need are read from the store :data:`BATCH` at a time.
+    The records the plans need are read from the store up to :data:`BATCH` at a time: the candidate read
+    and the unbuilt ones of its cluster that follow it (RA visits the clusters in turn).
 
     Parameters
     ----------
@@ -165,7 +166,7 @@ class RetrievedCandidates(SequenceABC):
     def __init__(self, store: PlanStore, ordered: Sequence[tuple[int, int, float, tuple[float, ...]]]) -> None:
         self._store = store
         self._ordered = list(ordered)
-        self._built: list[RetrievedPlan] = []
+        self._built: dict[int, RetrievedPlan] = {}
 
     def __len__(self) -> int:
         return len(self._ordered)
@@ -174,6 +175,11 @@ class RetrievedCandidates(SequenceABC):
     def plan_ids(self) -> list[int]:
         """The library ids of the candidates, in order (no plan is built)."""
         return [self._store.ids[index] for index, *_ in self._ordered]
+
+    @property
+    def cluster_ids(self) -> list[int]:
+        """The cluster of each candidate, in order (no plan is built)."""
+        return [int(cluster) for _, cluster, *_ in self._ordered]
 
     @overload
     def __getitem__(self, item: int) -> RetrievedPlan: ...
@@ -189,15 +195,18 @@ class RetrievedCandidates(SequenceABC):
             k += len(self)
         if not 0 <= k < len(self):
             raise IndexError(f"candidate {item} of {len(self)}")
-        while len(self._built) <= k:
-            self._build(len(self._built) + self.BATCH)
+        if k not in self._built:
+            cluster = self._ordered[k][1]
+            self._build([j for j in range(k, min(k + self.BATCH, len(self)))
+                         if j not in self._built and self._ordered[j][1] == cluster])
         return self._built[k]
 
-    def _build(self, stop: int) -> None:
-        """Build the candidates up to (not including) ``stop``, reading their records in one query."""
-        store, chunk = self._store, self._ordered[len(self._built):stop]
-        records = store.records(store.ids[index] for index, *_ in chunk)
-        for index, cluster_id, score, transform in chunk:
+    def _build(self, positions: list[int]) -> None:
+        """Build the candidates at ``positions`` (of the order), reading their records in one query."""
+        store = self._store
+        records = store.records(store.ids[self._ordered[k][0]] for k in positions)
+        for k in positions:
+            index, cluster_id, score, transform = self._ordered[k]
             plan_id = store.ids[index]
             record = records[plan_id]
             sequence = store.sequences[index]
@@ -206,8 +215,8 @@ class RetrievedCandidates(SequenceABC):
             motion = yaw_transform(*transform) @ np.linalg.inv(record.transform)
             provenance = {**record.provenance, "retrieved": {"plan_id": plan_id, "motion": motion.tolist()}}
             plan = LibraryPlan(tuple(stances), record.actions, store.robot, provenance, record.trajectory)
-            self._built.append(RetrievedPlan(plan_id, int(cluster_id), float(score),
-                                             tuple(float(v) for v in transform), plan))  # type: ignore[arg-type]
+            self._built[k] = RetrievedPlan(plan_id, int(cluster_id), float(score),
+                                           tuple(float(v) for v in transform), plan)  # type: ignore[arg-type]
 
 
 __all__ = ["RetrievedCandidates", "SqliteConfig", "SqlitePlanLibrary", "shipped_library"]

@@ -13,8 +13,11 @@ kinematics checker where configured) — and, when a motion generator is
 configured, the whole sequence through it (the seed's CES: an optimisation
 failure rejects the candidate; the motion found is reported in ``stats.motion``
 — the motion generator interface has no plan-file form of its trajectory, which
-``clamber motion PLAN method=ces`` writes). The first candidate that passes wins; when
-none does the status is ``library_exhausted``, and ``timeout`` when the time
+``clamber motion PLAN method=ces`` writes). The candidates are tried with the clusters
+visited in turn, ``planner.cluster_patience`` members at a time
+(:func:`~clamber_library.trial_order.interleaved_order`: a permutation of Alg. 3's order, which keeps each
+cluster's members in their order). The first candidate that passes wins; when
+none does (every candidate tried) the status is ``library_exhausted``, and ``timeout`` when the time
 limit or an interrupt comes first. The candidates' repairs share one
 :class:`~clamber_library.repair.StepCache` per environment (``stats.repair_cache_hits``).
 """
@@ -44,6 +47,7 @@ from clamber.interfaces.plan_library import PlanLibrary, RetrievedPlan
 from clamber.model.types import Stance, Transition
 
 from clamber_library.repair import StepCache
+from clamber_library.trial_order import interleaved_order
 
 #: the adaptations of a candidate (:attr:`RaConfig.adaptations`)
 ADAPTATIONS = ("regions", "projection")
@@ -70,12 +74,18 @@ class RaConfig(StrategyConfig):
         A step of the adapted plan that fails a check is replaced by the nearest feasible step of the
         transition model within this contact distance (Eq. 4.2, m; :mod:`clamber_library.repair`);
         0: no replacement, every adapted step must pass as it is.
+    cluster_patience
+        Candidates of one cluster tried before the next cluster's turn: the clusters of Alg. 3's
+        order are visited round robin, this many members at a time
+        (:func:`clamber_library.trial_order.interleaved_order`; every candidate is still tried before
+        the library is exhausted); 0: Alg. 3's order, each cluster to its last member.
     """
 
     name: str = "ra"
     motion: str = "ces"
     adaptations: list[str] = field(default_factory=lambda: list(ADAPTATIONS))
     repair_radius: float = option(0.15, ge=0)
+    cluster_patience: int = option(2, ge=0)
 
     def __post_init__(self) -> None:
         unknown = [a for a in self.adaptations if a not in ADAPTATIONS]
@@ -167,7 +177,11 @@ class RetrieveAndAdapt(Planner):
             return PlanOutcome(status, message, stances, steps, solutions, stats)
 
         start = environment.start
-        for retrieved in candidates:
+        cluster_ids = getattr(candidates, "cluster_ids", None)   # a lazy sequence gives them unbuilt
+        order = interleaved_order(cluster_ids if cluster_ids is not None else [c.cluster for c in candidates],
+                                  self.config.cluster_patience)  # type: ignore[attr-defined]
+        for rank in order:
+            retrieved = candidates[rank]
             if limits.stop.is_set() or time.monotonic() - started >= limits.time_limit:
                 reason = "interrupted" if limits.stop.is_set() else f"time limit of {limits.time_limit:g} s reached"
                 return outcome("timeout", f"{reason} after {stats['tried']} of {len(candidates)} library "
@@ -178,7 +192,7 @@ class RetrieveAndAdapt(Planner):
                 stances, steps = found
                 cost = float(sum(sum(step.cost_terms.values()) for step in steps))
                 stats.update(plan_id=retrieved.plan_id, cluster=retrieved.cluster, score=retrieved.score,
-                             transform=list(retrieved.transform), adaptation=self.adaptation)
+                             alg3_rank=rank, transform=list(retrieved.transform), adaptation=self.adaptation)
                 return outcome("success", f"library plan {retrieved.plan_id} adapted (candidate {stats['tried']} "
                                f"of {len(candidates)}, Ξ = {retrieved.score:.3f})", stances, steps,
                                [{"time_s": time.monotonic() - started, "cost": cost}])

@@ -1,0 +1,106 @@
+"""The order in which RA tries the candidates (:mod:`clamber_library.trial_order`) and what RA claims with it.
+
+The clusters of Alg. 3's order are visited round robin, ``planner.cluster_patience`` members at a time:
+a permutation of Alg. 3's order (every candidate is tried before ``library_exhausted``), each cluster's
+members in their Alg. 3 order, ``cluster_patience=0`` Alg. 3's order itself.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from omegaconf import OmegaConf
+
+from clamber.app.cli import compose
+from clamber.app.compose import build_planner, robot_of
+from clamber.formats.plan import plan_document
+from clamber.interfaces import PlanningContext, SearchLimits
+from clamber.model.robot import load_robot
+from clamber.model.types import Environment
+from clamber.scenes import load_scene
+from clamber.validate import validate_plan
+
+from clamber_library.datagen import library_subset
+from clamber_library.library import SqliteConfig, SqlitePlanLibrary, shipped_library
+from clamber_library.planner import LIBRARY_EXHAUSTED
+from clamber_library.trial_order import interleaved_order
+
+CLUSTERS = [5, 5, 5, 7, 7, 9, 5]   # cluster 5's last member after the others, as a "best" order can leave it
+
+
+def _plan(overrides: list[str], environment: Environment, time_limit: float = 20.0) -> tuple[dict[str, Any], Any]:
+    """Compose ``clamber plan`` overrides, plan ``environment``; (its document, validated, and the outcome)."""
+    cfg, registry = compose(["plot=null", "progress=false", f"time_limit={time_limit}", *overrides])
+    robot = robot_of(cfg)
+    outcome = build_planner(cfg, registry, environment, robot).plan(SearchLimits(time_limit=time_limit))
+    document = plan_document(outcome, environment, robot, OmegaConf.to_container(cfg, resolve=True))
+    report = validate_plan(document, environment, robot)
+    document["stats"]["validation"] = "passed" if report.ok else report.summary()
+    return document, outcome
+
+
+def test_patience_two_visits_each_cluster_two_members_at_a_time() -> None:
+    assert interleaved_order(CLUSTERS, 2) == [0, 1, 3, 4, 5, 2, 6]
+
+
+def test_patience_one_is_a_round_robin_and_zero_is_alg3s_order() -> None:
+    assert interleaved_order(CLUSTERS, 1) == [0, 3, 5, 1, 4, 2, 6]
+    assert interleaved_order(CLUSTERS, 0) == list(range(len(CLUSTERS)))
+    assert interleaved_order(CLUSTERS, 3) == [0, 1, 2, 3, 4, 5, 6]
+    assert interleaved_order([], 2) == []
+
+
+@pytest.mark.parametrize("patience", [1, 2, 3, 5])
+def test_the_order_is_a_permutation_keeping_each_clusters_members_in_order(patience: int) -> None:
+    rng = np.random.default_rng(patience)
+    clusters = rng.integers(0, 6, size=60).tolist()
+    order = interleaved_order(clusters, patience)
+    assert sorted(order) == list(range(60))
+    for cluster in set(clusters):
+        members = [k for k in order if clusters[k] == cluster]
+        assert members == sorted(members)
+    firsts = [order.index(clusters.index(c)) for c in dict.fromkeys(clusters)]
+    assert firsts == sorted(firsts)   # the clusters' first turns keep Alg. 3's cluster order
+
+
+def test_a_negative_patience_is_refused() -> None:
+    with pytest.raises(ValueError, match="patience"):
+        interleaved_order(CLUSTERS, -1)
+
+
+def test_the_lazy_candidates_give_their_clusters_unbuilt_and_build_out_of_order() -> None:
+    environment = load_scene("random_surfaces", 100002)
+    library = SqlitePlanLibrary(SqliteConfig(), PlanningContext(environment, load_robot("talos")))
+    candidates = library.candidates(environment)
+    clusters = candidates.cluster_ids
+    assert len(clusters) == len(candidates) and not candidates._built
+    order = interleaved_order(clusters, 2)
+    jumped = [candidates[k] for k in order[:12]]
+    assert [c.cluster for c in jumped] == [clusters[k] for k in order[:12]]
+    built = set(candidates._built)   # what a jump builds: the plan read and the next of its cluster
+    assert built >= set(order[:12]) and len(built) < max(order[:12]) + 1
+    in_order = SqlitePlanLibrary(SqliteConfig(), PlanningContext(environment, load_robot("talos"))).candidates(
+        environment)
+    for k, got in zip(order[:12], jumped):
+        want = in_order[k]
+        assert (got.plan_id, got.cluster, got.score) == (want.plan_id, want.cluster, want.score)
+        for a, b in zip(got.plan.stances, want.plan.stances):
+            assert a.key() == b.key()
+
+
+@pytest.fixture(scope="module")
+def twenty(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The shipped library's first 20 plans."""
+    path = tmp_path_factory.mktemp("library") / "twenty.sqlite"
+    assert library_subset(shipped_library("talos"), path, 20) == 20
+    return path
+
+
+def test_with_clusters_interleaved_ra_still_tries_every_candidate_before_it_is_exhausted(twenty: Path) -> None:
+    environment = load_scene("walk_flat_with_wall", 0)   # goal 1.2 m ahead: no 2-4 m plan fits it
+    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
+                           f"plan_library.path={twenty}", "planner.cluster_patience=2"], environment)
+    assert outcome.status == LIBRARY_EXHAUSTED and plan["stats"]["validation"] == "passed"
+    assert outcome.stats["candidates"] == 14 and outcome.stats["tried"] == 14
