@@ -185,9 +185,10 @@ class SegmentRun:
             return PlanOutcome("success", f"{len(self.records)} segments joined", self.stances, self.steps,
                                [{"time_s": elapsed, "cost": cost}], self.stats)
         last = self.records[-1]
-        status = "timeout" if self.expired() or self.failed.status == "timeout" else "no_plan"
+        # as PFS reports it: ``timeout`` for an interrupted run, ``no_plan`` (with the reason) for the time limit
+        status = "timeout" if self.limits.stop.is_set() or self.failed.status == "timeout" else "no_plan"
         reason = "interrupted" if self.limits.stop.is_set() else \
-            f"time limit of {self.limits.time_limit:g} s reached" if status == "timeout" else self.failed.message
+            f"time limit of {self.limits.time_limit:g} s reached" if self.expired() else self.failed.message
         return PlanOutcome(status, f"segment {len(self.records)} ({last.planned_by}, guiding path poses "
                            f"{last.start}-{last.end}) failed: {reason}; the stances of the segments before it",
                            self.stances, self.steps, [], self.stats)

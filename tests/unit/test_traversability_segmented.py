@@ -128,7 +128,7 @@ def test_with_ra_not_installed_every_segment_is_pfs() -> None:
 def test_a_time_limit_spent_on_the_guiding_path_times_out_at_the_start() -> None:
     document, report = segmented(["planner.ra_planner=null"], time_limit=0.2)
     assert report.ok, report.summary()
-    assert document["status"] == "timeout"
+    assert document["status"] == "no_plan"      # as PFS: timeout only for an interrupted run
     assert "time limit of 0.2 s reached" in document["message"]
     assert len(document["stances"]) == 1 and document["transitions"] == []
 
