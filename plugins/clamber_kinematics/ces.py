@@ -50,6 +50,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from clamber.interfaces.motion_generator import TIME_LIMIT
 from clamber.model.types import Action, Stance
 from clamber_kinematics.ik import IKResult, IKSettings, WholeBodyIK
 from clamber_kinematics.motion import FrameTask, MotionGenerator, MotionResult
@@ -155,10 +156,15 @@ class ElasticStrip:
 
     # ------------------------------------------------------------------ generation
 
-    def generate(self, stances: Sequence[Stance], actions: Sequence[Action]) -> MotionResult:
-        """The optimised, checked trajectory through ``stances`` (``actions[k]``: stance k → k + 1)."""
+    def generate(self, stances: Sequence[Stance], actions: Sequence[Action],
+                 deadline: float | None = None) -> MotionResult:
+        """The optimised, checked trajectory through ``stances`` (``actions[k]``: stance k → k + 1).
+
+        Past ``deadline`` (:func:`time.monotonic`) it stops within one strip
+        sweep or one frame's projection: ``failed``, reason ``time_limit``.
+        """
         begin = time.perf_counter()
-        initial = self.interpolation.generate(stances, actions, keep_going=True)
+        initial = self.interpolation.generate(stances, actions, keep_going=True, deadline=deadline)
         if initial.status != "ok":
             initial.time_s = time.perf_counter() - begin
             return initial
@@ -166,11 +172,14 @@ class ElasticStrip:
         self._problems, self._heights = {}, {}
         waypoints = self.waypoints(tasks)
         strip = [np.array(initial.q[i], dtype=float) for i in waypoints]
-        self.optimise(strip, [tasks[i] for i in waypoints], waypoints)
         out = MotionResult("ok")
+        if not self.optimise(strip, [tasks[i] for i in waypoints], waypoints, deadline):
+            return self._stopped(out, 0, begin)
         for w, (i, j) in enumerate(zip(waypoints, waypoints[1:] + [None])):
             frames = [i] if j is None else range(i, j)
             for t in frames:
+                if deadline is not None and time.monotonic() >= deadline:
+                    return self._stopped(out, max(tasks[t].transition, 0), begin)
                 q0 = strip[w] if t == i else self.pin.interpolate(self.body.model, strip[w], strip[w + 1],
                                                                   (t - i) / (j - i))   # type: ignore[operator]
                 result = self.project(q0, tasks[t])
@@ -193,6 +202,13 @@ class ElasticStrip:
         return out
 
     @staticmethod
+    def _stopped(out: MotionResult, k: int, begin: float) -> MotionResult:
+        out.status, out.failed_transition, out.reason = "failed", k, TIME_LIMIT
+        out.message = f"transition {k}: time limit reached"
+        out.time_s = time.perf_counter() - begin
+        return out
+
+    @staticmethod
     def _label(k: int, actions: Sequence[Action]) -> str:
         if not actions:
             return "start stance"
@@ -211,12 +227,17 @@ class ElasticStrip:
 
     # ------------------------------------------------------------------ the strip
 
-    def optimise(self, strip: list[np.ndarray], tasks: Sequence[FrameTask], frames: Sequence[int]) -> None:
-        """``iterations`` Gauss-Seidel sweeps of :meth:`step` over the strip (in place)."""
+    def optimise(self, strip: list[np.ndarray], tasks: Sequence[FrameTask], frames: Sequence[int],
+                 deadline: float | None = None) -> bool:
+        """``iterations`` Gauss-Seidel sweeps of :meth:`step` over the strip (in place); False: the deadline
+        passed before the last sweep ended (checked before each waypoint's step)."""
         self._set_posture_weight(self.settings.smoothing_weight)
         for _ in range(self.settings.iterations):
             for w, task in enumerate(tasks):
+                if deadline is not None and time.monotonic() >= deadline:
+                    return False
                 strip[w] = self.step(strip[w], task, self._between(strip, frames, w))
+        return True
 
     def _between(self, strip: list[np.ndarray], frames: Sequence[int], w: int) -> np.ndarray:
         """The internal force's target of waypoint ``w``: its neighbours interpolated at its frame."""

@@ -96,8 +96,9 @@ class Interpolation(interfaces.MotionGenerator):
                                          polygons=context.support_polygons)
         self.body = self.generator.body
 
-    def generate(self, stances: Sequence[Stance], actions: Sequence[Action]) -> MotionResult:
-        return self.generator.generate(stances, actions)
+    def generate(self, stances: Sequence[Stance], actions: Sequence[Action],
+                 deadline: float | None = None) -> MotionResult:
+        return self.generator.generate(stances, actions, deadline=deadline)
 
 
 class ContactElasticStrip(interfaces.MotionGenerator):
@@ -116,8 +117,9 @@ class ContactElasticStrip(interfaces.MotionGenerator):
         self.strip = ElasticStrip(interpolation, strip)
         self.body = interpolation.body
 
-    def generate(self, stances: Sequence[Stance], actions: Sequence[Action]) -> MotionResult:
-        return self.strip.generate(stances, actions)
+    def generate(self, stances: Sequence[Stance], actions: Sequence[Action],
+                 deadline: float | None = None) -> MotionResult:
+        return self.strip.generate(stances, actions, deadline)
 
 
 GENERATORS: dict[str, type[Any]] = {"interpolation": Interpolation, "ces": ContactElasticStrip}

@@ -46,6 +46,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
 from clamber import interfaces
+from clamber.interfaces.motion_generator import TIME_LIMIT
 from clamber.model.robot import RobotModel
 from clamber.physics.statics import SupportPolygons, polygon_distance
 from clamber.model.types import FEET, Action, ActionType, Environment, Stance
@@ -252,11 +253,13 @@ class MotionGenerator(interfaces.MotionGenerator):
     # ------------------------------------------------------------------ generation
 
     def generate(self, stances: Sequence[Stance], actions: Sequence[Action],
-                 keep_going: bool = False) -> MotionResult:
+                 keep_going: bool = False, deadline: float | None = None) -> MotionResult:
         """The trajectory through ``stances`` (``actions[k]`` leads from stance ``k`` to ``k+1``).
 
         With ``keep_going`` a failed frame is kept and recorded in ``failures``
         (the result stays ``ok`` unless a support admits no static equilibrium).
+        Past ``deadline`` (:func:`time.monotonic`) it stops before the next
+        transition: ``failed`` with reason ``time_limit``.
         """
         begin = time.perf_counter()
         self._keep_going = keep_going
@@ -281,6 +284,8 @@ class MotionGenerator(interfaces.MotionGenerator):
         out.in_contact.append(list(stances[0].end_effectors))
         q = first.q
         for k, action in enumerate(actions):
+            if deadline is not None and time.monotonic() >= deadline:
+                return self._fail(out, k, TIME_LIMIT, f"transition {k}: time limit reached", begin)
             started = time.perf_counter()
             q, failure = self._transition(k, stances[k], stances[k + 1], action, q, out)
             out.transition_time_s.append(time.perf_counter() - started)

@@ -153,3 +153,25 @@ def test_plan_motion_option_names_a_method() -> None:
         compose(["motion={method: spline}"])
     with pytest.raises(InputError, match="motion_generator.step must be ≤ 1, got 3"):
         compose(["motion={method: ces, step: 3}"])
+
+
+@pytest.mark.parametrize("name", ["ces", "interpolation"])
+def test_a_deadline_stops_the_motion_within_one_step(name: str) -> None:
+    """A deadline that passes during the generation ends it as ``failed``/``time_limit`` at a transition of
+    the walk, where the same walk without one is ``ok``."""
+    import time
+
+    from clamber.interfaces import TIME_LIMIT
+
+    document = plan(SHORT_WALK)
+    env = environment_from_document(document["environment"]["document"])
+    stances, actions = plan_sequence(document, env)
+    generator = REGISTRY.build("motion_generator", {"name": name}, PlanningContext(env, load_robot(), 0))
+    started = time.monotonic()
+    full = generator.generate(stances, actions)
+    whole = time.monotonic() - started
+    assert full.status == "ok", full.message
+    started = time.monotonic()
+    stopped = generator.generate(stances, actions, deadline=started + 0.3 * whole)
+    assert stopped.status == "failed" and stopped.reason == TIME_LIMIT, (stopped.status, stopped.reason)
+    assert 0 <= stopped.failed_transition < len(actions)

@@ -5,7 +5,7 @@ from clamber.interfaces.edge_cost import EdgeCost
 from clamber.interfaces.feasibility import FeasibilityChecker
 from clamber.interfaces.heuristic import Heuristic
 from clamber.interfaces.capturability_model import CaptureOption, CaptureQueries, CapturabilityModel
-from clamber.interfaces.motion_generator import JointTrajectory, MotionGenerator
+from clamber.interfaces.motion_generator import TIME_LIMIT, JointTrajectory, MotionGenerator
 from clamber.interfaces.plan_library import LibraryPlan, PlanCluster, PlanLibrary, RetrievedPlan
 from clamber.interfaces.segmenter import CONTACT_MODES, GuidingPath, Segment, Segmenter
 from clamber.interfaces.traversability_model import TraversabilityModel
@@ -27,4 +27,4 @@ __all__ = [
 ]
 __all__ += ["CONTACT_MODES", "CaptureOption", "CaptureQueries", "CapturabilityModel", "DynamicsModel",
             "GuidingPath", "JointTrajectory", "LibraryPlan", "MotionGenerator", "PlanCluster", "PlanLibrary",
-            "RetrievedPlan", "Segment", "Segmenter", "TransitionDynamics", "TraversabilityModel"]
+            "RetrievedPlan", "Segment", "Segmenter", "TIME_LIMIT", "TransitionDynamics", "TraversabilityModel"]

@@ -42,6 +42,10 @@ class JointTrajectory:
     in_contact: list[list[str]] = field(default_factory=list)
 
 
+#: The ``reason`` of a trajectory stopped by its ``deadline`` (the sequence may still be feasible).
+TIME_LIMIT = "time_limit"
+
+
 class MotionGenerator(Strategy, ABC):
     """Turns a contact sequence into a checked joint trajectory (the plan's SPEC §2 ``trajectory``).
 
@@ -58,5 +62,13 @@ class MotionGenerator(Strategy, ABC):
     """
 
     @abstractmethod
-    def generate(self, stances: Sequence[Stance], actions: Sequence[Action]) -> JointTrajectory:
-        """The trajectory through ``stances`` (``actions[k]`` leads from stance ``k`` to ``k + 1``)."""
+    def generate(self, stances: Sequence[Stance], actions: Sequence[Action],
+                 deadline: float | None = None) -> JointTrajectory:
+        """The trajectory through ``stances`` (``actions[k]`` leads from stance ``k`` to ``k + 1``).
+
+        ``deadline`` is a :func:`time.monotonic` instant (``None``: none). Past
+        it the generator stops within one of its own steps (a transition's
+        frames, one sweep of an optimiser) with status ``failed``, reason
+        :data:`TIME_LIMIT` and ``failed_transition`` the transition it had
+        reached: a time limit is a stop, not a verdict on the sequence.
+        """

@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import json
+import time
 from typing import Any, Hashable, Sequence
 
 import numpy as np
@@ -25,6 +26,7 @@ from clamber.interfaces import (
     JointTrajectory,
     MotionGenerator,
     PlanningContext,
+    TIME_LIMIT,
     Strategy,
     TransitionDynamics,
     TransitionModel,
@@ -140,7 +142,15 @@ def check_dynamics_model(model: DynamicsModel, context: PlanningContext, atol: f
 
 
 def check_motion_generator(generator: MotionGenerator, stances: Sequence[Stance], actions: Sequence[Action]) -> None:
-    """The :class:`MotionGenerator` contract on one contact sequence (``actions[k]``: stance k → k + 1)."""
+    """The :class:`MotionGenerator` contract on one contact sequence (``actions[k]``: stance k → k + 1).
+
+    With a deadline already past, a sequence of at least one transition stops as ``failed`` with reason
+    :data:`TIME_LIMIT` at a transition of the sequence.
+    """
+    if actions:
+        stopped = generator.generate(stances, actions, deadline=time.monotonic() - 1.0)
+        assert stopped.status == "failed" and stopped.reason == TIME_LIMIT, (stopped.status, stopped.reason)
+        assert stopped.failed_transition is not None and 0 <= stopped.failed_transition < len(actions)
     result = generator.generate(stances, actions)
     assert isinstance(result, JointTrajectory), type(result).__name__
     assert result.status in ("ok", "failed"), result.status
