@@ -26,6 +26,10 @@ default
     overhead). cProfile's per-call overhead inflates call-heavy code; shares, not absolute times, are the
     point.
 
+Both revisions plan the same environment: this checkout's builtin scene (``clamber.scenes.scene_document``,
+written once per scene and seed into the work folder) given as ``env=FILE``, so a scene generator changed
+since the baseline (two_corridor, session 6) does not change what is compared.
+
 Every plan either revision produces is re-checked by this checkout's independent validator
 (:func:`clamber.validate.validate_plan`); failures are listed.
 """
@@ -133,13 +137,23 @@ def checkout_revision() -> Revision:
     return Revision("current", git("rev-parse", "--short=7", "HEAD") + ("+worktree" if dirty else ""), ROOT)
 
 
+def scene_file(scene: str, seed: int, workdir: Path) -> Path:
+    """This checkout's builtin ``scene`` at ``seed`` as an environment file in ``workdir`` (written once)."""
+    from clamber.scenes import scene_document
+
+    path = workdir / f"env-{scene}-{seed}.json"
+    if not path.exists():
+        path.write_text(json.dumps(scene_document(scene, seed), default=float))
+    return path
+
+
 def plan(revision: Revision, scene: str, seed: int, time_limit: float, workdir: Path,
          extra: tuple[str, ...] = (), profile: Path | None = None) -> dict[str, Any]:
     """One ``clamber plan`` of ``revision`` in its own process; the plan document and what was imported."""
     out = workdir / f"{revision.label}-{scene}-{seed}-{time.monotonic_ns()}.json"
     meta = out.with_suffix(".meta.json")
     args = [sys.executable, "-c", DRIVER, revision.cli_module, str(meta), str(profile or ""), "plan",
-            f"env={scene}", f"seed={seed}", f"time_limit={time_limit}", f"out={out}", "plot=null",
+            f"env={scene_file(scene, seed, workdir)}", f"seed={seed}", f"time_limit={time_limit}", f"out={out}", "plot=null",
             "progress=false", *extra]
     started = time.perf_counter()
     proc = subprocess.run(args, env=revision.environment(), cwd=workdir, capture_output=True, text=True)
