@@ -16,8 +16,11 @@ failure rejects the candidate; the motion found is reported in ``stats.motion``
 ``clamber motion PLAN method=ces`` writes). The candidates are tried with the clusters
 visited in turn, ``planner.cluster_patience`` members at a time
 (:func:`~clamber_library.trial_order.interleaved_order`: a permutation of Alg. 3's order, which keeps each
-cluster's members in their order). The first candidate that passes wins; when
-none does (every candidate tried) the status is ``library_exhausted``, and ``timeout`` when the time
+cluster's members in their order); an adapted plan that places a contact near a dead end of the
+earlier repairs (a step with no feasible way,
+:meth:`~clamber_library.repair.StepCache.near_dead_end`) is checked after all the others. The first
+candidate that passes wins; when none does (every adaptation of every candidate checked) the status
+is ``library_exhausted``, and ``timeout`` when the time
 limit or an interrupt comes first. The candidates' repairs share one
 :class:`~clamber_library.repair.StepCache` per environment (``stats.repair_cache_hits``).
 """
@@ -26,7 +29,7 @@ from __future__ import annotations
 import time
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -44,7 +47,7 @@ from clamber.interfaces import (
 )
 from clamber.interfaces.options import option
 from clamber.interfaces.plan_library import PlanLibrary, RetrievedPlan
-from clamber.model.types import Stance, Transition
+from clamber.model.types import Action, Stance, Transition
 
 from clamber_library.repair import StepCache
 from clamber_library.trial_order import interleaved_order
@@ -79,6 +82,12 @@ class RaConfig(StrategyConfig):
         order are visited round robin, this many members at a time
         (:func:`clamber_library.trial_order.interleaved_order`; every candidate is still tried before
         the library is exhausted); 0: Alg. 3's order, each cluster to its last member.
+    dead_end_distance
+        An adapted plan that places a contact within this distance (m) of a dead end of the
+        environment's earlier repairs (a step's contact with no feasible way to it,
+        :class:`~clamber_library.repair.StepCache`) is checked after every other candidate — still
+        checked, so ``library_exhausted`` means every adaptation of every candidate failed; 0: none
+        deferred.
     """
 
     name: str = "ra"
@@ -86,6 +95,7 @@ class RaConfig(StrategyConfig):
     adaptations: list[str] = field(default_factory=lambda: list(ADAPTATIONS))
     repair_radius: float = option(0.15, ge=0)
     cluster_patience: int = option(2, ge=0)
+    dead_end_distance: float = option(0.12, ge=0)
 
     def __post_init__(self) -> None:
         unknown = [a for a in self.adaptations if a not in ADAPTATIONS]
@@ -180,37 +190,65 @@ class RetrieveAndAdapt(Planner):
         cluster_ids = getattr(candidates, "cluster_ids", None)   # a lazy sequence gives them unbuilt
         order = interleaved_order(cluster_ids if cluster_ids is not None else [c.cluster for c in candidates],
                                   self.config.cluster_patience)  # type: ignore[attr-defined]
+        deferred: list[tuple[int, RetrievedPlan, str, tuple[list[Stance], list[Action]]]] = []
+        stats.update(deferred=0, deferred_tried=0)
+
+        def stopped() -> str | None:
+            if limits.stop.is_set():
+                return "interrupted"
+            if time.monotonic() - started >= limits.time_limit:
+                return f"time limit of {limits.time_limit:g} s reached"
+            return None
+
+        def success(rank: int, retrieved: RetrievedPlan, found: tuple[list[Stance], list[PlanStep]]) -> PlanOutcome:
+            stances, steps = found
+            cost = float(sum(sum(step.cost_terms.values()) for step in steps))
+            stats.update(plan_id=retrieved.plan_id, cluster=retrieved.cluster, score=retrieved.score,
+                         alg3_rank=rank, transform=list(retrieved.transform), adaptation=self.adaptation)
+            return outcome("success", f"library plan {retrieved.plan_id} adapted (candidate {stats['tried']} "
+                           f"of {len(candidates)}, Ξ = {retrieved.score:.3f})", stances, steps,
+                           [{"time_s": time.monotonic() - started, "cost": cost}])
+
         for rank in order:
-            retrieved = candidates[rank]
-            if limits.stop.is_set() or time.monotonic() - started >= limits.time_limit:
-                reason = "interrupted" if limits.stop.is_set() else f"time limit of {limits.time_limit:g} s reached"
+            if (reason := stopped()) is not None:
                 return outcome("timeout", f"{reason} after {stats['tried']} of {len(candidates)} library "
                                "candidates, none feasible", [start], [], [])
+            retrieved = candidates[rank]
             stats["tried"] += 1
-            found = self._try(retrieved, regions, failures, cache)
+            before = len(deferred)
+            found = self._try(retrieved, regions, failures, cache,
+                              lambda method, adapted: deferred.append((rank, retrieved, method, adapted)))
+            stats["deferred"] += len(deferred) - before
             if found is not None:
-                stances, steps = found
-                cost = float(sum(sum(step.cost_terms.values()) for step in steps))
-                stats.update(plan_id=retrieved.plan_id, cluster=retrieved.cluster, score=retrieved.score,
-                             alg3_rank=rank, transform=list(retrieved.transform), adaptation=self.adaptation)
-                return outcome("success", f"library plan {retrieved.plan_id} adapted (candidate {stats['tried']} "
-                               f"of {len(candidates)}, Ξ = {retrieved.score:.3f})", stances, steps,
-                               [{"time_s": time.monotonic() - started, "cost": cost}])
+                return success(rank, retrieved, found)
+        for rank, retrieved, method, adapted in deferred:   # near a dead end: tried last, but tried
+            if (reason := stopped()) is not None:
+                return outcome("timeout", f"{reason} after {stats['tried']} of {len(candidates)} library "
+                               f"candidates and {stats['deferred_tried']} of the {stats['deferred']} adaptations "
+                               "deferred near dead ends, none feasible", [start], [], [])
+            stats["deferred_tried"] += 1
+            found = self._check(method, adapted, failures, cache)
+            if found is not None:
+                self.adaptation["deferred"] = True  # type: ignore[index]
+                return success(rank, retrieved, found)
         return outcome(LIBRARY_EXHAUSTED, f"library exhausted: none of {len(candidates)} candidates of "
                        f"{len(self.library)} plans is feasible here", [start], [], [])
 
-    def _try(self, retrieved: RetrievedPlan, regions: Any, failures: Counter[str],
-             cache: StepCache) -> tuple[list[Stance], list[PlanStep]] | None:
+    def _try(self, retrieved: RetrievedPlan, regions: Any, failures: Counter[str], cache: StepCache,
+             defer: Callable[[str, tuple[list[Stance], list[Action]]], None]
+             ) -> tuple[list[Stance], list[PlanStep]] | None:
         """Adapt one candidate (each adaptation of ``config.adaptations`` in turn), repair and check it.
 
         The plan of the first adaptation that passes, or ``None`` with each failure counted as
         ``<adaptation>:<reason>``: ``unplaced`` (a contact without a place, or the goal not reached),
         ``unrepaired`` (a step with no feasible replacement, :func:`clamber_library.repair.repair`),
-        ``motion`` (an optimisation failure of the motion generator).
+        ``motion`` (an optimisation failure of the motion generator). An adapted plan that places a
+        contact within ``config.dead_end_distance`` of a dead end of the environment's earlier repairs
+        (:meth:`StepCache.near_dead_end`) is handed to ``defer`` instead, to be checked after every
+        candidate (:meth:`_check`).
         """
         from clamber_library.adaptation import adapt
         from clamber_library.projection import project_sequence
-        from clamber_library.repair import repair
         from clamber_library.sequence import world_sequence
 
         environment = self.context.environment
@@ -221,23 +259,37 @@ class RetrieveAndAdapt(Planner):
             if adapted is None:
                 failures[f"{method}:unplaced"] += 1
                 continue
-            repaired = repair(adapted[0], adapted[1], environment, self.context.robot, self.pipeline.transition,
-                              self.pipeline.checkers, self.config.repair_radius,  # type: ignore[attr-defined]
-                              self.rejections, cache=cache)
-            if repaired is None:
-                failures[f"{method}:unrepaired"] += 1
+            if cache.near_dead_end(*adapted, self.config.dead_end_distance):  # type: ignore[attr-defined]
+                defer(method, adapted)
                 continue
-            transitions, replaced = repaired
-            stances = [environment.start, *(t.child.stance for t in transitions)]
-            if self.pipeline.motion is not None:
-                trajectory = self.pipeline.motion.generate(stances, [t.action for t in transitions])
-                if trajectory.status != "ok":
-                    failures[f"{method}:motion"] += 1
-                    continue
-                self.motion_note.update(status="ok", frames=len(trajectory.q))
-            self.adaptation = {"method": method, "steps_replaced": replaced}
-            return stances, self.pipeline.steps(transitions)
+            found = self._check(method, adapted, failures, cache)
+            if found is not None:
+                return found
         return None
+
+    def _check(self, method: str, adapted: tuple[list[Stance], list[Action]], failures: Counter[str],
+               cache: StepCache) -> tuple[list[Stance], list[PlanStep]] | None:
+        """Repair an adapted plan and pass it through the motion generator; its stances and steps, or
+        ``None`` with the failure counted (see :meth:`_try`)."""
+        from clamber_library.repair import repair
+
+        environment = self.context.environment
+        repaired = repair(adapted[0], adapted[1], environment, self.context.robot, self.pipeline.transition,
+                          self.pipeline.checkers, self.config.repair_radius,  # type: ignore[attr-defined]
+                          self.rejections, cache=cache)
+        if repaired is None:
+            failures[f"{method}:unrepaired"] += 1
+            return None
+        transitions, replaced = repaired
+        stances = [environment.start, *(t.child.stance for t in transitions)]
+        if self.pipeline.motion is not None:
+            trajectory = self.pipeline.motion.generate(stances, [t.action for t in transitions])
+            if trajectory.status != "ok":
+                failures[f"{method}:motion"] += 1
+                return None
+            self.motion_note.update(status="ok", frames=len(trajectory.q))
+        self.adaptation = {"method": method, "steps_replaced": replaced, "deferred": False}
+        return stances, self.pipeline.steps(transitions)
 
 
 __all__ = ["ADAPTATIONS", "LIBRARY_EXHAUSTED", "PlanPipeline", "RaConfig", "RetrieveAndAdapt"]

@@ -24,6 +24,16 @@ of Alg. 3's order reach (the start stance at least; plans of one cluster often
 share their first replacements) is expanded and checked once. A cached verdict
 is the one the checkers gave that very transition, so a repaired plan is the
 one an uncached repair finds.
+
+The cache also keeps the repairs' dead ends: the adapted contacts of the steps
+for which no feasible way was found (neither the contact itself nor any
+replacement within ``radius``). On Ch. IV's environments a dead end is mostly
+a place, not a state: the footprint and collision tests that reject every
+placement around it (the checkers' reasons at dead ends: ~90 % collision or
+footprint) do not depend on the other contacts. RA tries a candidate that
+places a contact near a known dead end after the others
+(:meth:`StepCache.near_dead_end`, :mod:`clamber_library.planner`); it still
+tries it.
 """
 from __future__ import annotations
 
@@ -104,7 +114,32 @@ class StepCache:
         self._states: dict[int, tuple[State, tuple[Any, ...]]] = {}
         self._steps: dict[tuple[Any, ...], list[Transition]] = {}
         self._verdicts: dict[tuple[Any, ...], Transition | None] = {}   # the transition passed, or None
+        self._dead_ends: dict[str, list[np.ndarray]] = {}   # per end effector: positions of dead-end contacts
         self.hits = 0
+
+    def add_dead_end(self, contact: Contact) -> None:
+        """Record ``contact`` as a step's target for which no feasible way was found."""
+        self._dead_ends.setdefault(contact.end_effector, []).append(np.asarray(contact.position, dtype=float))
+
+    @property
+    def dead_ends(self) -> int:
+        """How many dead ends were recorded."""
+        return sum(len(points) for points in self._dead_ends.values())
+
+    def near_dead_end(self, stances: Sequence[Stance], actions: Sequence[Action], distance: float) -> bool:
+        """Whether a contact the plan places (a move or an add) lies within ``distance`` (m) of a recorded
+        dead end of the same end effector."""
+        if distance <= 0.0 or not self._dead_ends:
+            return False
+        placed: dict[str, list[np.ndarray]] = {}
+        for action, stance in zip(actions, stances[1:]):
+            if action.type is not ActionType.BREAK and action.end_effector in self._dead_ends:
+                placed.setdefault(action.end_effector, []).append(stance[action.end_effector].position)
+        for ee, points in placed.items():
+            gap = np.asarray(points)[:, None, :] - np.asarray(self._dead_ends[ee])[None, :, :]
+            if np.einsum("pdk,pdk->pd", gap, gap).min() <= distance * distance:
+                return True
+        return False
 
     def _state_key(self, state: State) -> tuple[Any, ...] | None:
         """The exact key of ``state``; ``None`` (not cached) when it carries values."""
@@ -212,6 +247,8 @@ def _steps(state: State, action: Action, target: Stance, environment: Environmen
         found += cache.feasible([step(i) for i in near[start:start + 16]], checkers, rejections)
         if len(found) >= ALTERNATIVES:
             break
+    if not found:
+        cache.add_dead_end(target[ee])
     return found[:ALTERNATIVES], True
 
 

@@ -2,10 +2,14 @@
 
 The clusters of Alg. 3's order are visited round robin, ``planner.cluster_patience`` members at a time:
 a permutation of Alg. 3's order (every candidate is tried before ``library_exhausted``), each cluster's
-members in their Alg. 3 order, ``cluster_patience=0`` Alg. 3's order itself.
+members in their Alg. 3 order, ``cluster_patience=0`` Alg. 3's order itself. An adapted plan that
+places a contact near a dead end of the earlier repairs (:class:`clamber_library.repair.StepCache`) is
+checked after the others, and still checked: ``library_exhausted`` counts a failure for every
+adaptation of every candidate.
 """
 from __future__ import annotations
 
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -18,13 +22,14 @@ from clamber.app.compose import build_planner, robot_of
 from clamber.formats.plan import plan_document
 from clamber.interfaces import PlanningContext, SearchLimits
 from clamber.model.robot import load_robot
-from clamber.model.types import Environment
+from clamber.model.types import LEFT_FOOT, RIGHT_FOOT, Action, ActionType, Contact, Environment, Stance
 from clamber.scenes import load_scene
 from clamber.validate import validate_plan
 
 from clamber_library.datagen import library_subset
 from clamber_library.library import SqliteConfig, SqlitePlanLibrary, shipped_library
 from clamber_library.planner import LIBRARY_EXHAUSTED
+from clamber_library.repair import StepCache, repair
 from clamber_library.trial_order import interleaved_order
 
 CLUSTERS = [5, 5, 5, 7, 7, 9, 5]   # cluster 5's last member after the others, as a "best" order can leave it
@@ -104,3 +109,61 @@ def test_with_clusters_interleaved_ra_still_tries_every_candidate_before_it_is_e
                            f"plan_library.path={twenty}", "planner.cluster_patience=2"], environment)
     assert outcome.status == LIBRARY_EXHAUSTED and plan["stats"]["validation"] == "passed"
     assert outcome.stats["candidates"] == 14 and outcome.stats["tried"] == 14
+
+
+def _foot(ee: str, x: float, y: float = 0.0) -> Contact:
+    return Contact(ee, np.array([x, y, 0.0]), np.eye(3), 0)
+
+
+def test_a_plan_placing_a_contact_near_a_recorded_dead_end_of_the_same_foot_is_near_it() -> None:
+    cache = StepCache()
+    assert not cache.near_dead_end([], [], 0.12) and cache.dead_ends == 0
+    cache.add_dead_end(_foot(LEFT_FOOT, 1.0, 0.1))
+    start = Stance({LEFT_FOOT: _foot(LEFT_FOOT, 0.0, 0.1), RIGHT_FOOT: _foot(RIGHT_FOOT, 0.0, -0.1)})
+    left = start.replace(_foot(LEFT_FOOT, 1.1, 0.1))          # 0.10 from the dead end
+    right = left.replace(_foot(RIGHT_FOOT, 1.0, 0.1))         # the dead end's place, but the other foot
+    moves = [Action(LEFT_FOOT, ActionType.MOVE), Action(RIGHT_FOOT, ActionType.MOVE)]
+    assert cache.dead_ends == 1
+    assert cache.near_dead_end([start, left, right], moves, 0.12)
+    assert not cache.near_dead_end([start, left, right], moves, 0.05)
+    assert not cache.near_dead_end([start, left, right], moves, 0.0)   # 0: nothing deferred
+    assert not cache.near_dead_end([left, right], moves[1:], 0.12)    # only the right foot is placed
+    broken = Stance({RIGHT_FOOT: right[RIGHT_FOOT]})
+    assert not cache.near_dead_end([right, broken], [Action(LEFT_FOOT, ActionType.BREAK)], 0.12)
+
+
+def test_a_failed_repair_records_the_step_it_found_no_way_for_as_a_dead_end() -> None:
+    environment = load_scene("walk_flat_with_wall", 0)
+    cfg, registry = compose(["plot=null", "progress=false", "experiment=ch4_library", "planner=ra",
+                                    "planner.motion=''"])
+    planner = build_planner(cfg, registry, environment, robot_of(cfg))
+    start = environment.start
+    far = start.replace(Contact(LEFT_FOOT, start[LEFT_FOOT].position + np.array([0.0, 3.0, 0.0]),
+                                start[LEFT_FOOT].rotation, 0))   # 3 m to the side: out of reach
+    cache = StepCache()
+    repaired = repair([start, far], [Action(LEFT_FOOT, ActionType.MOVE)], environment, planner.context.robot,
+                      planner.pipeline.transition, planner.pipeline.checkers, 0.15, Counter(), cache=cache)
+    assert repaired is None and cache.dead_ends == 1
+    assert cache.near_dead_end([start, far], [Action(LEFT_FOOT, ActionType.MOVE)], 0.01)
+
+
+def test_deferred_adaptations_are_checked_before_the_library_is_exhausted(twenty: Path) -> None:
+    environment = load_scene("random_surfaces", 100007)   # none of the 20 plans fits; 3 adaptations deferred
+    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
+                           f"plan_library.path={twenty}"], environment)
+    stats = outcome.stats
+    assert outcome.status == LIBRARY_EXHAUSTED and plan["stats"]["validation"] == "passed"
+    assert stats["tried"] == stats["candidates"] == 13
+    assert stats["deferred"] == stats["deferred_tried"] == 3
+    assert sum(stats["failures"].values()) == 2 * 13   # every adaptation of every candidate failed, for a reason
+
+
+def test_a_deferred_adaptation_can_be_the_plan_found(twenty: Path) -> None:
+    environment = load_scene("random_surfaces", 100002)
+    overrides = ["experiment=ch4_library", "planner=ra", "planner.motion=''", f"plan_library.path={twenty}"]
+    plan, outcome = _plan([*overrides, "planner.dead_end_distance=100"], environment)   # all after a dead end
+    assert outcome.status == "success" and plan["stats"]["validation"] == "passed"
+    assert outcome.stats["adaptation"]["deferred"] is True and outcome.stats["deferred_tried"] >= 1
+    plain, first = _plan([*overrides, "planner.dead_end_distance=0"], environment)
+    assert first.status == "success" and plain["stats"]["validation"] == "passed"
+    assert first.stats["deferred"] == 0 and first.stats["adaptation"]["deferred"] is False
