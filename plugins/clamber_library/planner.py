@@ -16,7 +16,7 @@ failure rejects the candidate; the motion found is reported in ``stats.motion``
 ``clamber motion PLAN method=ces`` writes). The candidates are tried with the clusters
 visited in turn, ``planner.cluster_patience`` members at a time
 (:func:`~clamber_library.trial_order.interleaved_order`: a permutation of Alg. 3's order, which keeps each
-cluster's members in their order); an adapted plan that places a contact near a dead end of the
+cluster's members in their order); an adapted plan that places contacts near dead ends of the
 earlier repairs (a step with no feasible way,
 :meth:`~clamber_library.repair.StepCache.near_dead_end`) is checked after all the others. The first
 candidate that passes wins; when none does (every adaptation of every candidate checked) the status
@@ -83,11 +83,14 @@ class RaConfig(StrategyConfig):
         (:func:`clamber_library.trial_order.interleaved_order`; every candidate is still tried before
         the library is exhausted); 0: Alg. 3's order, each cluster to its last member.
     dead_end_distance
-        An adapted plan that places a contact within this distance (m) of a dead end of the
+        An adapted plan that places contacts within this distance (m) of dead ends of the
         environment's earlier repairs (a step's contact with no feasible way to it,
         :class:`~clamber_library.repair.StepCache`) is checked after every other candidate — still
         checked, so ``library_exhausted`` means every adaptation of every candidate failed; 0: none
         deferred.
+    dead_end_count
+        How many dead ends (counted with repetition, over all the contacts the plan places) must lie
+        within ``dead_end_distance`` for the plan to be deferred.
     """
 
     name: str = "ra"
@@ -96,6 +99,7 @@ class RaConfig(StrategyConfig):
     repair_radius: float = option(0.15, ge=0)
     cluster_patience: int = option(2, ge=0)
     dead_end_distance: float = option(0.12, ge=0)
+    dead_end_count: int = option(2, ge=1)
 
     def __post_init__(self) -> None:
         unknown = [a for a in self.adaptations if a not in ADAPTATIONS]
@@ -242,10 +246,10 @@ class RetrieveAndAdapt(Planner):
         The plan of the first adaptation that passes, or ``None`` with each failure counted as
         ``<adaptation>:<reason>``: ``unplaced`` (a contact without a place, or the goal not reached),
         ``unrepaired`` (a step with no feasible replacement, :func:`clamber_library.repair.repair`),
-        ``motion`` (an optimisation failure of the motion generator). An adapted plan that places a
-        contact within ``config.dead_end_distance`` of a dead end of the environment's earlier repairs
-        (:meth:`StepCache.near_dead_end`) is handed to ``defer`` instead, to be checked after every
-        candidate (:meth:`_check`).
+        ``motion`` (an optimisation failure of the motion generator). An adapted plan that places
+        contacts within ``config.dead_end_distance`` of ``config.dead_end_count`` dead ends of the
+        environment's earlier repairs (:meth:`StepCache.near_dead_end`) is handed to ``defer``
+        instead, to be checked after every candidate (:meth:`_check`).
         """
         from clamber_library.adaptation import adapt
         from clamber_library.projection import project_sequence
@@ -259,7 +263,8 @@ class RetrieveAndAdapt(Planner):
             if adapted is None:
                 failures[f"{method}:unplaced"] += 1
                 continue
-            if cache.near_dead_end(*adapted, self.config.dead_end_distance):  # type: ignore[attr-defined]
+            if cache.near_dead_end(*adapted, self.config.dead_end_distance,  # type: ignore[attr-defined]
+                                   self.config.dead_end_count):  # type: ignore[attr-defined]
                 defer(method, adapted)
                 continue
             found = self._check(method, adapted, failures, cache)

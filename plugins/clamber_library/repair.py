@@ -126,18 +126,21 @@ class StepCache:
         """How many dead ends were recorded."""
         return sum(len(points) for points in self._dead_ends.values())
 
-    def near_dead_end(self, stances: Sequence[Stance], actions: Sequence[Action], distance: float) -> bool:
-        """Whether a contact the plan places (a move or an add) lies within ``distance`` (m) of a recorded
-        dead end of the same end effector."""
+    def near_dead_end(self, stances: Sequence[Stance], actions: Sequence[Action], distance: float,
+                      count: int = 1) -> bool:
+        """Whether the contacts the plan places (moves and adds) lie within ``distance`` (m) of at least
+        ``count`` recorded dead ends of their end effectors (a dead end recorded twice counts twice)."""
         if distance <= 0.0 or not self._dead_ends:
             return False
         placed: dict[str, list[np.ndarray]] = {}
         for action, stance in zip(actions, stances[1:]):
             if action.type is not ActionType.BREAK and action.end_effector in self._dead_ends:
                 placed.setdefault(action.end_effector, []).append(stance[action.end_effector].position)
+        near = 0
         for ee, points in placed.items():
             gap = np.asarray(points)[:, None, :] - np.asarray(self._dead_ends[ee])[None, :, :]
-            if np.einsum("pdk,pdk->pd", gap, gap).min() <= distance * distance:
+            near += int(np.count_nonzero(np.einsum("pdk,pdk->pd", gap, gap) <= distance * distance))
+            if near >= count:
                 return True
         return False
 

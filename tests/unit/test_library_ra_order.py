@@ -130,6 +130,10 @@ def test_a_plan_placing_a_contact_near_a_recorded_dead_end_of_the_same_foot_is_n
     assert not cache.near_dead_end([left, right], moves[1:], 0.12)    # only the right foot is placed
     broken = Stance({RIGHT_FOOT: right[RIGHT_FOOT]})
     assert not cache.near_dead_end([right, broken], [Action(LEFT_FOOT, ActionType.BREAK)], 0.12)
+    assert not cache.near_dead_end([start, left, right], moves, 0.12, count=2)
+    cache.add_dead_end(_foot(LEFT_FOOT, 1.0, 0.1))              # the same place again: counts twice
+    assert cache.dead_ends == 2 and cache.near_dead_end([start, left, right], moves, 0.12, count=2)
+    assert not cache.near_dead_end([start, left, right], moves, 0.12, count=3)
 
 
 def test_a_failed_repair_records_the_step_it_found_no_way_for_as_a_dead_end() -> None:
@@ -148,13 +152,13 @@ def test_a_failed_repair_records_the_step_it_found_no_way_for_as_a_dead_end() ->
 
 
 def test_deferred_adaptations_are_checked_before_the_library_is_exhausted(twenty: Path) -> None:
-    environment = load_scene("random_surfaces", 100007)   # none of the 20 plans fits; 3 adaptations deferred
+    environment = load_scene("random_surfaces", 100007)   # none of the 20 plans fits; 1 adaptation deferred
     plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
                            f"plan_library.path={twenty}"], environment)
     stats = outcome.stats
     assert outcome.status == LIBRARY_EXHAUSTED and plan["stats"]["validation"] == "passed"
     assert stats["tried"] == stats["candidates"] == 13
-    assert stats["deferred"] == stats["deferred_tried"] == 3
+    assert stats["deferred"] == stats["deferred_tried"] == 1
     assert sum(stats["failures"].values()) == 2 * 13   # every adaptation of every candidate failed, for a reason
 
 
