@@ -15,10 +15,12 @@ members at a time: the first ``patience`` members of every cluster, in the
 clusters' order, then the next ``patience`` of every cluster, and so on. It is
 a permutation of the candidates, so a library is exhausted only when every
 candidate was tried, as with Alg. 3's order; ``patience = 0`` is Alg. 3's
-order itself. (Measured on the tuning seeds 100060–100079 of
-``random_surfaces``, disjoint from the benchmark's 100000–100029:
-``patience`` 2 halves the repair time before the first plan against Alg. 3's
-order; 1 and 3 are within noise of it; see docs/plugins/library.md.)
+order itself. (Tuned on ``random_surfaces`` seeds 100060–100079, disjoint
+from the benchmark's 100000–100029, by replaying every candidate's recorded
+adaptation and repair time in each order: the median CPU time spent before
+the first plan, on the 16 seeds RA solves, was 0.63 s in Alg. 3's order and
+0.37 / 0.33 / 0.43 / 0.55 s with ``patience`` 1 / 2 / 3 / 6; see
+docs/plugins/library.md for the benchmark.)
 """
 from __future__ import annotations
 
