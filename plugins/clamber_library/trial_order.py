@@ -18,9 +18,11 @@ candidate was tried, as with Alg. 3's order; ``patience = 0`` is Alg. 3's
 order itself. (Tuned on ``random_surfaces`` seeds 100060–100079, disjoint
 from the benchmark's 100000–100029, by replaying every candidate's recorded
 adaptation and repair time in each order: the median CPU time spent before
-the first plan, on the 16 seeds RA solves, was 0.63 s in Alg. 3's order and
-0.37 / 0.33 / 0.43 / 0.55 s with ``patience`` 1 / 2 / 3 / 6; see
-docs/plugins/library.md for the benchmark.)
+the first plan, on the 16 seeds RA solves, was 0.56 s in Alg. 3's order and
+0.30 / 0.31 / 0.40 s with ``patience`` 1 / 2 / 3; with the dead ends of
+:mod:`clamber_library.planner` as well, 0.14 / 0.13 / 0.15 s, and a 75th
+percentile of 0.68 / 0.20 / 0.24 s; see docs/plugins/library.md for the
+benchmark.)
 """
 from __future__ import annotations
 
