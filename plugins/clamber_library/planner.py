@@ -42,6 +42,7 @@ from clamber.interfaces import (
     Planner,
     PlanningContext,
     PlanStep,
+    TIME_LIMIT,
     SearchLimits,
     StrategyConfig,
 )
@@ -154,6 +155,7 @@ class RetrieveAndAdapt(Planner):
         self.pipeline = PlanPipeline(transition, feasibility, edge_cost, self._motion_generator(config.motion))
         self.rejections: Counter[str] = Counter()   # the checkers' reasons over every step tried
         self.adaptation: dict[str, Any] | None = None   # how the plan found was adapted
+        self._deadline: float | None = None              # time.monotonic() end of the current plan() call
 
     def _motion_generator(self, name: str) -> Any | None:
         """The motion generator ``name`` through the registry (never by import), or ``None``."""
@@ -168,6 +170,7 @@ class RetrieveAndAdapt(Planner):
 
     def plan(self, limits: SearchLimits) -> PlanOutcome:
         started = limits.started if limits.started is not None else time.monotonic()
+        self._deadline = started + limits.time_limit     # the motion generator stops there too
         environment = self.context.environment
         from clamber_library.regions import contact_regions
 
@@ -288,9 +291,10 @@ class RetrieveAndAdapt(Planner):
         transitions, replaced = repaired
         stances = [environment.start, *(t.child.stance for t in transitions)]
         if self.pipeline.motion is not None:
-            trajectory = self.pipeline.motion.generate(stances, [t.action for t in transitions])
-            if trajectory.status != "ok":
-                failures[f"{method}:motion"] += 1
+            trajectory = self.pipeline.motion.generate(stances, [t.action for t in transitions],
+                                                       deadline=self._deadline)
+            if trajectory.status != "ok":   # a stop at the deadline is no verdict: the caller reports the time
+                failures[f"{method}:motion" if trajectory.reason != TIME_LIMIT else f"{method}:motion_stopped"] += 1
                 return None
             self.motion_note.update(status="ok", frames=len(trajectory.q))
         self.adaptation = {"method": method, "steps_replaced": replaced, "deferred": False}

@@ -113,6 +113,20 @@ def test_ra_solves_a_perturbed_copy_of_a_library_plans_environment(stored: tuple
     assert outcome.stats["library_size"] == len(PlanStore(SHIPPED, robot="talos"))
 
 
+def test_ra_with_ces_stops_at_its_time_limit(stored: tuple[int, dict[str, Any]]) -> None:
+    """CES takes seconds per candidate; RA hands it the plan's deadline, so a 1 s run ends within one CES
+    step of 1 s (before, a started optimisation ran to its end) and, without a plan, says why."""
+    _, env = stored
+    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=ces"], perturbed(env),
+                          time_limit=1.0)
+    assert outcome.stats["planning_time_s"] <= 1.0 + 0.5, outcome.stats["planning_time_s"]
+    assert outcome.status in ("success", "timeout"), outcome.message
+    if outcome.status == "timeout":
+        assert "time limit of 1 s reached" in outcome.message
+        assert not any(reason.endswith(":motion") for reason in outcome.stats["failures"]), outcome.stats
+    assert plan["stats"]["validation"] == "passed"
+
+
 def test_ra_exhausts_the_library_on_a_disjoint_environment(one_plan: Path) -> None:
     environment = load_scene("walk_flat_with_wall", 0)   # goal 1.2 m ahead: no 2-4 m plan fits it
     plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
