@@ -238,6 +238,10 @@ class RetrieveAndAdapt(Planner):
             if found is not None:
                 self.adaptation["deferred"] = True  # type: ignore[index]
                 return success(rank, retrieved, found)
+        if any(reason.endswith(":motion_stopped") for reason in failures):   # stopped, not refuted: no verdict
+            return outcome("timeout", f"time limit of {limits.time_limit:g} s reached in the motion generation "
+                           f"after {stats['tried']} of {len(candidates)} library candidates, none feasible",
+                           [start], [], [])
         return outcome(LIBRARY_EXHAUSTED, f"library exhausted: none of {len(candidates)} candidates of "
                        f"{len(self.library)} plans is feasible here", [start], [], [])
 

@@ -127,6 +127,29 @@ def test_ra_with_ces_stops_at_its_time_limit(stored: tuple[int, dict[str, Any]])
     assert plan["stats"]["validation"] == "passed"
 
 
+def test_ra_whose_last_candidate_is_stopped_by_the_deadline_times_out_not_exhausted(
+        stored: tuple[int, dict[str, Any]], tmp_path: Path) -> None:
+    """A library of the seed-35 plan alone on the perturbed copy: the plan passes repair, CES (seconds) then
+    stops at the 1 s deadline, no verdict on the one candidate, so RA reports the time limit, never
+    ``library_exhausted``."""
+    plan_id, env = stored
+    origin, alone = PlanStore(SHIPPED, robot="talos"), PlanStore(tmp_path / "alone.sqlite", robot="talos", create=True)
+    plan, _ = origin.plan(plan_id)
+    environment = {**plan.provenance["environment"], "document": env}
+    alone.add(type(plan)(plan.stances, plan.actions, plan.robot, {**dict(plan.provenance), "environment": environment},
+                         plan.trajectory), 0.0)
+    alone.recluster()
+    origin.close()
+    alone.close()
+    document, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=ces",
+                               f"plan_library.path={tmp_path / 'alone.sqlite'}"], perturbed(env), time_limit=1.0)
+    assert outcome.stats["candidates"] == 1
+    assert outcome.status in ("success", "timeout"), (outcome.status, outcome.message, outcome.stats["failures"])
+    if outcome.status == "timeout":
+        assert "time limit of 1 s reached" in outcome.message
+    assert document["stats"]["validation"] == "passed"
+
+
 def test_ra_exhausts_the_library_on_a_disjoint_environment(one_plan: Path) -> None:
     environment = load_scene("walk_flat_with_wall", 0)   # goal 1.2 m ahead: no 2-4 m plan fits it
     plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
