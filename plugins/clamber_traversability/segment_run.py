@@ -186,7 +186,8 @@ class SegmentRun:
                                [{"time_s": elapsed, "cost": cost}], self.stats)
         last = self.records[-1]
         # as PFS reports it: ``timeout`` for an interrupted run, ``no_plan`` (with the reason) for the time limit
-        status = "timeout" if self.limits.stop.is_set() or self.failed.status == "timeout" else "no_plan"
+        # (RA says ``timeout`` at its own time limit too: the run's stop event alone means an interrupt)
+        status = "timeout" if self.limits.stop.is_set() else "no_plan"
         reason = "interrupted" if self.limits.stop.is_set() else \
             f"time limit of {self.limits.time_limit:g} s reached" if self.expired() else self.failed.message
         return PlanOutcome(status, f"segment {len(self.records)} ({last.planned_by}, guiding path poses "

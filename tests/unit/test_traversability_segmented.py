@@ -133,6 +133,16 @@ def test_a_time_limit_spent_on_the_guiding_path_times_out_at_the_start() -> None
     assert len(document["stances"]) == 1 and document["transitions"] == []
 
 
+def test_an_ra_segment_stopped_by_the_time_limit_is_no_plan_as_pfs_reports_it() -> None:
+    """Every segment RA, RA given all the time left with CES (seconds a candidate): RA stops at the limit with
+    its own ``timeout``; the run was not interrupted, so the plan says ``no_plan`` and the time limit."""
+    document, report = segmented(["segmenter=eq59", "segmenter.t_tr=0", "planner.ra_share=1",
+                                  "planner.ra_planner.motion=ces"], time_limit=5.0)
+    assert report.ok, report.summary()
+    assert document["status"] == "no_plan" and "time limit of 5 s reached" in document["message"]
+    assert [(s["planned_by"], s["status"]) for s in document["guiding_path"]["segments"]] == [("ra", "timeout")]
+
+
 def test_an_interrupt_in_the_second_segment_keeps_the_first_segments_stances() -> None:
     seen: list[int] = []
     stop_box: dict[str, Any] = {}
