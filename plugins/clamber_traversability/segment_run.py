@@ -87,8 +87,12 @@ class SegmentRun:
     def pfs(self, k: int, start: int, end: int, mode: int, method: str, planned_by: str, goal: Goal) -> bool:
         """Plan one segment (or bridge) with the PFS planner from the last stance so far."""
         self.order.append(f"{planned_by}:{k}")
-        outcome = self.planner.run_planner(self.planner.pfs_node, self.stances[-1], goal, mode, self.limits,
-                                           self.last_moved)
+        if self.expired():   # building a segment's PFS can take seconds (a grid heuristic): not past the limit
+            outcome = PlanOutcome("timeout" if self.limits.stop.is_set() else "no_plan",
+                                  "not started: the run's time was up", [self.stances[-1]], [], [])
+        else:
+            outcome = self.planner.run_planner(self.planner.pfs_node, self.stances[-1], goal, mode, self.limits,
+                                               self.last_moved)
         return self._record(k, start, end, mode, method, planned_by, outcome)
 
     def run_ra(self, start: Stance, goal: Goal, mode: int, blocked: str | None) -> PlanOutcome:

@@ -131,6 +131,7 @@ def test_a_time_limit_spent_on_the_guiding_path_times_out_at_the_start() -> None
     assert document["status"] == "no_plan"      # as PFS: timeout only for an interrupted run
     assert "time limit of 0.2 s reached" in document["message"]
     assert len(document["stances"]) == 1 and document["transitions"] == []
+    assert document["stats"]["segments"][0]["message"] == "not started: the run's time was up"   # PFS not built
 
 
 def test_an_ra_segment_stopped_by_the_time_limit_is_no_plan_as_pfs_reports_it() -> None:
