@@ -62,8 +62,9 @@ def validator_accepts(env: Environment, transition: Transition, robot: RobotMode
 
 
 def moves(transition: Transition) -> bool:
-    """Whether the transition changes its end effector's contact (the transition model also proposes a foot
-    "step" onto its own pose; a plan holding one fails the validator's ``transition`` check, not balance)."""
+    """Whether the transition changes its end effector's contact (the transition model proposed a foot "step"
+    onto its own pose until it dropped them, :func:`clamber.builtin.transition.null_moves`; a plan holding one
+    fails the validator's ``transition`` check, not balance)."""
     ee = transition.action.end_effector
     before, after = transition.parent.stance.contacts.get(ee), transition.child.stance.contacts.get(ee)
     return before is None or after is None or not same_pose(before, after)
