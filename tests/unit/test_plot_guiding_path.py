@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_rgba
 
+from clamber.app.bench_variants import segment_counts
 from clamber.app.cli import main
 from clamber.app.plot import plan_figure, plot_plan
 from clamber.app.plot_guiding_path import MODE_COLOURS
@@ -191,7 +192,8 @@ def test_a_block_without_poses_is_read_and_draws_no_path(plan, environment) -> N
         {"start": 0, "end": 0, "mode": "all", "method": "pfs", "planned_by": "pfs_fallback", "stances": [0, 7],
          "status": "success"}])
     block = read_guiding_path(empty)
-    assert len(block.poses) == 0 and block.count("pfs") == 1 and block.count("ra") == 0
+    assert len(block.poses) == 0 and [s.planned_by for s in block.segments] == ["pfs_fallback"]
+    assert segment_counts(empty) == {"pfs": 1, "ra": 0, "total": 1, "bridges": 0, "fallbacks": 1}
     figure = plan_figure(empty, environment)
     assert not _by_gid(figure, "guiding_path") and not _by_gid(figure, "guiding_path_segments")
     assert len(_by_gid(figure, "guiding_path_heat_map")) == 1

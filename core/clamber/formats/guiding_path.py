@@ -77,12 +77,6 @@ class GuidingPathBlock:
     segments: tuple[PathSegmentRecord, ...]
     heat_map: HeatMap | None
 
-    def count(self, planned_by: str) -> int:
-        """Segments planned by ``planned_by`` (``pfs`` counts the fallbacks and bridges too: PFS ran them)."""
-        if planned_by == "pfs":
-            return sum(1 for s in self.segments if s.planned_by.startswith("pfs"))
-        return sum(1 for s in self.segments if s.planned_by == planned_by)
-
 
 def _choice(r: FieldReader, value: Any, choices: tuple[str, ...], name: str) -> str:
     text = r.text(value, name)
