@@ -262,7 +262,7 @@ def _figure(environment: Environment, title: str, stances: list[dict[str, _Pose]
         heat = draw_guiding_path(top, ax3, guide, environment)
         if heat is not None:
             bar = fig.colorbar(heat, ax=top, shrink=0.6, pad=0.01)
-            bar.set_label("predicted traversability (heat map)", fontsize=9)
+            bar.set_label("predicted traversability cost Δg_tr = exp(−|Γ+|) (heat map)", fontsize=9)
         handles += guiding_path_legend(guide)
     if environment.disturbances:
         _draw_disturbances(top, environment.disturbances)

@@ -1,6 +1,6 @@
 """The plan's ``guiding_path`` block (:mod:`clamber.formats.guiding_path`) in ``plot=`` pictures.
 
-Top view: the predicted traversability as a heat map (``heat_map``, under the
+Top view: the predicted traversability cost Δg_tr as a heat map (``heat_map``, under the
 path, semi-transparent; no cell where invalid), the torso path (Ch. V §5.4) as
 one line per edge coloured by its contact mode, and a diamond at each segment
 boundary (§5.9) labelled with the segment's number and method (``PFS``/``RA``,
