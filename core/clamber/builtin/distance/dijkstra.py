@@ -12,7 +12,9 @@ queried at the feet mid-point and mean feet heading.
 """
 from __future__ import annotations
 
+import hashlib
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -64,6 +66,11 @@ class DijkstraGridConfig(StrategyConfig):
     turn_cost: float = option(0.0, ge=0)
 
 
+#: Free and hole cells of the environments seen last, by :meth:`DijkstraGrid._cells_key` (read-only arrays).
+_CELLS: "OrderedDict[tuple[object, ...], tuple[np.ndarray, np.ndarray]]" = OrderedDict()
+_CELLS_KEPT = 4
+
+
 class DijkstraGrid(Heuristic):
     """Eq. 6.7: cost-to-go of a floating box on a collision-pruned SE(2) grid.
 
@@ -104,7 +111,16 @@ class DijkstraGrid(Heuristic):
         extent = points[:, :2].max(axis=0) - self.origin
         self.shape = (int(math.ceil(extent[0] / config.resolution)) + 1,
                       int(math.ceil(extent[1] / config.resolution)) + 1, config.heading_bins)
-        self.free, self.hole = self._cells(CollisionWorld(env))
+        key = self._cells_key()
+        cells = _CELLS.get(key)
+        if cells is None:
+            cells = _CELLS[key] = self._cells(CollisionWorld(env))
+            cells[0].flags.writeable = cells[1].flags.writeable = False
+            while len(_CELLS) > _CELLS_KEPT:
+                _CELLS.popitem(last=False)
+        else:
+            _CELLS.move_to_end(key)
+        self.free, self.hole = cells
         self.stride: float | None = None
         self._distance: np.ndarray | None = None
         self._beyond = 0.0  # the largest finite grid distance (set with the grid)
@@ -136,6 +152,23 @@ class DijkstraGrid(Heuristic):
         heights = [h.distance for dx, dy in ((0, 0), (r, r), (r, -r), (-r, r), (-r, -r))
                    for h in index.project_down(x + dx, y + dy)[:1]]
         return max(heights) if heights else None
+
+    def _cells_key(self) -> tuple[object, ...]:
+        """What the free and hole cells depend on: the surfaces, the box obstacles and the grid's options.
+
+        Not the goal nor the start: the planners that plan one environment towards several goals (the
+        segments of ``planner=segmented``, each with its own goal region) share one computation of the cells.
+        """
+        env, config = self.context.environment, self.config
+        digest = hashlib.sha1()
+        for surface in env.surfaces:
+            digest.update(np.ascontiguousarray(surface.vertices, dtype=float).tobytes())
+            digest.update(str(surface.kind).encode())
+        for box in env.obstacles:
+            for part in (box.size, box.rotation, box.center):
+                digest.update(np.ascontiguousarray(part, dtype=float).tobytes())
+        return (digest.hexdigest(), tuple(self.origin), self.shape, config.resolution,  # type: ignore[attr-defined]
+                tuple(config.box), config.box_clearance)  # type: ignore[attr-defined]
 
     def _cells(self, world: CollisionWorld) -> tuple[np.ndarray, np.ndarray]:
         """Free SE(2) cells (surface beneath, box clear) and XY hole cells (no surface beneath)."""
