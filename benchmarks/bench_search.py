@@ -153,8 +153,8 @@ def plan(revision: Revision, scene: str, seed: int, time_limit: float, workdir: 
     out = workdir / f"{revision.label}-{scene}-{seed}-{time.monotonic_ns()}.json"
     meta = out.with_suffix(".meta.json")
     args = [sys.executable, "-c", DRIVER, revision.cli_module, str(meta), str(profile or ""), "plan",
-            f"env={scene_file(scene, seed, workdir)}", f"seed={seed}", f"time_limit={time_limit}", f"out={out}", "plot=null",
-            "progress=false", *extra]
+            f"env={scene_file(scene, seed, workdir)}", f"seed={seed}", f"time_limit={time_limit}", f"out={out}",
+            "plot=null", "progress=false", *extra]
     started = time.perf_counter()
     proc = subprocess.run(args, env=revision.environment(), cwd=workdir, capture_output=True, text=True)
     wall = time.perf_counter() - started

@@ -122,6 +122,7 @@ BROKEN = [
     (lambda b: b["heat_map"]["values"].__setitem__(1, [0.1]), "guiding_path.heat_map.values[1]"),
     (lambda b: b["heat_map"].update(resolution=0), "guiding_path.heat_map.resolution"),
     (lambda b: b["heat_map"].update(values=[["hot"]]), "guiding_path.heat_map.values[0][0]"),
+    (lambda b: b["segments"][0].update(stances=[0, 10_000]), "guiding_path.segments[0].stances"),
 ]
 
 

@@ -137,7 +137,6 @@ def test_infinite_start_heuristic_respects_the_flag(cls, sound: bool) -> None:  
         assert result.best is not None and result.best.cost == 2.0
 
 
-
 def test_a_first_solution_costs_the_path_it_returns_after_its_ancestor_is_re_parented() -> None:
     """0→1→A costs 6, 0→2→A costs 2, then A→B→G. With ε = 0.9 ANA* often reaches G through the dear route,
     then finds the cheap route to A (A is re-parented) and pops G before A is expanded again: the path it

@@ -85,7 +85,7 @@ def _choice(r: FieldReader, value: Any, choices: tuple[str, ...], name: str) -> 
     return text
 
 
-def _segment(r: FieldReader, raw: Any, n: int, where: str) -> PathSegmentRecord:
+def _segment(r: FieldReader, raw: Any, n: int, plan_stances: list[Any], where: str) -> PathSegmentRecord:
     seg = r.mapping(raw, where)
     for key in ("start", "end", "mode", "method"):
         if key not in seg:
@@ -103,6 +103,10 @@ def _segment(r: FieldReader, raw: Any, n: int, where: str) -> PathSegmentRecord:
         if len(pair) != 2:
             raise r.fail(f"{where}.stances must be [first, last], got {len(pair)} entries")
         stances = (r.integer(pair[0], f"{where}.stances[0]"), r.integer(pair[1], f"{where}.stances[1]"))
+        count = len(plan_stances)
+        if not 0 <= stances[0] <= stances[1] < max(count, 1):
+            raise r.fail(f"{where}.stances {list(stances)} must satisfy 0 ≤ first ≤ last < {count} "
+                         "(the plan's stances)")
     status = None if seg.get("status") is None else r.text(seg["status"], f"{where}.status")
     return PathSegmentRecord(start, end, _choice(r, seg["mode"], CONTACT_MODES, f"{where}.mode"), method,
                              planned_by, stances, status)
@@ -146,7 +150,8 @@ def read_guiding_path(document: Mapping[str, Any], source: str = "plan") -> Guid
             raise r.fail(f"guiding_path.{name} has {len(values)} entries; expected {edges} (one per edge)")
     mode_names = tuple(_choice(r, m, CONTACT_MODES, f"guiding_path.modes[{i}]") for i, m in enumerate(modes))
     traversability = np.array([r.number(c, f"guiding_path.traversability[{i}]") for i, c in enumerate(costs)])
-    segments = tuple(_segment(r, s, n, f"guiding_path.segments[{k}]")
+    plan_stances = document.get("stances") if isinstance(document.get("stances"), list) else []
+    segments = tuple(_segment(r, s, n, plan_stances, f"guiding_path.segments[{k}]")
                      for k, s in enumerate(r.list(block.get("segments", []), "guiding_path.segments")))
     for k in range(1, len(segments)):
         if segments[k].start < segments[k - 1].start:
