@@ -1,7 +1,8 @@
 """clamber_traversability: Chapter V's learned traversability, guiding torso path and segmentation.
 
 Features of torso windows (Eqs. 5.6–5.7, Alg. 5: :mod:`.features`), the
-untrained feature baseline of the ``traversability`` group (``features``),
+untrained feature baseline of the ``traversability`` group (``features``), the trained
+§5.5 RBF SVRs shipped in ``trained/`` (``svr``: :mod:`.svr_model`),
 the guiding path over SE(2) × M (Eqs. 5.3–5.4: :mod:`.guiding_path`) and the
 Eq. 5.9 segmenter of the ``segmenter`` group (``eq59``).
 """
@@ -18,8 +19,9 @@ def clamber_config_searchpath():  # type: ignore[no-untyped-def]
 @hookimpl
 def clamber_traversability_models():  # type: ignore[no-untyped-def]
     from clamber_traversability.models import FeatureTraversability
+    from clamber_traversability.svr_model import SVRTraversability
 
-    return {"features": FeatureTraversability}
+    return {"features": FeatureTraversability, "svr": SVRTraversability}
 
 
 @hookimpl

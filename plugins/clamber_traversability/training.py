@@ -21,7 +21,8 @@ training data from the reserved seeds is refused. The metrics (MAE, R²,
 Spearman ρ, label distribution) are of the released prediction: clipped to
 ``[0, ceiling]`` and 0 where S_f = 0 (:mod:`.regressors`, :mod:`.svr_model`).
 Writes ``regressors.npz`` (:func:`~clamber_traversability.regressors.save_regressors`)
-and ``metrics.json`` (per regressor, with the data's manifests and these options).
+and ``metrics.json`` (per regressor, pooled per mode and over all, with the data's provenance and
+these options).
 """
 from __future__ import annotations
 
@@ -97,6 +98,16 @@ def _scores(predicted: np.ndarray, y: np.ndarray) -> dict[str, Any]:
             "spearman": float(rho) if np.isfinite(rho) else None}
 
 
+def _pooled(parts: dict[str, list[tuple[np.ndarray, np.ndarray]]]) -> dict[str, Any]:
+    """The held-out scores of every direction's regressor together, per mode and over all modes."""
+    joined = {mode: (np.concatenate([p for p, _ in v]), np.concatenate([y for _, y in v])) for mode, v in parts.items()}
+    out = {mode: {"test": int(len(y)), **_scores(p, y)} for mode, (p, y) in joined.items()}
+    if joined:
+        p, y = (np.concatenate([v[k] for v in joined.values()]) for k in (0, 1))
+        out["every regressor"] = {"test": int(len(y)), **_scores(p, y)}
+    return out
+
+
 def fit(x: np.ndarray, y: np.ndarray, options: Mapping[str, Any], ceiling_x: np.ndarray | None,
         columns: tuple[int, ...]) -> RBFRegressor:
     """One SVR on ``(x, y)`` with the options' settings; the ceiling at ``ceiling_x`` (None: the top label)."""
@@ -150,6 +161,7 @@ def train(dataset, options: Mapping[str, Any]) -> int:  # type: ignore[no-untype
     floor = open_floor_foot_score()
     regressors: dict[str, RBFRegressor] = {}
     metrics: dict[str, Any] = {}
+    pooled: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
     # the right palm last: with one_hand it is the left palm's regressor of the mirrored direction
     for mode in (0, 1, 3, 2):
         for direction in range(len(FeatureTraversability.directions)):
@@ -174,17 +186,19 @@ def train(dataset, options: Mapping[str, Any]) -> int:  # type: ignore[no-untype
             rows = (test_data["direction"] == direction) & (test_data["mode"] == mode)
             x_test, y_test = _features(test_data, geometry)[rows][:, list(regressor.columns)], test_data["label"][rows]
             regressors[key] = regressor
+            predicted = released_prediction(regressor, x_test)
+            pooled.setdefault(CONTACT_MODES[mode], []).append((predicted, y_test))
             metrics[key] = {"samples": int(len(y)), "shared_with": twin if shared else None,
                             "support_vectors": int(len(regressor.dual_coef)),
                             "test": int(len(y_test)), "ceiling": regressor.ceiling,
                             "train_labels": _distribution(y), "test_labels": _distribution(y_test),
-                            **_scores(released_prediction(regressor, x_test), y_test)}
+                            **_scores(predicted, y_test)}
     out = Path(str(options["out"]))
     out.mkdir(parents=True, exist_ok=True)
     save_regressors(out / "regressors.npz", regressors, geometry)
     record = {"data": {**provenance(dataset), "train_samples": int(len(data["label"]))},
               "test": None if held is None else {**provenance(held), "samples": int(len(test_data["label"]))},
-              "options": dict(options), "regressors": metrics}
+              "options": dict(options), "regressors": metrics, "pooled": _pooled(pooled)}
     (out / "metrics.json").write_text(json.dumps(record, indent=1, default=str))
     print(f"clamber train traversability: {len(regressors)} regressors, metrics in {out / 'metrics.json'}")
     return 0
