@@ -64,11 +64,16 @@ class RBFRegressor:
         x = np.asarray(x, dtype=float).reshape(-1, len(self.x_lo))
         x = ((np.log1p(x) if self.log_features else x) - self.x_lo) / self.x_span
         out = np.empty(len(x))
-        sv_sq = np.einsum("ij,ij->i", self.support_vectors, self.support_vectors)
+        scaled = (2.0 * self.gamma) * self.support_vectors.T                   # (d, k)
+        sv_sq = self.gamma * np.einsum("ij,ij->i", self.support_vectors, self.support_vectors)
         for start in range(0, len(x), _CHUNK):
             part = x[start:start + _CHUNK]
-            sq = np.einsum("ij,ij->i", part, part)[:, None] + sv_sq[None, :] - 2.0 * part @ self.support_vectors.T
-            out[start:start + _CHUNK] = np.exp(-self.gamma * np.maximum(sq, 0.0)) @ self.dual_coef
+            # −γ‖x − sv‖² = 2γ x·sv − γ‖x‖² − γ‖sv‖², in place (never above 0)
+            exponent = part @ scaled
+            exponent -= self.gamma * np.einsum("ij,ij->i", part, part)[:, None]
+            exponent -= sv_sq[None, :]
+            np.minimum(exponent, 0.0, out=exponent)
+            out[start:start + _CHUNK] = np.exp(exponent, out=exponent) @ self.dual_coef
         return self.y_lo + self.y_span * (out + self.intercept)
 
     def predict(self, x: np.ndarray) -> np.ndarray:
