@@ -112,6 +112,9 @@ class GuidingPathPlanner:
         self.settings = settings = settings or GuidingPathSettings()
         self.grid = grid = TorsoGrid.of(environment, settings.resolution, math.radians(settings.angle_deg))
         windows = grid.windows()
+        if features is None:   # the plugin's models name the feature geometry they read: compute it once
+            own = getattr(model, "settings", None)
+            features = own() if callable(own) else None
         _, window = window_features(environment, windows, features)
         self.valid = window.combinations > 0
         self.allowed = window.mode_allowed()
