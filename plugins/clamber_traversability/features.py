@@ -80,6 +80,11 @@ class FeatureSettings:
         values.update(overrides)
         return FeatureSettings(**values)
 
+    @staticmethod
+    def of_geometry(geometry: str, robot: RobotModel, **overrides: Any) -> "FeatureSettings":
+        """``text``: the dissertation's radii and shoulders; ``robot``: :meth:`from_robot`."""
+        return FeatureSettings.from_robot(robot, **overrides) if geometry == "robot" else FeatureSettings(**overrides)
+
 
 @dataclass(frozen=True)
 class WindowFeatures:

@@ -63,10 +63,8 @@ class FeatureTraversability(TraversabilityModel):
 
     def settings(self) -> FeatureSettings:
         config: FeatureTraversabilityConfig = self.config  # type: ignore[assignment]
-        if config.geometry == "robot":
-            return FeatureSettings.from_robot(self.context.robot, contact_resolution=config.contact_resolution,
-                                              cover=config.cover)
-        return FeatureSettings(contact_resolution=config.contact_resolution, cover=config.cover)
+        return FeatureSettings.of_geometry(config.geometry, self.context.robot,
+                                           contact_resolution=config.contact_resolution, cover=config.cover)
 
     def predict(self, environment: Environment, windows: np.ndarray) -> np.ndarray:
         computer, features = window_features(environment, windows, self.settings())

@@ -71,10 +71,8 @@ class SVRTraversability(TraversabilityModel):
 
     def settings(self) -> FeatureSettings:
         config: SVRTraversabilityConfig = self.config  # type: ignore[assignment]
-        if self.geometry == "robot":
-            return FeatureSettings.from_robot(self.context.robot, contact_resolution=config.contact_resolution,
-                                              cover=config.cover)
-        return FeatureSettings(contact_resolution=config.contact_resolution, cover=config.cover)
+        return FeatureSettings.of_geometry(self.geometry, self.context.robot,
+                                           contact_resolution=config.contact_resolution, cover=config.cover)
 
     def predict(self, environment: Environment, windows: np.ndarray) -> np.ndarray:
         _, features = window_features(environment, windows, self.settings())

@@ -11,39 +11,25 @@ from __future__ import annotations
 
 from collections import Counter
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
 
 from clamber.app.cli import compose
 from clamber.app.compose import build_planner, robot_of
-from clamber.formats.plan import plan_document
-from clamber.interfaces import PlanningContext, SearchLimits
+from clamber.interfaces import PlanningContext
 from clamber.model.robot import load_robot
-from clamber.model.types import LEFT_FOOT, RIGHT_FOOT, Action, ActionType, Contact, Environment, Stance
+from clamber.model.types import LEFT_FOOT, RIGHT_FOOT, Action, ActionType, Contact, Stance
 from clamber.scenes import load_scene
-from clamber.validate import validate_plan
 
 from clamber_library.datagen import library_subset
 from clamber_library.library import SqliteConfig, SqlitePlanLibrary, shipped_library
 from clamber_library.planner import LIBRARY_EXHAUSTED
 from clamber_library.repair import StepCache, repair
 from clamber_library.trial_order import interleaved_order
+from tests.unit.test_library_planners import _plan
 
 CLUSTERS = [5, 5, 5, 7, 7, 9, 5]   # cluster 5's last member after the others, as a "best" order can leave it
-
-
-def _plan(overrides: list[str], environment: Environment, time_limit: float = 20.0) -> tuple[dict[str, Any], Any]:
-    """Compose ``clamber plan`` overrides, plan ``environment``; (its document, validated, and the outcome)."""
-    cfg, registry = compose(["plot=null", "progress=false", f"time_limit={time_limit}", *overrides])
-    robot = robot_of(cfg)
-    outcome = build_planner(cfg, registry, environment, robot).plan(SearchLimits(time_limit=time_limit))
-    document = plan_document(outcome, environment, robot, OmegaConf.to_container(cfg, resolve=True))
-    report = validate_plan(document, environment, robot)
-    document["stats"]["validation"] = "passed" if report.ok else report.summary()
-    return document, outcome
 
 
 def test_patience_two_visits_each_cluster_two_members_at_a_time() -> None:
