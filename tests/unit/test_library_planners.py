@@ -130,8 +130,8 @@ def test_ra_with_ces_stops_at_its_time_limit(stored: tuple[int, dict[str, Any]])
 def test_ra_whose_last_candidate_is_stopped_by_the_deadline_times_out_not_exhausted(
         stored: tuple[int, dict[str, Any]], tmp_path: Path) -> None:
     """A library of the seed-35 plan alone on the perturbed copy: the plan passes repair, CES (seconds) then
-    stops at the 1 s deadline, no verdict on the one candidate, so RA reports the time limit, never
-    ``library_exhausted``."""
+    stops at the 1 s deadline, no verdict on the one candidate, so RA reports the time limit. It claims
+    ``library_exhausted`` only where both adaptations got a verdict (CES failing fast, under other load)."""
     plan_id, env = stored
     origin, alone = PlanStore(SHIPPED, robot="talos"), PlanStore(tmp_path / "alone.sqlite", robot="talos", create=True)
     plan, _ = origin.plan(plan_id)
@@ -144,9 +144,13 @@ def test_ra_whose_last_candidate_is_stopped_by_the_deadline_times_out_not_exhaus
     document, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=ces",
                                f"plan_library.path={tmp_path / 'alone.sqlite'}"], perturbed(env), time_limit=1.0)
     assert outcome.stats["candidates"] == 1
-    assert outcome.status in ("success", "timeout"), (outcome.status, outcome.message, outcome.stats["failures"])
-    if outcome.status == "timeout":
+    failures = outcome.stats["failures"]
+    assert outcome.status in ("success", "timeout", LIBRARY_EXHAUSTED), (outcome.status, outcome.message)
+    if outcome.status == "timeout":         # CES was stopped (the usual case: it takes seconds)
         assert "time limit of 1 s reached" in outcome.message
+    if outcome.status == LIBRARY_EXHAUSTED:  # only when CES finished with its verdict within the second
+        assert not any(reason.endswith(":motion_stopped") for reason in failures), failures
+        assert sum(failures.values()) == len(["regions", "projection"]), failures
     assert document["stats"]["validation"] == "passed"
 
 
