@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import heapq
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -96,6 +97,10 @@ class TorsoGrid:
         return i, j, k
 
 
+class GuidingPathStopped(Exception):
+    """The ``deadline`` of :class:`GuidingPathPlanner` passed between two of its stages (features, predictions)."""
+
+
 class GuidingPathPlanner:
     """Eqs. 5.3–5.4 on one environment: the model's predictions for the whole map, the edge table, then queries.
 
@@ -107,7 +112,12 @@ class GuidingPathPlanner:
     """
 
     def __init__(self, environment: Environment, model: TraversabilityModel,
-                 settings: GuidingPathSettings | None = None, features: FeatureSettings | None = None) -> None:
+                 settings: GuidingPathSettings | None = None, features: FeatureSettings | None = None,
+                 deadline: float | None = None) -> None:
+        def check(stage: str) -> None:
+            if deadline is not None and time.monotonic() >= deadline:
+                raise GuidingPathStopped(f"time limit reached after the guiding path's {stage}")
+
         self.environment = environment
         self.settings = settings = settings or GuidingPathSettings()
         self.grid = grid = TorsoGrid.of(environment, settings.resolution, math.radians(settings.angle_deg))
@@ -116,9 +126,11 @@ class GuidingPathPlanner:
             own = getattr(model, "settings", None)
             features = own() if callable(own) else None
         _, window = window_features(environment, windows, features)
+        check("features")
         self.valid = window.combinations > 0
         self.allowed = window.mode_allowed()
         self.cost = np.exp(-np.asarray(model.predict(environment, windows), dtype=float))   # Δg_tr (N, D, M)
+        check("predictions")
         self._moves = self._moves_per_heading(np.asarray(model.directions, dtype=float)[:, :2])
         self.longest = max(float(m[4].max()) for m in self._moves)
         self.successor, self.direction, self.step = self._edge_table()

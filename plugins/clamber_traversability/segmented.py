@@ -55,7 +55,7 @@ from clamber.interfaces.segmenter import GuidingPath, Segment, Segmenter
 from clamber.interfaces.traversability_model import TraversabilityModel
 from clamber.model.types import HANDS, ActionType, Goal, Stance, State, Transition
 from clamber.registry import LIST_GROUPS
-from clamber_traversability.guiding_path import GuidingPathPlanner, GuidingPathSettings
+from clamber_traversability.guiding_path import GuidingPathPlanner, GuidingPathSettings, GuidingPathStopped
 from clamber_traversability.labels import MODE_HANDS, feasible_combinations
 from clamber_traversability.segment_document import guiding_path_document, heat_map
 from clamber_traversability.segment_run import ALL_MODES, SegmentRun
@@ -255,14 +255,15 @@ class Segmented(Planner):
                                   self.context.friction_edges, strategies=self.registry)
         return self._segment_planner(which, context, MODE_HANDS[mode], blocked).plan(limits)
 
-    def guiding_path(self) -> tuple[GuidingPathPlanner, GuidingPath | None]:
-        """The Eq. 5.3-optimal torso path from the start stance's torso pose to the goal (§5.4)."""
+    def guiding_path(self, deadline: float | None = None) -> tuple[GuidingPathPlanner, GuidingPath | None]:
+        """The Eq. 5.3-optimal torso path from the start stance's torso pose to the goal (§5.4); raises
+        :class:`GuidingPathStopped` when ``deadline`` passes between its stages."""
         config: SegmentedConfig = self.config  # type: ignore[assignment]
         environment = self.context.environment
         settings = GuidingPathSettings(w_s=config.w_s, w_m=config.w_m, w_tr=config.w_tr,
                                        resolution=config.resolution, angle_deg=config.angle_deg,
                                        search=config.guiding_search)
-        planner = GuidingPathPlanner(environment, self.model, settings)
+        planner = GuidingPathPlanner(environment, self.model, settings, deadline=deadline)
         start = environment.start
         middle = start.feet_midpoint
         return planner, planner.plan((float(middle[0]), float(middle[1]), float(start.heading)),
@@ -286,7 +287,15 @@ class Segmented(Planner):
         started = limits.started if limits.started is not None else time.monotonic()
         limits = dataclasses.replace(limits, started=started, on_solution=None)
         environment = self.context.environment
-        grid, path = self.guiding_path()
+        try:
+            grid, path = self.guiding_path(started + limits.time_limit)
+        except GuidingPathStopped as stop:   # past the deadline between the guiding path's stages
+            elapsed = time.monotonic() - started
+            status = "timeout" if limits.stop.is_set() else "no_plan"
+            return PlanOutcome(status, f"time limit of {limits.time_limit:g} s reached before any segment was "
+                               f"planned ({stop})", [environment.start], [], [],
+                               {"planning_time_s": elapsed, "guiding_path_s": elapsed, "segment_count": 0,
+                                "guiding_path": "stopped", "traversability": self.model.config.name})
         guiding_s = time.monotonic() - started
         run = SegmentRun(self, limits, started, None if path is None else path.poses)
         if path is None:

@@ -131,7 +131,9 @@ def test_a_time_limit_spent_on_the_guiding_path_times_out_at_the_start() -> None
     assert document["status"] == "no_plan"      # as PFS: timeout only for an interrupted run
     assert "time limit of 0.2 s reached" in document["message"]
     assert len(document["stances"]) == 1 and document["transitions"] == []
-    assert document["stats"]["segments"][0]["message"] == "not started: the run's time was up"   # PFS not built
+    # stopped between the guiding path's stages (features, predictions): no segment planner is built
+    assert "guiding path's" in document["message"] and document["stats"]["guiding_path"] == "stopped"
+    assert document["stats"]["segment_count"] == 0 and "guiding_path" not in document
 
 
 def test_an_ra_segment_stopped_by_the_time_limit_is_no_plan_as_pfs_reports_it() -> None:

@@ -69,6 +69,8 @@ class DijkstraGridConfig(StrategyConfig):
 #: Free and hole cells of the environments seen last, by :meth:`DijkstraGrid._cells_key` (read-only arrays).
 _CELLS: "OrderedDict[tuple[object, ...], tuple[np.ndarray, np.ndarray]]" = OrderedDict()
 _CELLS_KEPT = 4
+#: Sample points or boxes per batched query of :meth:`DijkstraGrid._cells` (bounds the broad phase's arrays).
+_CHUNK = 2048
 
 
 class DijkstraGrid(Heuristic):
@@ -146,13 +148,6 @@ class DijkstraGrid(Heuristic):
             self._beyond = float(finite.max()) if finite.size else 0.0
         return self._distance
 
-    def _cell_height(self, x: float, y: float) -> float | None:
-        index = self.context.environment.index
-        r = self.config.resolution / 2.0  # type: ignore[attr-defined]
-        heights = [h.distance for dx, dy in ((0, 0), (r, r), (r, -r), (-r, r), (-r, -r))
-                   for h in index.project_down(x + dx, y + dy)[:1]]
-        return max(heights) if heights else None
-
     def _cells_key(self) -> tuple[object, ...]:
         """What the free and hole cells depend on: the surfaces, the box obstacles and the grid's options.
 
@@ -171,26 +166,41 @@ class DijkstraGrid(Heuristic):
                 tuple(config.box), config.box_clearance)  # type: ignore[attr-defined]
 
     def _cells(self, world: CollisionWorld) -> tuple[np.ndarray, np.ndarray]:
-        """Free SE(2) cells (surface beneath, box clear) and XY hole cells (no surface beneath)."""
+        """Free SE(2) cells (surface beneath, box clear) and XY hole cells (no surface beneath).
+
+        A cell's height is the highest walking surface under its centre and its four half-cell corners; the
+        box of Fig. 6.3 stands ``box_clearance`` above it at each heading. Both are batched: one vertical
+        projection of every sample point and one box query per chunk of cells and headings.
+        """
         config: DijkstraGridConfig = self.config  # type: ignore[assignment]
         nx, ny, nt = self.shape
-        free = np.zeros(self.shape, dtype=bool)
-        hole = np.zeros((nx, ny), dtype=bool)
+        r = config.resolution
+        i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="ij")
+        centres = self.origin + (np.column_stack([i.ravel(), j.ravel()]) + 0.5) * r
+        corners = np.array([(0.0, 0.0), (r / 2, r / 2), (r / 2, -r / 2), (-r / 2, r / 2), (-r / 2, -r / 2)])
+        samples = (centres[:, None, :] + corners[None]).reshape(-1, 2)
+        heights = np.full(len(samples), -np.inf)
+        index = self.context.environment.index
+        for begin in range(0, len(samples), _CHUNK):
+            found, z = index.project_down_batch(samples[begin:begin + _CHUNK], 0.0, np.inf)
+            heights[begin:begin + _CHUNK] = np.where(found >= 0, z, -np.inf)
+        top = heights.reshape(-1, len(corners)).max(axis=1)
+        hole = ~np.isfinite(top).reshape(nx, ny)
         box = np.array(config.box, dtype=float)
-        for i in range(nx):
-            for j in range(ny):
-                x, y = self.origin + (np.array([i, j]) + 0.5) * config.resolution
-                z = self._cell_height(float(x), float(y))
-                if z is None:
-                    hole[i, j] = True
-                    continue
-                center_z = z + config.box_clearance + box[2] / 2.0
-                for k in range(nt):
-                    theta = 2.0 * math.pi * k / nt
-                    c, s = math.cos(theta), math.sin(theta)
-                    rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-                    free[i, j, k] = not world.box_collides(box, rotation, np.array([x, y, center_z]))
-        return free, hole
+        ground = np.flatnonzero(np.isfinite(top))
+        angles = 2.0 * math.pi * np.arange(nt) / nt
+        c, s = np.cos(angles), np.sin(angles)
+        turns = np.zeros((nt, 3, 3))
+        turns[:, 0, 0], turns[:, 0, 1], turns[:, 1, 0], turns[:, 1, 1], turns[:, 2, 2] = c, -s, s, c, 1.0
+        cell, heading = np.repeat(ground, nt), np.tile(np.arange(nt), len(ground))
+        boxes = np.column_stack([centres[cell], top[cell] + config.box_clearance + box[2] / 2.0])
+        free = np.zeros(nx * ny * nt, dtype=bool)
+        for begin in range(0, len(cell), _CHUNK):
+            part = slice(begin, begin + _CHUNK)
+            count = len(cell[part])
+            clear = ~world.boxes_collide(np.broadcast_to(box, (count, 3)), turns[heading[part]], boxes[part])
+            free[cell[part] * nt + heading[part]] = clear
+        return free.reshape(nx, ny, nt), hole
 
     def _moves(self) -> list[tuple[int, int, int, float, list[tuple[int, int]]]]:
         """Grid moves (di, dj, dk, length, cells crossed): 8 neighbours, turns, and jumps up to the stride."""
