@@ -33,7 +33,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Iterator, Mapping, Optional, Sequence
+from typing import Any, Optional, Sequence
 
 import numpy as np
 
@@ -135,25 +135,13 @@ def strategy_node(strategy: Any) -> dict[str, Any]:
     return dataclasses.asdict(strategy.config)
 
 
-class SegmentedDefaults(Mapping[str, str]):
-    """``component_defaults`` of :class:`Segmented`, the traversability model chosen when looked up: ``svr``
-    where its trained regressors ship with the plugin (:data:`clamber_traversability.svr_model.SHIPPED`),
-    else the untrained ``features``; the segmenter ``eq59``."""
+def segmented_defaults() -> dict[str, str]:
+    """``component_defaults`` of :class:`Segmented`: the traversability model ``svr`` where its trained
+    regressors ship with the plugin (:data:`clamber_traversability.svr_model.SHIPPED`), else the untrained
+    ``features``; the segmenter ``eq59``."""
+    from clamber_traversability.svr_model import SHIPPED
 
-    def _defaults(self) -> dict[str, str]:
-        from clamber_traversability.svr_model import SHIPPED
-
-        return {"traversability": "svr" if (SHIPPED / "regressors.npz").is_file() else "features",
-                "segmenter": "eq59"}
-
-    def __getitem__(self, group: str) -> str:
-        return self._defaults()[group]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self._defaults())
-
-    def __len__(self) -> int:
-        return len(self._defaults())
+    return {"traversability": "svr" if (SHIPPED / "regressors.npz").is_file() else "features", "segmenter": "eq59"}
 
 
 class Segmented(Planner):
@@ -161,7 +149,7 @@ class Segmented(Planner):
 
     Config = SegmentedConfig
     components = ("search", "transition", "feasibility", "edge_cost", "heuristic", "traversability", "segmenter")
-    component_defaults = SegmentedDefaults()
+    component_defaults = segmented_defaults()
 
     def __init__(self, config: SegmentedConfig, context: PlanningContext, *, search: SearchAlgorithm,
                  transition: TransitionModel, feasibility: Sequence[FeasibilityChecker],
@@ -313,4 +301,4 @@ class Segmented(Planner):
         return outcome
 
 
-__all__ = ["ModeContacts", "Segmented", "SegmentedConfig", "SegmentedDefaults"]
+__all__ = ["ModeContacts", "Segmented", "SegmentedConfig", "segmented_defaults"]
