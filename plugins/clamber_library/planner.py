@@ -155,7 +155,6 @@ class RetrieveAndAdapt(Planner):
         self.pipeline = PlanPipeline(transition, feasibility, edge_cost, self._motion_generator(config.motion))
         self.rejections: Counter[str] = Counter()   # the checkers' reasons over every step tried
         self.adaptation: dict[str, Any] | None = None   # how the plan found was adapted
-        self._deadline: float | None = None              # time.monotonic() end of the current plan() call
 
     def _motion_generator(self, name: str) -> Any | None:
         """The motion generator ``name`` through the registry (never by import), or ``None``."""
@@ -170,7 +169,7 @@ class RetrieveAndAdapt(Planner):
 
     def plan(self, limits: SearchLimits) -> PlanOutcome:
         started = limits.started if limits.started is not None else time.monotonic()
-        self._deadline = started + limits.time_limit     # the motion generator stops there too
+        deadline = started + limits.time_limit     # the motion generator stops there too
         environment = self.context.environment
         from clamber_library.regions import contact_regions
 
@@ -223,7 +222,7 @@ class RetrieveAndAdapt(Planner):
             retrieved = candidates[rank]
             stats["tried"] += 1
             before = len(deferred)
-            found = self._try(retrieved, regions, failures, cache,
+            found = self._try(retrieved, regions, failures, cache, deadline,
                               lambda method, adapted: deferred.append((rank, retrieved, method, adapted)))
             stats["deferred"] += len(deferred) - before
             if found is not None:
@@ -234,7 +233,7 @@ class RetrieveAndAdapt(Planner):
                                f"candidates and {stats['deferred_tried']} of the {stats['deferred']} adaptations "
                                "deferred near dead ends, none feasible", [start], [], [])
             stats["deferred_tried"] += 1
-            found = self._check(method, adapted, failures, cache)
+            found = self._check(method, adapted, failures, cache, deadline)
             if found is not None:
                 self.adaptation["deferred"] = True  # type: ignore[index]
                 return success(rank, retrieved, found)
@@ -246,7 +245,7 @@ class RetrieveAndAdapt(Planner):
                        f"{len(self.library)} plans is feasible here", [start], [], [])
 
     def _try(self, retrieved: RetrievedPlan, regions: Any, failures: Counter[str], cache: StepCache,
-             defer: Callable[[str, tuple[list[Stance], list[Action]]], None]
+             deadline: float, defer: Callable[[str, tuple[list[Stance], list[Action]]], None]
              ) -> tuple[list[Stance], list[PlanStep]] | None:
         """Adapt one candidate (each adaptation of ``config.adaptations`` in turn), repair and check it.
 
@@ -274,13 +273,13 @@ class RetrieveAndAdapt(Planner):
                                    self.config.dead_end_count):  # type: ignore[attr-defined]
                 defer(method, adapted)
                 continue
-            found = self._check(method, adapted, failures, cache)
+            found = self._check(method, adapted, failures, cache, deadline)
             if found is not None:
                 return found
         return None
 
     def _check(self, method: str, adapted: tuple[list[Stance], list[Action]], failures: Counter[str],
-               cache: StepCache) -> tuple[list[Stance], list[PlanStep]] | None:
+               cache: StepCache, deadline: float) -> tuple[list[Stance], list[PlanStep]] | None:
         """Repair an adapted plan and pass it through the motion generator; its stances and steps, or
         ``None`` with the failure counted (see :meth:`_try`)."""
         from clamber_library.repair import repair
@@ -296,7 +295,7 @@ class RetrieveAndAdapt(Planner):
         stances = [environment.start, *(t.child.stance for t in transitions)]
         if self.pipeline.motion is not None:
             trajectory = self.pipeline.motion.generate(stances, [t.action for t in transitions],
-                                                       deadline=self._deadline)
+                                                       deadline=deadline)
             if trajectory.status != "ok":   # a stop at the deadline is no verdict: the caller reports the time
                 failures[f"{method}:motion" if trajectory.reason != TIME_LIMIT else f"{method}:motion_stopped"] += 1
                 return None
