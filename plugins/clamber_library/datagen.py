@@ -47,13 +47,23 @@ def environment_seeds(task: ShardTask) -> list[int]:
     return list(range(first, first + task.size))
 
 
+def feasibility_overrides(kinematics: bool) -> tuple[str, ...]:
+    """The ``feasibility`` override of the library's PFS: quasi-static only (the preset's) or with whole-body IK.
+
+    With ``kinematics`` every transition also passes the kinematics plugin's whole-body IK check
+    (joint limits, self- and environment collision of the solved configuration) — the pipeline of
+    §4.5.3 that RA checks its adapted plans with, so that the library holds plans a motion can follow.
+    """
+    return ("feasibility=[quasistatic,kinematics]",) if kinematics else ()
+
+
 def plan_environment(scene: str, env_seed: int, time_limit: float, robot: str = "talos",
                      overrides: tuple[str, ...] = ()) -> tuple[dict[str, Any], bool]:
     """Plan one environment from scratch with the Ch. IV PFS preset; return (plan document, valid).
 
-    The config is composed as ``clamber plan experiment=ch4_random_surfaces env=<scene> seed=<env_seed>``
-    would compose it; the plan document is the one ``clamber plan`` writes (SPEC §2), with
-    ``stats.validation`` set by the independent validator.
+    The config is composed as ``clamber plan experiment=ch4_random_surfaces env=<scene> seed=<env_seed>
+    [overrides]`` would compose it; the plan document is the one ``clamber plan`` writes (SPEC §2),
+    with ``stats.validation`` set by the independent validator.
     """
     from clamber.app.cli import compose
     from clamber.app.compose import build_planner, finish_plan, load_env, robot_of
@@ -76,7 +86,8 @@ def make_shard(task: ShardTask) -> Shard:
     found, transitions, cost, plans, statuses = [], [], [], [], {}
     for env_seed in seeds:
         document, valid = plan_environment(str(task.options["scene"]), env_seed, float(task.options["time_limit"]),
-                                           str(task.options["robot"]))
+                                           str(task.options["robot"]),
+                                           feasibility_overrides(bool(task.options["kinematics"])))
         statuses[str(env_seed)] = document["status"] if valid or document["status"] != "success" else "invalid"
         found.append(int(valid))
         transitions.append(len(document["transitions"]) if valid else 0)
@@ -168,7 +179,8 @@ def library_manifest(dataset: Any, documents: list[dict[str, Any]], summary: Any
         "library": Path(str(options["out"])).name, "robot": str(options["robot"]),
         "bytes": Path(str(options["out"])).stat().st_size,
         "commands": [f"clamber datagen library n={n} first_env={first} time_limit={kind['time_limit']:g} "
-                     f"scene={kind['scene']} robot={kind['robot']} workers=1 out=DATA",
+                     f"scene={kind['scene']} robot={kind['robot']} kinematics={str(kind['kinematics']).lower()} "
+                     "workers=1 out=DATA",
                      f"clamber train library data=DATA out={options['out']} limit={options['limit']} "
                      f"manifest={options['manifest']}"],
         "environments": {"scene": kind["scene"], "seeds": [first, first + n - 1],
@@ -226,6 +238,8 @@ LIBRARY_DATA = DatasetSpec(
     options={"robot": Option("talos", str, help="robot the plans are for"),
              "scene": Option("random_surfaces", str, help="builtin seeded scene family planned"),
              "first_env": Option(0, int, ge=0, le=LAST_LIBRARY_SEED, help="first environment seed"),
-             "time_limit": Option(25.0, float, gt=0, help="PFS seconds per environment")},
+             "time_limit": Option(25.0, float, gt=0, help="PFS seconds per environment"),
+             "kinematics": Option(False, bool, help="PFS also checks every transition by whole-body IK "
+                                                    "(feasibility=[quasistatic,kinematics])")},
     settings=settings, check_shard=check_shard, train=train_library, train_options=TRAIN_OPTIONS,
     default_n=260, shard_size=1)
