@@ -9,7 +9,13 @@
 #   clamber plan experiment=ch4_library planner=ra plan_library.limit=20 seed=100003   # RA, 20-plan library
 #   clamber bench experiment=ch4_library                             # the race on the 30 test seeds
 #   python benchmarks/bench_library.py                               # Fig. 4.6: PFS, RA(20/100/200), race
-# RA's motion generator is CES (planner.motion=ces, the kinematics plugin's); planner.motion='' for none.
+# Every transition passes the feasibility pipeline of PFS, quasi-static and whole-body kinematics (the
+# kinematics plugin's IK check: joint limits, balance, self and environment collision at lift-off and
+# touch-down), in PFS's search and in RA's replay and repair alike; feasibility=[quasistatic] for the
+# quasi-static pipeline alone. Then every plan, RA's candidates and PFS's plan in the race, must pass the
+# motion generator, CES (planner.motion=ces, the kinematics plugin's; planner.motion='' for none): a plan
+# that fails it is an optimisation failure (Fig. 4.6). planner=pfs is PFS alone, without motion
+# (benchmarks/bench_library.py --motion ces applies CES to its plan).
 # Full scale (the dissertation's 100 environments, 5 min each, every library size; docs/plugins/library.md):
 #   clamber plan -m hydra/launcher=submitit_slurm hydra.launcher.partition=cpu hydra.launcher.cpus_per_task=2 \
 #     hydra.launcher.timeout_min=10 hydra.launcher.mem_gb=4 experiment=ch4_library time_limit=300 \
@@ -20,7 +26,7 @@ defaults:
   - override /search: weighted_astar_ch4
   - override /heuristic: foothold_grid
   - override /edge_cost: [distance]
-  - override /feasibility: [quasistatic]
+  - override /feasibility: [quasistatic, kinematics]
   - override /planner: pfs_ra
   - override /plan_library: sqlite
 env: random_surfaces
