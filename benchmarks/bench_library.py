@@ -5,7 +5,10 @@ On the reserved test environments (``random_surfaces`` seeds from
 :data:`clamber_library.datagen.TEST_SEEDS`, disjoint from the library's), one
 run plans each environment with:
 
-- ``pfs``: PFS alone (``experiment=ch4_library planner=pfs``: the ch4_random_surfaces strategies);
+- ``pfs``: PFS alone (``experiment=ch4_library planner=pfs``: the ch4_random_surfaces strategies with
+  the experiment's feasibility pipeline, quasi-static and kinematics); with ``--motion``, its first plan
+  then goes through the motion generator (built through the registry as RA builds it, on the same
+  deadline): a plan it refuses is an optimisation failure, as in the seed's Fig. 4.6;
 - ``ra20``, ``ra100``, ``ra200``: RA alone on the first 20, 100, 200 plans of the shipped library
   (``planner=ra plan_library.path=<out>/library_N.sqlite``, made at the start by
   :func:`clamber_library.datagen.library_subset`);
@@ -14,9 +17,11 @@ run plans each environment with:
 
 Each plan is composed as ``clamber plan experiment=ch4_library ...`` would compose it, run in this
 process (the race forks its RA child), written as a plan document and checked by the independent
-validator. Per planner: found / timeout / library exhausted / no plan / optimisation failures (RA's
-candidates rejected by the motion generator), time to the first valid plan (the wall time from
-building the planner to its return: both PFS's weighted A* and RA stop at their first plan);
+validator. Per planner: found / timeout / library exhausted / optimisation failure (PFS's plan refused
+by the motion generator: PFS alone, or the race's PFS side when RA found nothing either) / no plan /
+invalid, RA's candidates refused by the motion generator, time to the first valid plan (the wall time
+from building the planner to its return, the motion included: both PFS's weighted A* and RA stop at
+their first plan);
 success-vs-time and cost-vs-time plots. The targets of issue 11: the race solves >= 95 % and more
 than PFS alone; RA(200)'s median time to its first valid plan <= 1/5 of PFS's on the environments
 both solve.
@@ -25,6 +30,7 @@ Usage (the issue's full measurement: 30 environments at 60 s; the smaller run re
 
     .venv/bin/python benchmarks/bench_library.py --environments 30 --time-limit 60 --out bench-library
     .venv/bin/python benchmarks/bench_library.py --environments 10 --time-limit 30 --motion ces
+    .venv/bin/python benchmarks/bench_library.py --feasibility quasistatic    # the quasi-static pipeline alone
 
 Writes ``<out>/results.json``, ``results.md``, ``success.png``, ``cost.png``; progress on stderr.
 """
@@ -42,6 +48,8 @@ from pathlib import Path
 from typing import Any
 
 SIZES = (20, 100, 200)
+#: the outcomes of a run (:func:`category`), the table's columns
+OUTCOMES = ("found", "timeout", "exhausted", "optimisation_failure", "no_plan", "invalid")
 
 
 def planners(folder: Path) -> dict[str, list[str]]:
@@ -65,8 +73,14 @@ def make_libraries(source: str, folder: Path) -> dict[int, int]:
     return sizes
 
 
-def plan_once(overrides: list[str]) -> dict[str, Any]:
-    """Compose, build, plan, document and validate one run; its benchmark record."""
+def plan_once(overrides: list[str], motion: str = "", registry: Any = None) -> dict[str, Any]:
+    """Compose, build, plan, document and validate one run; its benchmark record.
+
+    ``motion``: a motion generator for a planner without one of its own (PFS alone: ``planner`` has no
+    ``motion`` option), applied to its plan after the search on the run's deadline; a refused plan is an
+    optimisation failure. RA and the race take theirs as ``planner.motion=``. ``registry``: the plugin
+    registry to compose with (default: the installed plugins').
+    """
     from omegaconf import OmegaConf
 
     from clamber.app.cli import compose
@@ -75,18 +89,32 @@ def plan_once(overrides: list[str]) -> dict[str, Any]:
     from clamber.interfaces import SearchLimits
     from clamber.validate import validate_plan
 
-    cfg, registry = compose(overrides)
+    from clamber_library.race import motion_verdict
+
+    cfg, registry = compose(overrides, registry=registry)
     environment, robot = load_env(str(cfg.env), int(cfg.seed)), robot_of(cfg)
     started = time.monotonic()
     planner = build_planner(cfg, registry, environment, robot)
+    own_motion = motion and "motion" not in cfg.planner
+    generator = registry.build("motion_generator", {"name": motion}, planner.context) if own_motion else None
     outcome = planner.plan(SearchLimits(time_limit=float(cfg.time_limit), started=started))
+    verdict = None
+    if generator is not None and outcome.status == "success":
+        began = time.monotonic()
+        trajectory = generator.generate(outcome.stances, [step.transition.action for step in outcome.steps],
+                                        deadline=started + float(cfg.time_limit))
+        verdict = {"generator": motion, **motion_verdict(trajectory, time.monotonic() - began)}
     wall = time.monotonic() - started
     document = plan_document(outcome, environment, robot, OmegaConf.to_container(cfg, resolve=True))
     report = validate_plan(document, environment, robot)
     stats = outcome.stats
-    ra_stats = stats if stats.get("library_size") is not None else (stats.get("race") or {}).get("ra") or {}
-    return {"status": outcome.status, "valid": outcome.status == "success" and report.ok,
-            "validation": "passed" if report.ok else report.summary().splitlines()[:3],
+    race = stats.get("race") or {}
+    ra_stats = stats if stats.get("library_size") is not None else race.get("ra") or {}
+    if verdict is None:
+        verdict = race.get("pfs_motion") if "race" in stats else stats.get("motion")
+    moved = verdict is None or generator is None or verdict["status"] == "ok"
+    return {"status": outcome.status, "valid": outcome.status == "success" and report.ok and moved,
+            "validation": "passed" if report.ok else report.summary().splitlines()[:3], "motion": verdict,
             "time_s": wall, "cost": outcome.solutions[-1]["cost"] if outcome.solutions else None,
             "winner": stats.get("winner"), "tried": ra_stats.get("tried"), "candidates": ra_stats.get("candidates"),
             "optimisation_failures": ra_stats.get("optimisation_failures", 0),
@@ -95,11 +123,18 @@ def plan_once(overrides: list[str]) -> dict[str, Any]:
 
 
 def category(record: dict[str, Any]) -> str:
-    """Fig. 4.6's outcome of one run."""
+    """Fig. 4.6's outcome of one run: found / timeout / exhausted / optimisation_failure (a PFS plan the
+    motion generator refused; the race's when RA found nothing either) / no_plan / invalid."""
     if record["valid"]:
         return "found"
+    motion = record.get("motion") or {}
+    refused = record["winner"] is None and motion.get("status") == "failed"
     if record["status"] == "success":
-        return "invalid"
+        if motion.get("status") == "stopped":
+            return "timeout"
+        return "optimisation_failure" if refused else "invalid"
+    if record["status"] == "no_plan" and refused:
+        return "optimisation_failure"
     return {"timeout": "timeout", "library_exhausted": "exhausted"}.get(record["status"], record["status"])
 
 
@@ -109,9 +144,7 @@ def summary(records: dict[str, dict[int, dict[str, Any]]], seeds: list[int]) -> 
     for name, runs in records.items():
         kinds = [category(runs[s]) for s in seeds if s in runs]
         times = [runs[s]["time_s"] for s in seeds if s in runs and runs[s]["valid"]]
-        out[name] = {"runs": len(kinds), "found": kinds.count("found"), "timeout": kinds.count("timeout"),
-                     "exhausted": kinds.count("exhausted"), "no_plan": kinds.count("no_plan"),
-                     "invalid": kinds.count("invalid"),
+        out[name] = {"runs": len(kinds), **{kind: kinds.count(kind) for kind in OUTCOMES},
                      "optimisation_failures": sum(runs[s]["optimisation_failures"] or 0 for s in seeds if s in runs),
                      "success": kinds.count("found") / max(1, len(kinds)),
                      "median_time_s": statistics.median(times) if times else None}
@@ -161,14 +194,16 @@ def plots(records: dict[str, dict[int, dict[str, Any]]], seeds: list[int], time_
 
 
 def markdown(result: dict[str, Any]) -> str:
-    rows = ["| planner | found | timeout | library exhausted | no plan | invalid | optimisation failures "
-            "| median time to first valid plan (s) |", "|---|---|---|---|---|---|---|---|"]
+    rows = ["| planner | found | timeout | library exhausted | optimisation failure | no plan | invalid "
+            "| RA candidates refused by the motion | median time to first valid plan (s) |",
+            "|---|---|---|---|---|---|---|---|---|"]
     for name, s in result["summary"].items():
         if name == "targets":
             continue
         median = f"{s['median_time_s']:.2f}" if s["median_time_s"] is not None else "-"
-        rows.append(f"| {name} | {s['found']}/{s['runs']} | {s['timeout']} | {s['exhausted']} | {s['no_plan']} | "
-                    f"{s['invalid']} | {s['optimisation_failures']} | {median} |")
+        rows.append(f"| {name} | {s['found']}/{s['runs']} | {s['timeout']} | {s['exhausted']} | "
+                    f"{s['optimisation_failure']} | {s['no_plan']} | {s['invalid']} | {s['optimisation_failures']} "
+                    f"| {median} |")
     return "\n".join(rows) + "\n\ntargets: " + json.dumps(result["summary"]["targets"]) + "\n"
 
 
@@ -181,7 +216,9 @@ def main() -> int:
     parser.add_argument("--time-limit", type=float, default=60.0)
     parser.add_argument("--planners", default="pfs,ra20,ra100,ra200,race")
     parser.add_argument("--libraries-only", action="store_true", help="make <out>/library_N.sqlite and stop")
-    parser.add_argument("--motion", default="", help="RA's motion generator (ces; empty: none)")
+    parser.add_argument("--motion", default="", help="the motion generator of every planner (ces; empty: none)")
+    parser.add_argument("--feasibility", default="", help="feasibility checkers, comma-separated "
+                        "(default: the experiment's, quasistatic,kinematics)")
     parser.add_argument("--library", default="", help="the library the subsets are taken from (default: shipped)")
     parser.add_argument("--out", default="bench-library")
     args = parser.parse_args()
@@ -195,12 +232,13 @@ def main() -> int:
     seeds = list(TEST_SEEDS)[args.skip:args.skip + args.environments]
     names = args.planners.split(",")
     records: dict[str, dict[int, dict[str, Any]]] = {name: {} for name in names}
-    common = ["experiment=ch4_library", f"time_limit={args.time_limit}", "plot=null", "progress=false"]
+    common = ["experiment=ch4_library", f"time_limit={args.time_limit}", "plot=null", "progress=false",
+              *([f"feasibility=[{args.feasibility}]"] if args.feasibility else [])]
     started = time.monotonic()
     for seed in seeds:
         for name in names:
             extra = [f"planner.motion='{args.motion}'"] if name != "pfs" else []
-            record = plan_once([*common, f"seed={seed}", *overrides[name], *extra])
+            record = plan_once([*common, f"seed={seed}", *overrides[name], *extra], motion=args.motion)
             records[name][seed] = record
             print(f"bench_library: seed {seed} {name:6s} {category(record):9s} {record['time_s']:6.2f} s"
                   + (f" winner {record['winner']}" if record["winner"] else "")
