@@ -70,17 +70,127 @@ class CESSettings:
     push_weight: float = 100.0
     #: how far (m) beyond the penetration an environment push moves a link
     push_margin: float = 0.02
-    #: protective margin (m) between self-collision hulls
+    #: protective margin (m) between self-collision hulls: no step brings two closer (:class:`SelfAvoidance`)
     self_margin: float = 0.01
+    #: hull pairs closer than this (m) get a self-collision constraint
+    self_activation: float = 0.02
+
+
+class SelfAvoidance:
+    """Self-collision avoidance as linear constraints on the joints (level 2 of the strip, hard).
+
+    For every pair of self-collision hulls (:class:`CollisionScene`) closer than
+    ``activation`` at ``q``, with distance ``d``, witness points ``p₁``, ``p₂``
+    and unit normal ``n`` from the first body to the second, the step must keep
+
+        d + nᵀ (J₂(p₂) − J₁(p₁)) Δq ≥ min(d, margin),
+
+    ``J(p)`` the world Jacobian of the point on its body: a pair never gets
+    closer than ``margin`` (nor closer than it is, inside the margin). The
+    distance of two bodies of the robot depends on its joints only (the
+    floating base moves both alike), so the constraint is a half-space of the
+    joint space (placo ``JointSpaceHalfSpacesConstraint``, ``A q ≤ b``); ``Δq = 0``
+    always satisfies it. The linearisation acts where the bodies are closest,
+    as the repulsive control points of elastic strips do (Brock and Khatib
+    2002), not at the links' origins.
+    """
+
+    def __init__(self, scene: Any, margin: float, activation: float) -> None:
+        import pinocchio as pin
+
+        self.pin = pin
+        self.model = scene.model
+        self.data = scene.model.createData()
+        self.geometry = scene.self_geometry
+        self.gdata = pin.GeometryData(self.geometry)
+        for request in self.gdata.collisionRequests:
+            request.security_margin = activation
+        self.margin = margin
+        self.pairs = [(p.first, p.second) for p in self.geometry.collisionPairs]
+        self.joints = [int(obj.parentJoint) for obj in self.geometry.geometryObjects]
+        model = self.model
+        # configuration column of each velocity column (revolute joints: one each; the base: none)
+        self.columns = np.full(model.nv, -1, dtype=int)
+        for joint in model.joints[2:]:
+            if joint.nq == joint.nv:
+                self.columns[joint.idx_v:joint.idx_v + joint.nv] = np.arange(joint.idx_q, joint.idx_q + joint.nq)
+
+    def halfspaces(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``A`` (k × nq) and ``b`` (k) of the constraints ``A q' ≤ b`` of the step from ``q`` (one trivial
+        row, ``0 ≤ 1``, when no pair is within the activation distance)."""
+        pin, model, data = self.pin, self.model, self.data
+        pin.computeJointJacobians(model, data, q)
+        pin.computeCollisions(model, data, self.geometry, self.gdata, q, False)
+        rows, bounds = [], []
+        for k, result in enumerate(self.gdata.collisionResults):
+            if not result.isCollision():
+                continue
+            distance = pin.computeDistance(self.geometry, self.gdata, k)
+            d = float(distance.min_distance)
+            normal = np.asarray(distance.normal, dtype=float)
+            length = float(np.linalg.norm(normal))
+            if length < 1e-9:
+                continue
+            normal /= length
+            first, second = self.pairs[k]
+            gradient = (normal @ self._point_jacobian(second, np.asarray(distance.getNearestPoint2()))
+                        - normal @ self._point_jacobian(first, np.asarray(distance.getNearestPoint1())))
+            row = np.zeros(model.nq)
+            joints = self.columns >= 0
+            row[self.columns[joints]] = -gradient[joints]
+            rows.append(row)
+            bounds.append(float(row @ q) + d - min(d, self.margin))
+        if not rows:
+            return np.zeros((1, model.nq)), np.ones(1)
+        return np.array(rows), np.array(bounds)
+
+    def _point_jacobian(self, body: int, point: np.ndarray) -> np.ndarray:
+        """World Jacobian (3 × nv) of a point fixed on a hull's joint (after :meth:`halfspaces`' kinematics)."""
+        pin, joint = self.pin, self.joints[body]
+        jacobian = pin.getJointJacobian(self.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED)
+        r = point - self.data.oMi[joint].translation
+        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        return jacobian[:3] - skew @ jacobian[3:]
 
 
 class StripIK(WholeBodyIK):
-    """The whole-body IK of the strip: also single QP steps without convergence tests (the sweeps)."""
+    """The whole-body IK of the strip: also single QP steps without convergence tests (the sweeps), and the
+    self-collision constraints of :class:`SelfAvoidance` (set by :meth:`avoid`)."""
+
+    def __init__(self, body: Any, settings: IKSettings | None = None) -> None:
+        super().__init__(body, settings)
+        self.avoidance: SelfAvoidance | None = None
+        self._halfspaces: Any = None
+        #: the pelvis orientation the steps hold (the strip's rest, deformed), instead of the heading's
+        self.orientation: np.ndarray | None = None
+        # the strip's level 3 is its internal force alone: no preferred CoM height
+        self.com_height.configure("com_height", "soft", 0.0)
+
+    def set_problem(self, q0: np.ndarray, targets: Any, polygon: np.ndarray | None, com_z: float,
+                    heading: float, com_xy: np.ndarray | None = None,
+                    loose: frozenset[str] = frozenset()) -> None:
+        super().set_problem(q0, targets, polygon, com_z, heading, com_xy, loose)
+        if self.orientation is not None:
+            self.pelvis.R_world_frame = self.orientation
+            self._heading = None             # the next problem sets its own
+
+    def avoid(self, q: np.ndarray) -> None:
+        """Set the self-collision constraints of a step (or a solve) from ``q``."""
+        if self.avoidance is None:
+            return
+        A, b = self.avoidance.halfspaces(q)
+        if self._halfspaces is None:
+            self._halfspaces = self.solver.add_joint_space_half_spaces_constraint(A, b)
+            self._halfspaces.configure("self_avoidance", "hard", 1.0)
+        else:
+            self._halfspaces.A, self._halfspaces.b = A, b
 
     def qp_step(self, q0: np.ndarray, targets: dict[str, np.ndarray], polygon: np.ndarray, com_z: float,
                 heading: float, pushes: dict[str, np.ndarray], loose: frozenset[str]) -> np.ndarray | None:
-        """The configuration after one QP iteration from ``q0`` (the tasks of :meth:`solve`), None if it failed."""
+        """The configuration after one QP iteration from ``q0`` (the tasks of :meth:`solve`, the self-collision
+        constraints), None if it failed."""
         robot = self.robot
+        self.avoid(q0)
         self.set_problem(q0, targets, polygon, com_z, heading, None, loose)
         extra = []
         for frame, position in pushes.items():
@@ -140,10 +250,8 @@ class ElasticStrip:
         self._joint_names = self.body.joint_names
         self._problems: dict[int, tuple[FrameTask, dict[str, np.ndarray]]] = {}
         self._heights: dict[int, tuple[FrameTask, float]] = {}
-        self._self_data = pin.GeometryData(self.scene.self_geometry)     # the hulls, with the protective margin
-        for request in self._self_data.collisionRequests:
-            request.security_margin = s.self_margin
-        self._self_pairs = [(p.first, p.second) for p in self.scene.self_geometry.collisionPairs]
+        if motion.self_collision:
+            self.ik.avoidance = SelfAvoidance(self.scene, s.self_margin, s.self_activation)
         # the environment's broad phase on data of its own (the same clearances as the scene's)
         scene = self.scene
         self._env_data = pin.GeometryData(scene.env_geometry)
@@ -171,18 +279,25 @@ class ElasticStrip:
         tasks = initial.tasks
         self._problems, self._heights = {}, {}
         waypoints = self.waypoints(tasks)
-        strip = [np.array(initial.q[i], dtype=float) for i in waypoints]
+        rest = [np.array(initial.q[i], dtype=float) for i in waypoints]
+        strip = [q.copy() for q in rest]
         out = MotionResult("ok")
-        if not self.optimise(strip, [tasks[i] for i in waypoints], waypoints, deadline):
+        if not self.optimise(strip, [tasks[i] for i in waypoints], waypoints, deadline, rest):
             return self._stopped(out, 0, begin)
+        model = self.body.model
+        deformation = [self.pin.difference(model, a, b) for a, b in zip(rest, strip)]
+        offsets = [self.path_offsets(q, tasks[i]) for q, i in zip(strip, waypoints)]
         for w, (i, j) in enumerate(zip(waypoints, waypoints[1:] + [None])):
             frames = [i] if j is None else range(i, j)
             for t in frames:
                 if deadline is not None and time.monotonic() >= deadline:
                     return self._stopped(out, max(tasks[t].transition, 0), begin)
-                q0 = strip[w] if t == i else self.pin.interpolate(self.body.model, strip[w], strip[w + 1],
-                                                                  (t - i) / (j - i))   # type: ignore[operator]
-                result = self.project(q0, tasks[t])
+                u = 0.0 if j is None else (t - i) / (j - i)
+                bend = deformation[w] if j is None else (1.0 - u) * deformation[w] + u * deformation[w + 1]
+                q0 = strip[w] if t == i else self.pin.integrate(model, np.asarray(initial.q[t], dtype=float), bend)
+                after = offsets[w + 1] if j is not None else {}
+                path = self.shifted_path(tasks[t], offsets[w], after, u)
+                result = self.project(q0, tasks[t], path)
                 failure = self.check(result, tasks[t])
                 if failure is not None:
                     k = max(tasks[t].transition, 0)
@@ -228,23 +343,34 @@ class ElasticStrip:
     # ------------------------------------------------------------------ the strip
 
     def optimise(self, strip: list[np.ndarray], tasks: Sequence[FrameTask], frames: Sequence[int],
-                 deadline: float | None = None) -> bool:
+                 deadline: float | None = None, rest: Sequence[np.ndarray] | None = None) -> bool:
         """``iterations`` Gauss-Seidel sweeps of :meth:`step` over the strip (in place); False: the deadline
-        passed before the last sweep ended (checked before each waypoint's step)."""
+        passed before the last sweep ended (checked before each waypoint's step).
+
+        ``rest`` is the strip at rest (the initial trajectory's waypoints; default: ``strip`` as given):
+        the internal force acts on the deformation from it (:meth:`_between`).
+        """
+        rest = [q.copy() for q in strip] if rest is None else rest
         self._set_posture_weight(self.settings.smoothing_weight)
         for _ in range(self.settings.iterations):
             for w, task in enumerate(tasks):
                 if deadline is not None and time.monotonic() >= deadline:
                     return False
-                strip[w] = self.step(strip[w], task, self._between(strip, frames, w))
+                strip[w] = self.step(strip[w], task, self._between(strip, rest, frames, w))
         return True
 
-    def _between(self, strip: list[np.ndarray], frames: Sequence[int], w: int) -> np.ndarray:
-        """The internal force's target of waypoint ``w``: its neighbours interpolated at its frame."""
+    def _between(self, strip: list[np.ndarray], rest: Sequence[np.ndarray], frames: Sequence[int],
+                 w: int) -> np.ndarray:
+        """The internal force's target of waypoint ``w``: its rest configuration deformed as its neighbours
+        are (their deformations from rest interpolated at its frame); at rest, the rest configuration."""
         if w == 0 or w == len(strip) - 1:
             return strip[w]
+        model, pin = self.body.model, self.pin
         before, here, after = frames[w - 1], frames[w], frames[w + 1]
-        return self.pin.interpolate(self.body.model, strip[w - 1], strip[w + 1], (here - before) / (after - before))
+        u = (here - before) / (after - before)
+        bend = ((1.0 - u) * pin.difference(model, rest[w - 1], strip[w - 1])
+                + u * pin.difference(model, rest[w + 1], strip[w + 1]))
+        return np.asarray(pin.integrate(model, rest[w], bend), dtype=float)
 
     def _targets(self, task: FrameTask) -> dict[str, np.ndarray]:
         """The frame's contact targets (URDF frames, 4×4), the touch-down's included; kept per task."""
@@ -278,47 +404,19 @@ class ElasticStrip:
         return height[1]
 
     def _pushes(self, q: np.ndarray, targets: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Collision avoidance: ``{URDF frame: world target}`` of the links to move at ``q``.
+        """Environment-collision avoidance: ``{URDF frame: world target}`` of the links to move at ``q``.
 
         The links in environment collision as the local repair moves them
-        (:meth:`CollisionScene.pushes`); each pair of self-collision hulls closer
-        than ``self_margin`` pushed apart to ``2 · self_margin`` (half the way
-        each), the strip's protective margin: a waypoint clear of it keeps the
-        frames interpolated around it clear of each other.
+        (:meth:`CollisionScene.pushes`). (Self-collision avoidance is a
+        constraint of the step: :class:`SelfAvoidance`.)
         """
         motion = self.interpolation.settings
         scene, pin = self.scene, self.pin
         pushes: dict[str, np.ndarray] = {}
-        skip = {i for ee in targets for i in scene.distal.get(ee, ())}
-        placed = False
         if motion.env_collision and self._env is not None and pin.computeCollisions(
                 scene.model, scene.data, self._env, q, False):
             pin.updateFramePlacements(scene.model, scene.data)
-            placed = True
-            self._env_pushes(skip, pushes)
-        if not motion.self_collision:
-            return pushes
-        geometry, data = scene.self_geometry, self._self_data
-        if not pin.computeCollisions(scene.model, scene.data, geometry, data, q, False):
-            return pushes
-        if not placed:
-            pin.updateFramePlacements(scene.model, scene.data)
-        objects, margin = geometry.geometryObjects, self.settings.self_margin
-        for k in [k for k, result in enumerate(data.collisionResults) if result.isCollision()]:
-            first, second = self._self_pairs[k]
-            result = pin.computeDistance(geometry, data, k)
-            normal = np.asarray(result.normal, dtype=float)               # from the first body to the second
-            length = float(np.linalg.norm(normal))
-            if length < 1e-9:
-                continue
-            step = normal / length * (2.0 * margin - float(result.min_distance))
-            for body, sign in ((first, -0.5), (second, 0.5)):
-                if body in skip:
-                    continue
-                frame = int(objects[body].parentFrame)
-                name = str(scene.model.frames[frame].name)
-                current = np.asarray(scene.data.oMf[frame].translation, dtype=float)
-                pushes[name] = pushes.get(name, current) + sign * step
+            self._env_pushes({i for ee in targets for i in scene.distal.get(ee, ())}, pushes)
         return pushes
 
     def _env_pushes(self, skip: set[int], pushes: dict[str, np.ndarray]) -> None:
@@ -349,14 +447,18 @@ class ElasticStrip:
             data.collisionResults[k].clear()
 
     def _set_posture_weight(self, weight: float) -> None:
+        """The weight of the pull towards a configuration (joints, pelvis position and orientation)."""
         if weight != self._posture_weight:
             self.ik.posture.configure("posture", "soft", weight)
             self.base.configure("ces_base", "soft", weight)
+            self.ik.pelvis.configure("pelvis", "soft", weight)
             self._posture_weight = weight
 
     def _set_smoothing(self, smooth: np.ndarray) -> None:
+        """Pull the joints and the pelvis (position and orientation) towards ``smooth``."""
         self.ik.posture.set_joints(dict(zip(self._joint_names, smooth[7:].tolist())))
         self.base.target_world = np.asarray(smooth[:3], dtype=float)
+        self.ik.orientation = self.pin.Quaternion(np.asarray(smooth[3:7], dtype=float)).toRotationMatrix()
 
     def _set_paths(self, path: dict[str, np.ndarray] | None) -> None:
         """The level-3 targets of a moving end effector (its place on the swing path), or none."""
@@ -375,12 +477,40 @@ class ElasticStrip:
 
     # ------------------------------------------------------------------ frames
 
-    def project(self, q0: np.ndarray, task: FrameTask) -> IKResult:
+    def path_offsets(self, q: np.ndarray, task: FrameTask) -> dict[str, np.ndarray]:
+        """Where the strip put a waypoint's moving end effector: ``{end effector: its URDF frame's position
+        minus its place on the path}`` (m; none for a touch-down, which holds its contact)."""
+        if not task.path or task.touch_down:
+            return {}
+        robot = self.ik.robot
+        robot.state.q = np.asarray(q, dtype=float)
+        robot.update_kinematics()
+        return {ee: np.asarray(robot.get_T_world_frame(self.body.end_effectors[ee].frame)[:3, 3]) - target[:3, 3]
+                for ee, target in task.path.items()}
+
+    @staticmethod
+    def shifted_path(task: FrameTask, before: dict[str, np.ndarray], after: dict[str, np.ndarray],
+                     u: float) -> dict[str, np.ndarray] | None:
+        """A frame's place on its swing path moved by the strip: the path plus the offsets of the waypoints
+        around it (:meth:`path_offsets`) interpolated at ``u`` ∈ [0, 1) (an end effector a waypoint has no
+        offset for: none there). None for a frame without a path or a touch-down."""
+        if not task.path or task.touch_down:
+            return None
+        shifted = {}
+        for ee, target in task.path.items():
+            moved = np.array(target, dtype=float)
+            moved[:3, 3] += (1.0 - u) * before.get(ee, np.zeros(3)) + u * after.get(ee, np.zeros(3))
+            shifted[ee] = moved
+        return shifted
+
+    def project(self, q0: np.ndarray, task: FrameTask, path: dict[str, np.ndarray] | None = None) -> IKResult:
         """A frame from its strip configuration: IK onto its contacts, the joints and the pelvis held softly
-        where they are (a moving end effector goes along with them)."""
+        where they are, a moving end effector on ``path`` (level 3, :meth:`shifted_path`) if given, else
+        going along with them."""
         self._set_posture_weight(1.0)
         self._set_smoothing(q0)
-        self._set_paths(None)
+        self._set_paths(path)
+        self.ik.avoid(q0)
         return self.ik.solve(q0, self._targets(task), task.polygon, self.solver.com_height(task.contacts),
                              task.heading, min_iterations=1, loose=task.loose)
 
