@@ -55,10 +55,10 @@ def _contacts(transitions: list) -> list[tuple]:  # type: ignore[type-arg]
 
 
 def test_repairs_sharing_a_step_cache_find_the_plans_of_uncached_ones() -> None:
-    """The first candidates of test environment 100004 (shipped library), adapted and repaired with one
-    :class:`StepCache` for all: every repair gives the transitions, bit for bit, that a repair with a cache of
-    its own gives; the cache serves some expansions and verdicts; a repaired plan's transitions all pass the
-    checkers afresh and the plan reaches the goal."""
+    """The first candidates of test environment 100004 (shipped library, the quasi-static pipeline), adapted
+    and repaired with one :class:`StepCache` for all: every repair gives the transitions, bit for bit, that a
+    repair with a cache of its own gives; the cache serves some expansions and verdicts; a repaired plan's
+    transitions all pass the checkers afresh and the plan reaches the goal."""
     from collections import Counter
 
     from clamber.app.cli import compose
@@ -69,8 +69,8 @@ def test_repairs_sharing_a_step_cache_find_the_plans_of_uncached_ones() -> None:
     from clamber_library.repair import StepCache, feasible, repair
     from clamber_library.sequence import world_sequence
 
-    cfg, registry = compose(["experiment=ch4_library", "planner=ra", "planner.motion=''", "seed=100004", "plot=null",
-                             "progress=false"])
+    cfg, registry = compose(["experiment=ch4_library", "feasibility=[quasistatic]", "planner=ra", "planner.motion=''",
+                             "seed=100004", "plot=null", "progress=false"])
     environment, robot = load_env(str(cfg.env), int(cfg.seed)), robot_of(cfg)
     planner = build_planner(cfg, registry, environment, robot)
     pipeline, regions = planner.pipeline, contact_regions(environment, robot)

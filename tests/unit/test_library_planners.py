@@ -181,3 +181,35 @@ def test_race_returns_a_valid_plan_leaves_no_child_and_grows_its_library(one_pla
 
 def test_the_library_data_kind_keeps_the_contract() -> None:
     check_dataset_spec(LIBRARY_DATA, size=1, options={"scene": "walk_flat_with_wall", "time_limit": 30.0})
+
+
+def test_the_experiment_checks_with_kinematics_and_ras_plan_replays_through_a_fresh_pipeline(
+        stored: tuple[int, dict[str, Any]]) -> None:
+    """``experiment=ch4_library`` checks with PFS's pipeline, quasi-static and kinematics: RA's plan of the
+    perturbed copy is one chain of the states the kinematics checker gave a configuration (``kinematics_q``,
+    warm start of the next step), and it passes a pipeline built afresh, replayed from the start stance."""
+    from clamber.interfaces import PlanningContext
+    from clamber.model.types import State, Transition
+
+    _, env = stored
+    environment = perturbed(env)
+    cfg, registry = compose(["plot=null", "progress=false", "time_limit=20", "experiment=ch4_library", "planner=ra",
+                             "planner.motion=''"])
+    assert list(cfg.feasibility) == ["quasistatic", "kinematics"]
+    robot = robot_of(cfg)
+    planner = build_planner(cfg, registry, environment, robot)
+    assert [c.config.name for c in planner.pipeline.checkers] == ["quasistatic", "kinematics"]  # cheapest first
+    outcome = planner.plan(SearchLimits(time_limit=20.0))
+    assert outcome.status == "success", outcome.message
+    document = plan_document(outcome, environment, robot, OmegaConf.to_container(cfg, resolve=True))
+    assert validate_plan(document, environment, robot).ok
+    transitions = [step.transition for step in outcome.steps]
+    assert all(earlier.child is later.parent for earlier, later in zip(transitions, transitions[1:]))
+    assert all("kinematics_q" in {e.name for e in t.child.values} for t in transitions)
+    context = PlanningContext(environment, robot, 0, strategies=registry)
+    checkers = [registry.build("feasibility", node, context) for node in cfg.feasibility.values()]
+    state = State(environment.start)
+    for k, t in enumerate(transitions):
+        replayed = Transition(state, t.action, State(t.child.stance, t.action.end_effector))
+        assert [checker.reject([replayed])[0] for checker in checkers] == [None, None], k
+        state = replayed.child

@@ -149,8 +149,9 @@ def test_deferred_adaptations_are_checked_before_the_library_is_exhausted(twenty
 
 
 def test_a_deferred_adaptation_can_be_the_plan_found(twenty: Path) -> None:
-    environment = load_scene("random_surfaces", 100002)
-    overrides = ["experiment=ch4_library", "planner=ra", "planner.motion=''", f"plan_library.path={twenty}"]
+    environment = load_scene("random_surfaces", 100002)   # solved by the 20 plans under the quasi-static pipeline
+    overrides = ["experiment=ch4_library", "feasibility=[quasistatic]", "planner=ra", "planner.motion=''",
+                 f"plan_library.path={twenty}"]
     plan, outcome = _plan([*overrides, "planner.dead_end_distance=100"], environment)   # all after a dead end
     assert outcome.status == "success" and plan["stats"]["validation"] == "passed"
     assert outcome.stats["adaptation"]["deferred"] is True and outcome.stats["deferred_tried"] >= 1
