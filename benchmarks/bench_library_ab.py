@@ -15,6 +15,9 @@ Usage (the older package from a commit, e.g. the one before the change)::
 
     mkdir -p /tmp/before && git archive 1eb9670 plugins/clamber_library | tar -x -C /tmp/before
     .venv/bin/python benchmarks/bench_library_ab.py --before /tmp/before/plugins --environments 30 --out ab.json
+
+(``--feasibility quasistatic``: the quasi-static pipeline the documented runs used, before the experiment
+checked kinematics as well.)
 """
 from __future__ import annotations
 
@@ -29,7 +32,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def worker(folder: Path) -> None:
+def worker(folder: Path, feasibility: str) -> None:
     """Read ``seed planner`` lines on stdin, answer each with its benchmark record as one JSON line."""
     sys.path.insert(0, str(HERE))
     import bench_library
@@ -37,7 +40,8 @@ def worker(folder: Path) -> None:
     import clamber_library
 
     overrides = bench_library.planners(folder)
-    common = ["experiment=ch4_library", "time_limit=60", "plot=null", "progress=false"]
+    common = ["experiment=ch4_library", "time_limit=60", "plot=null", "progress=false",
+              *([f"feasibility=[{feasibility}]"] if feasibility else [])]
     print(json.dumps({"clamber_library": clamber_library.__file__}), flush=True)
     for line in sys.stdin:
         seed, name = line.split()
@@ -52,11 +56,13 @@ def main() -> int:
     parser.add_argument("--environments", type=int, default=30)
     parser.add_argument("--libraries", default="bench-library-ab", help="folder for library_N.sqlite")
     parser.add_argument("--out", default="bench-library-ab.json")
+    parser.add_argument("--feasibility", default="", help="feasibility checkers, comma-separated (default: the "
+                        "experiment's, quasistatic,kinematics; quasistatic: the pipeline of the documented runs)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     folder = Path(args.libraries)
     if args.worker:
-        worker(folder)
+        worker(folder, args.feasibility)
         return 0
     sys.path.insert(0, str(HERE))
     from bench_library import make_libraries
@@ -65,7 +71,8 @@ def main() -> int:
 
     folder.mkdir(parents=True, exist_ok=True)
     make_libraries("", folder)
-    command = [sys.executable, __file__, "--worker", "--before", args.before, "--libraries", str(folder)]
+    command = [sys.executable, __file__, "--worker", "--before", args.before, "--libraries", str(folder),
+               "--feasibility", args.feasibility]
     workers = {}
     for name, path in (("before", args.before), ("after", "")):
         env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (path, os.environ.get("PYTHONPATH")) if p)}
