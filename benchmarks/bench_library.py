@@ -116,15 +116,17 @@ def plan_once(overrides: list[str], motion: str = "", registry: Any = None) -> d
     return {"status": outcome.status, "valid": outcome.status == "success" and report.ok and moved,
             "validation": "passed" if report.ok else report.summary().splitlines()[:3], "motion": verdict,
             "time_s": wall, "cost": outcome.solutions[-1]["cost"] if outcome.solutions else None,
-            "winner": stats.get("winner"), "tried": ra_stats.get("tried"), "candidates": ra_stats.get("candidates"),
+            "winner": stats.get("winner"), "end_reason": stats.get("end_reason"),
+            "tried": ra_stats.get("tried"), "candidates": ra_stats.get("candidates"),
             "optimisation_failures": ra_stats.get("optimisation_failures", 0),
             "failures": ra_stats.get("failures"), "retrieval_time_s": ra_stats.get("retrieval_time_s"),
             "library_added": stats.get("library_added"), "message": outcome.message}
 
 
 def category(record: dict[str, Any]) -> str:
-    """Fig. 4.6's outcome of one run: found / timeout / exhausted / optimisation_failure (a PFS plan the
-    motion generator refused; the race's when RA found nothing either) / no_plan / invalid."""
+    """Fig. 4.6's outcome of one run: found / timeout (PFS's search, or the run, out of time) / exhausted /
+    optimisation_failure (a PFS plan the motion generator refused; the race's when RA found nothing either)
+    / no_plan / invalid."""
     if record["valid"]:
         return "found"
     motion = record.get("motion") or {}
@@ -135,6 +137,8 @@ def category(record: dict[str, Any]) -> str:
         return "optimisation_failure" if refused else "invalid"
     if record["status"] == "no_plan" and refused:
         return "optimisation_failure"
+    if record["status"] == "no_plan" and record.get("end_reason") == "time_limit":   # PFS: no plan in time
+        return "timeout"
     return {"timeout": "timeout", "library_exhausted": "exhausted"}.get(record["status"], record["status"])
 
 

@@ -264,5 +264,7 @@ def test_the_benchmark_applies_the_motion_generator_to_pfs_alone(registry: Regis
     assert bench_library.category(refused) == "optimisation_failure" and not refused["valid"]
     accepted = bench_library.plan_once(common, motion="any_stride", registry=registry)
     assert bench_library.category(accepted) == "found" and accepted["motion"]["status"] == "ok"
-    summary = bench_library.summary({"pfs": {0: refused, 1: accepted}}, [0, 1])["pfs"]
-    assert (summary["found"], summary["optimisation_failure"], summary["timeout"]) == (1, 1, 0)
+    out_of_time = {**refused, "status": "no_plan", "end_reason": "time_limit", "motion": None}  # PFS's no plan in time
+    assert bench_library.category(out_of_time) == "timeout"
+    summary = bench_library.summary({"pfs": {0: refused, 1: accepted, 2: out_of_time}}, [0, 1, 2])["pfs"]
+    assert (summary["found"], summary["optimisation_failure"], summary["timeout"]) == (1, 1, 1)
