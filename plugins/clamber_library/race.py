@@ -154,9 +154,11 @@ class _RaChild:
     def succeeded(self) -> bool:
         return self.outcome is not None and self.outcome.status == "success"
 
-    def wait(self, stop: threading.Event) -> None:
-        """Until RA's outcome is read (or the child is gone) or ``stop`` is set."""
-        while not self.poll(POLL_S) and self.process.is_alive() and not stop.is_set():
+    def wait(self, stop: threading.Event, deadline: float) -> None:
+        """Until RA's outcome is read (or the child is gone), ``stop`` is set, or :data:`JOIN_GRACE_S` past
+        ``deadline`` (RA stops there by itself)."""
+        while not self.poll(POLL_S) and self.process.is_alive() and not stop.is_set() \
+                and time.monotonic() < deadline + JOIN_GRACE_S:
             pass
         self.poll(0)
 
@@ -220,7 +222,7 @@ class PfsRa(Planner):
                 motion["at_s"] = time.monotonic() - started
                 pfs_at = time.monotonic()   # PFS's plan is ready when its motion is
             if not self._ready(pfs, motion) and not limits.stop.is_set():
-                ra.wait(limits.stop)   # PFS gave up, or its plan failed its motion: RA keeps its own clock
+                ra.wait(limits.stop, deadline)   # PFS gave up, or its plan failed its motion: RA keeps its own clock
         finally:
             pfs_stop.set()
             watcher.join()
