@@ -43,10 +43,11 @@ Here (:class:`ElasticStrip`):
 """
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 
@@ -68,8 +69,14 @@ class CESSettings:
     smoothing_weight: float = 0.01
     path_weight: float = 10.0
     push_weight: float = 100.0
-    #: how far (m) beyond the penetration an environment push moves a link
+    #: how far (m) beyond where the checks stop it an environment push moves a link
     push_margin: float = 0.02
+    #: a link closer than this (m) to where the checks stop it is pushed (before it collides)
+    push_activation: float = 0.01
+    #: frames failing their checks made waypoints and swept again around (at most this many times a motion)
+    refinements: int = 8
+    #: waypoints each side of such a frame swept again
+    window: int = 3
     #: protective margin (m) between self-collision hulls: no step brings two closer (:class:`SelfAvoidance`)
     self_margin: float = 0.01
     #: hull pairs closer than this (m) get a self-collision constraint
@@ -218,6 +225,51 @@ def _angle(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+class Strip:
+    """The elastic strip: its waypoints (frame indices), their configurations at rest (the initial
+    trajectory's) and now, and their deformations (:meth:`bend`)."""
+
+    def __init__(self, frames: list[int], initial: MotionResult) -> None:
+        self.initial = initial
+        self.frames = frames
+        self.rest = [np.array(initial.q[i], dtype=float) for i in frames]
+        self.q = [q.copy() for q in self.rest]
+        self.deformation: list[np.ndarray] = [np.zeros(0)] * len(frames)
+        self.offsets: list[dict[str, np.ndarray]] = [{}] * len(frames)
+
+    def insert(self, t: int, q: np.ndarray) -> int:
+        """Make frame ``t`` a waypoint (at ``q``) if it is not one; its index among the waypoints."""
+        pos = bisect.bisect_left(self.frames, t)
+        if pos == len(self.frames) or self.frames[pos] != t:
+            self.frames.insert(pos, t)
+            self.rest.insert(pos, np.array(self.initial.q[t], dtype=float))
+            self.q.insert(pos, np.array(q, dtype=float))
+            self.deformation.insert(pos, np.zeros(0))
+            self.offsets.insert(pos, {})
+        return pos
+
+    def bend(self, indices: Iterable[int], es: "ElasticStrip") -> None:
+        """Record the deformations from rest and the moving end effectors' offsets of these waypoints."""
+        model = es.body.model
+        for w in indices:
+            self.deformation[w] = es.pin.difference(model, self.rest[w], self.q[w])
+            self.offsets[w] = es.path_offsets(self.q[w], self.initial.tasks[self.frames[w]])
+
+    def start(self, t: int, es: "ElasticStrip") -> tuple[np.ndarray, dict[str, np.ndarray] | None]:
+        """Frame ``t``'s configuration on the strip and its moving end effector's place: a waypoint's own, or
+        the initial frame deformed as the waypoints around it are (their deformations interpolated, the
+        joints clipped to their limits) and its path shifted alike (:meth:`ElasticStrip.shifted_path`)."""
+        w = bisect.bisect_right(self.frames, t) - 1
+        task = self.initial.tasks[t]
+        if self.frames[w] == t:
+            return self.q[w], es.shifted_path(task, self.offsets[w], {}, 0.0)
+        i, j = self.frames[w], self.frames[w + 1]
+        u = (t - i) / (j - i)
+        bend = (1.0 - u) * self.deformation[w] + u * self.deformation[w + 1]
+        q = es.pin.integrate(es.body.model, np.asarray(self.initial.q[t], dtype=float), bend)
+        return es._within_limits(q), es.shifted_path(task, self.offsets[w], self.offsets[w + 1], u)
+
+
 class ElasticStrip:
     """CES over the frames of an interpolation generator (its solver, collision scene and checks).
 
@@ -255,8 +307,11 @@ class ElasticStrip:
         # the environment's broad phase on data of its own (the same clearances as the scene's)
         scene = self.scene
         self._env_data = pin.GeometryData(scene.env_geometry)
+        # a body closer than push_activation to where the checks stop it gets pushed
         for mine, theirs in zip(self._env_data.collisionRequests, scene.env_data.collisionRequests):
-            mine.security_margin = theirs.security_margin
+            mine.security_margin = theirs.security_margin + s.push_activation
+        #: per pair, the least distance (m) the checks allow (-clearance for an end-effector body)
+        self._env_allowed = np.array([-float(r.security_margin) for r in scene.env_data.collisionRequests])
         self._env = (pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(scene.model, scene.env_geometry,
                                                                            self._env_data)
                      if scene.has_environment else None)
@@ -278,43 +333,65 @@ class ElasticStrip:
             return initial
         tasks = initial.tasks
         self._problems, self._heights = {}, {}
-        waypoints = self.waypoints(tasks)
-        rest = [np.array(initial.q[i], dtype=float) for i in waypoints]
-        strip = [q.copy() for q in rest]
+        strip = Strip(sorted(set(self.waypoints(tasks)) | {f for f, _, _, _ in initial.failures}), initial)
         out = MotionResult("ok")
-        if not self.optimise(strip, [tasks[i] for i in waypoints], waypoints, deadline, rest):
+        if not self.optimise(strip.q, [tasks[i] for i in strip.frames], strip.frames, deadline, strip.rest):
             return self._stopped(out, 0, begin)
-        model = self.body.model
-        deformation = [self.pin.difference(model, a, b) for a, b in zip(rest, strip)]
-        offsets = [self.path_offsets(q, tasks[i]) for q, i in zip(strip, waypoints)]
-        for w, (i, j) in enumerate(zip(waypoints, waypoints[1:] + [None])):
-            frames = [i] if j is None else range(i, j)
-            for t in frames:
-                if deadline is not None and time.monotonic() >= deadline:
-                    return self._stopped(out, max(tasks[t].transition, 0), begin)
-                u = 0.0 if j is None else (t - i) / (j - i)
-                bend = deformation[w] if j is None else (1.0 - u) * deformation[w] + u * deformation[w + 1]
-                q0 = strip[w] if t == i else self.pin.integrate(model, np.asarray(initial.q[t], dtype=float), bend)
-                after = offsets[w + 1] if j is not None else {}
-                path = self.shifted_path(tasks[t], offsets[w], after, u)
-                result = self.project(q0, tasks[t], path)
-                failure = self.check(result, tasks[t])
-                if failure is not None:
-                    k = max(tasks[t].transition, 0)
-                    out.status, out.failed_transition, out.reason = "failed", k, failure
-                    out.message = f"{self._label(k, actions)}, frame {t}/{len(tasks)}: {failure}"
-                    detail = self.interpolation._describe(failure, result.q)
-                    out.message += f" ({detail})" if detail else ""
-                    out.time_s = time.perf_counter() - begin
-                    return out
+        strip.bend(range(len(strip.frames)), self)
+        refinements = self.settings.refinements
+        t = 0
+        while t < len(tasks):
+            if deadline is not None and time.monotonic() >= deadline:
+                return self._stopped(out, max(tasks[t].transition, 0), begin)
+            q0, path = strip.start(t, self)
+            result = self.project(q0, tasks[t], path)
+            failure = self.check(result, tasks[t])
+            if failure is None:
                 out.q.append(result.q)
                 out.com.append(result.com)
                 out.transition.append(tasks[t].transition)
                 out.in_contact.append(list(tasks[t].contacts.end_effectors))
+                t += 1
+                continue
+            if refinements == 0:
+                k = max(tasks[t].transition, 0)
+                out.status, out.failed_transition, out.reason = "failed", k, failure
+                out.message = f"{self._label(k, actions)}, frame {t}/{len(tasks)}: {failure}"
+                detail = self.interpolation._describe(failure, result.q)
+                out.message += f" ({detail})" if detail else ""
+                out.time_s = time.perf_counter() - begin
+                return out
+            refinements -= 1
+            first = self.refine(strip, t, q0, deadline)
+            if first is None:
+                return self._stopped(out, max(tasks[t].transition, 0), begin)
+            for frames in (out.q, out.com, out.transition, out.in_contact):
+                del frames[first:]
+            t = first
         out.time_s = time.perf_counter() - begin
         if actions:     # the strip is optimised as a whole: its time, shared out
             out.transition_time_s = [out.time_s / len(actions)] * len(actions)
         return out
+
+    def refine(self, strip: "Strip", t: int, q0: np.ndarray, deadline: float | None) -> int | None:
+        """Make frame ``t`` (failed its checks, started from ``q0``) a waypoint and sweep the strip around it
+        (``window`` waypoints each side) ``iterations`` times more; the first frame the change affects (None:
+        the deadline passed)."""
+        pos = strip.insert(t, q0)
+        lo, hi = max(0, pos - self.settings.window), min(len(strip.frames), pos + self.settings.window + 1)
+        part = strip.q[lo:hi]
+        frames = strip.frames[lo:hi]
+        if not self.optimise(part, [strip.initial.tasks[i] for i in frames], frames, deadline, strip.rest[lo:hi]):
+            return None
+        strip.q[lo:hi] = part
+        strip.bend(range(lo, hi), self)
+        return strip.frames[lo - 1] + 1 if lo > 0 else 0
+
+    def _within_limits(self, q: np.ndarray) -> np.ndarray:
+        """``q`` with its joints clipped to their limits (an interpolated deformation may overshoot one)."""
+        q = np.asarray(q, dtype=float)
+        q[7:] = np.clip(q[7:], self.body.lower[7:], self.body.upper[7:])
+        return q
 
     @staticmethod
     def _stopped(out: MotionResult, k: int, begin: float) -> MotionResult:
@@ -441,7 +518,8 @@ class ElasticStrip:
             frame = scene._distal_frame.get(pair.first, scene.root_frame)
             name = str(scene.model.frames[frame].name)
             current = np.asarray(scene.data.oMf[frame].translation, dtype=float)
-            step = -normal / length * (max(0.0, -float(result.min_distance)) + self.settings.push_margin)
+            clear = self._env_allowed[k] + self.settings.push_margin
+            step = -normal / length * max(0.0, clear - float(result.min_distance))
             pushes[name] = pushes.get(name, current) + step
         for k in hits:             # the broad phase sets only the pairs it tests: none stays set for the next query
             data.collisionResults[k].clear()
@@ -512,7 +590,7 @@ class ElasticStrip:
         self._set_paths(path)
         self.ik.avoid(q0)
         return self.ik.solve(q0, self._targets(task), task.polygon, self.solver.com_height(task.contacts),
-                             task.heading, min_iterations=1, loose=task.loose)
+                             task.heading, loose=task.loose)
 
     def check(self, result: IKResult, task: FrameTask) -> str | None:
         """The interpolation's checks of a frame (after its local repair of a collision) and the yaw check."""
