@@ -81,6 +81,8 @@ class CESSettings:
     self_margin: float = 0.01
     #: hull pairs closer than this (m) get a self-collision constraint
     self_activation: float = 0.02
+    #: how far (m) apart two overlapping hulls must move in one step
+    self_recovery: float = 0.01
 
 
 class SelfAvoidance:
@@ -93,16 +95,19 @@ class SelfAvoidance:
         d + nᵀ (J₂(p₂) − J₁(p₁)) Δq ≥ min(d, margin),
 
     ``J(p)`` the world Jacobian of the point on its body: a pair never gets
-    closer than ``margin`` (nor closer than it is, inside the margin). The
+    closer than ``margin`` (nor closer than it is, inside the margin), and two
+    hulls that overlap (``d < 0``) move ``recovery`` apart per step,
+    ``d + recovery`` in place of ``min(d, margin)``. The
     distance of two bodies of the robot depends on its joints only (the
     floating base moves both alike), so the constraint is a half-space of the
     joint space (placo ``JointSpaceHalfSpacesConstraint``, ``A q ≤ b``); ``Δq = 0``
-    always satisfies it. The linearisation acts where the bodies are closest,
+    satisfies it but for the overlapping hulls (a step whose QP is then
+    infeasible is tried again without their recovery). The linearisation acts where the bodies are closest,
     as the repulsive control points of elastic strips do (Brock and Khatib
     2002), not at the links' origins.
     """
 
-    def __init__(self, scene: Any, margin: float, activation: float) -> None:
+    def __init__(self, scene: Any, margin: float, activation: float, recovery: float) -> None:
         import pinocchio as pin
 
         self.pin = pin
@@ -113,6 +118,7 @@ class SelfAvoidance:
         for request in self.gdata.collisionRequests:
             request.security_margin = activation
         self.margin = margin
+        self.recovery = recovery
         self.pairs = [(p.first, p.second) for p in self.geometry.collisionPairs]
         self.joints = [int(obj.parentJoint) for obj in self.geometry.geometryObjects]
         model = self.model
@@ -122,9 +128,10 @@ class SelfAvoidance:
             if joint.nq == joint.nv:
                 self.columns[joint.idx_v:joint.idx_v + joint.nv] = np.arange(joint.idx_q, joint.idx_q + joint.nq)
 
-    def halfspaces(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def halfspaces(self, q: np.ndarray, recover: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """``A`` (k × nq) and ``b`` (k) of the constraints ``A q' ≤ b`` of the step from ``q`` (one trivial
-        row, ``0 ≤ 1``, when no pair is within the activation distance)."""
+        row, ``0 ≤ 1``, when no pair is within the activation distance); without ``recover``, overlapping
+        hulls need only not overlap more."""
         pin, model, data = self.pin, self.model, self.data
         pin.computeJointJacobians(model, data, q)
         pin.computeCollisions(model, data, self.geometry, self.gdata, q, False)
@@ -146,7 +153,8 @@ class SelfAvoidance:
             joints = self.columns >= 0
             row[self.columns[joints]] = -gradient[joints]
             rows.append(row)
-            bounds.append(float(row @ q) + d - min(d, self.margin))
+            target = min(d, self.margin) if d >= 0.0 or not recover else min(self.margin, d + self.recovery)
+            bounds.append(float(row @ q) + d - target)
         if not rows:
             return np.zeros((1, model.nq)), np.ones(1)
         return np.array(rows), np.array(bounds)
@@ -181,16 +189,30 @@ class StripIK(WholeBodyIK):
             self.pelvis.R_world_frame = self.orientation
             self._heading = None             # the next problem sets its own
 
-    def avoid(self, q: np.ndarray) -> None:
-        """Set the self-collision constraints of a step (or a solve) from ``q``."""
+    def avoid(self, q: np.ndarray, recover: bool = True) -> None:
+        """Set the self-collision constraints of a step (or a solve) from ``q`` (:meth:`SelfAvoidance.halfspaces`)."""
         if self.avoidance is None:
             return
-        A, b = self.avoidance.halfspaces(q)
+        A, b = self.avoidance.halfspaces(q, recover)
         if self._halfspaces is None:
             self._halfspaces = self.solver.add_joint_space_half_spaces_constraint(A, b)
             self._halfspaces.configure("self_avoidance", "hard", 1.0)
         else:
             self._halfspaces.A, self._halfspaces.b = A, b
+
+    def _solve_once(self, q0: np.ndarray) -> np.ndarray:
+        """One QP iteration from ``q0`` (set); infeasible with the recovery of overlapping hulls, again
+        without it (placo's QPError, a RuntimeError, if still infeasible)."""
+        try:
+            self.solver.solve(True)
+        except RuntimeError:
+            if self.avoidance is None:
+                raise
+            self.robot.state.q = np.array(q0, dtype=float)
+            self.robot.update_kinematics()
+            self.avoid(q0, recover=False)
+            self.solver.solve(True)
+        return np.array(self.robot.state.q, dtype=float)
 
     def qp_step(self, q0: np.ndarray, targets: dict[str, np.ndarray], polygon: np.ndarray, com_z: float,
                 heading: float, pushes: dict[str, np.ndarray], loose: frozenset[str]) -> np.ndarray | None:
@@ -205,8 +227,7 @@ class StripIK(WholeBodyIK):
             task.configure(f"push_{frame}", "soft", self.settings.push_weight)
             extra.append(task)
         try:
-            self.solver.solve(True)
-            q: np.ndarray | None = np.array(robot.state.q, dtype=float)
+            q: np.ndarray | None = self._solve_once(q0)
         except RuntimeError:            # placo QPError: infeasible constraints
             q = None
         finally:
@@ -303,7 +324,7 @@ class ElasticStrip:
         self._problems: dict[int, tuple[FrameTask, dict[str, np.ndarray]]] = {}
         self._heights: dict[int, tuple[FrameTask, float]] = {}
         if motion.self_collision:
-            self.ik.avoidance = SelfAvoidance(self.scene, s.self_margin, s.self_activation)
+            self.ik.avoidance = SelfAvoidance(self.scene, s.self_margin, s.self_activation, s.self_recovery)
         # the environment's broad phase on data of its own (the same clearances as the scene's)
         scene = self.scene
         self._env_data = pin.GeometryData(scene.env_geometry)
@@ -499,9 +520,11 @@ class ElasticStrip:
     def _env_pushes(self, skip: set[int], pushes: dict[str, np.ndarray]) -> None:
         """Add the pushes of the environment collisions the broad phase just found (then forget them).
 
-        As :meth:`CollisionScene.pushes`: a free hand or foot moves its end-effector
-        frame, any other body the root link, by the penetration plus ``push_margin``
-        along the separating normal; the bodies of ``skip`` (held end effectors) stay.
+        A free hand or foot moves its end-effector frame, any other body its own
+        link's frame (not the root link, as :meth:`CollisionScene.pushes` does: an
+        arm in a wall moves the arm), along the separating normal to
+        ``push_margin`` beyond where the checks stop it; the bodies of ``skip``
+        (held end effectors) stay.
         """
         scene, pin = self.scene, self.pin
         geometry, data = scene.env_geometry, self._env_data
@@ -515,7 +538,7 @@ class ElasticStrip:
             length = float(np.linalg.norm(normal))
             if length < 1e-9:
                 continue
-            frame = scene._distal_frame.get(pair.first, scene.root_frame)
+            frame = scene._distal_frame.get(pair.first, int(geometry.geometryObjects[pair.first].parentFrame))
             name = str(scene.model.frames[frame].name)
             current = np.asarray(scene.data.oMf[frame].translation, dtype=float)
             clear = self._env_allowed[k] + self.settings.push_margin

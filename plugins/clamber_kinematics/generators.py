@@ -67,6 +67,11 @@ class CESConfig(InterpolationConfig):
         Weight of the internal force pulling a waypoint to its neighbours' mean (lowest priority).
     path_weight
         Weight of a swing frame's place on its interpolated path (below the contacts').
+    refinements
+        How many times a motion may make a frame that fails its checks a waypoint and sweep the strip
+        around it again (``window`` waypoints each side) before it fails.
+    window
+        Waypoints each side of such a frame swept again.
     """
 
     name: str = "ces"
@@ -77,6 +82,8 @@ class CESConfig(InterpolationConfig):
     max_yaw: float = option(30.0, gt=0, le=180)
     smoothing_weight: float = option(0.01, ge=0)
     path_weight: float = option(10.0, ge=0)
+    refinements: int = option(8, ge=0)
+    window: int = option(3, ge=1)
 
 
 def motion_settings_of(config: InterpolationConfig) -> MotionSettings:
@@ -111,7 +118,8 @@ class ContactElasticStrip(interfaces.MotionGenerator):
         self.settings = motion_settings_of(config)
         strip = CESSettings(iterations=config.iterations, step=config.step, damping=config.damping,
                             downsample=config.downsample, max_yaw=math.radians(config.max_yaw),
-                            smoothing_weight=config.smoothing_weight, path_weight=config.path_weight)
+                            smoothing_weight=config.smoothing_weight, path_weight=config.path_weight,
+                            refinements=config.refinements, window=config.window)
         interpolation = MotionGenerator(context.robot, context.environment, self.settings,
                                         polygons=context.support_polygons)
         self.strip = ElasticStrip(interpolation, strip)
