@@ -20,7 +20,7 @@ from clamber.app.cli import main
 from clamber.formats.environment import environment_from_document
 from clamber.interfaces import JointTrajectory, PlanningContext
 from clamber.model.robot import load_robot
-from clamber.model.types import Stance
+from clamber.model.types import Contact, Stance
 from clamber.physics.statics import polygon_distance
 from clamber.registry import build_registry
 from clamber.validate import validate_plan
@@ -28,6 +28,7 @@ from clamber_kinematics.ces import pelvis_yaw
 from clamber_kinematics.collision import CollisionScene
 from clamber_kinematics.model import load_body
 from clamber_kinematics.planfile import plan_sequence
+from clamber_kinematics.stances import heading_of
 from tests.unit.test_kinematics_plans import environment_document, plan_document, walk, write_plan
 
 REGISTRY = build_registry()
@@ -65,8 +66,13 @@ def fk():  # type: ignore[no-untyped-def]
     return robot, model, model.createData()
 
 
+def _angle(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
 def check_every_frame(fk, result: JointTrajectory, stances: Sequence[Stance], env: Any) -> None:  # type: ignore[no-untyped-def]
-    """Each frame: joints in limits, its contacts on their poses, CoM in their polygon, no collision, yaw ≤ 30°."""
+    """Each frame: joints in limits, its contacts on their poses, CoM in their polygon, no collision, the pelvis
+    within 30° of the heading."""
     robot, model, data = fk
     context = PlanningContext(env, robot, 0)
     scene = CollisionScene(load_body(robot), env)
@@ -86,7 +92,11 @@ def check_every_frame(fk, result: JointTrajectory, stances: Sequence[Stance], en
         com = pin.centerOfMass(model, data, q)
         assert polygon_distance(context.support_polygons(held), com[:2]) <= 2e-3, t
         assert scene.check(q) is None, t
-        assert abs(pelvis_yaw(q)) <= math.radians(30.0), t      # every stance here faces +x
+        # within 30° of the heading, which turns from stance k's to stance k + 1's during transition k
+        before = heading_of(stances[k])
+        after = heading_of(stances[min(k + 1, len(stances) - 1)])
+        turn = abs(_angle(after - before))
+        assert abs(_angle(pelvis_yaw(q) - before)) <= math.radians(30.0) + turn + 1e-9, t
     assert len(result.in_contact[-1]) + 1 == len(stances[-1])   # the last frame: the touch-down
 
 
@@ -175,3 +185,42 @@ def test_a_deadline_stops_the_motion_within_one_step(name: str) -> None:
     stopped = generator.generate(stances, actions, deadline=started + 0.3 * whole)
     assert stopped.status == "failed" and stopped.reason == TIME_LIMIT, (stopped.status, stopped.reason)
     assert 0 <= stopped.failed_transition < len(actions)
+
+
+#: a right-foot step of a kinematics-checked PFS plan on ``random_surfaces`` seed 100095 (a tuning seed,
+#: transition 11): the left foot on a surface tilted some 25°, the right foot swinging past it. The
+#: interpolated swing knocks the knees together (swing frame 9/20); CES keeps them apart.
+KNEES_START = {"left_foot": ([3.190815105770326, -0.4089978946309183, 0.002330512131878959],
+                             [0.2007495116360883, 0.04116412006137479, 0.16412501962026022, 0.9649187150905998], 22),
+               "right_foot": ([2.788125384231032, -0.582897256810904, 0.06487776043047339],
+                              [-0.04217586439305118, 0.15092866764138055, -0.0008999647037621177, 0.9876441281201588],
+                              19)}
+KNEES_STEP = ([3.6279371479142797, -0.3900159953963386, 0.0], [0.0, 0.0, 0.3376599659967226, 0.9412681591146553], 30)
+
+
+def knees_plan() -> dict[str, Any]:
+    """The one-step plan of :data:`KNEES_START` → :data:`KNEES_STEP` in its environment (start: the first
+    stance, goal: the step)."""
+    from clamber.scenes.rubble import random_surfaces
+    from tests.unit.test_kinematics_plans import plan_document
+
+    env = random_surfaces(100095)
+    env["start"] = {ee: {"position": p, "quaternion": q} for ee, (p, q, _) in KNEES_START.items()}
+    env["goal"] = {"position": KNEES_STEP[0], "radius": 0.3}
+    first = Stance({ee: Contact.from_quaternion(ee, p, q, s) for ee, (p, q, s) in KNEES_START.items()})
+    second = Stance({**{c.end_effector: c for c in first}, "right_foot": Contact.from_quaternion("right_foot", *KNEES_STEP)})
+    return plan_document(env, [first, second], [{"end_effector": "right_foot", "type": "move",
+                                                 "cost": {"total": 1.0, "terms": {}}}])
+
+
+def test_ces_keeps_the_knees_apart_where_the_interpolation_knocks_them(fk) -> None:  # type: ignore[no-untyped-def]
+    """Self-collision avoidance between the legs during a swing: a constraint at the hulls' closest points
+    (``SelfAvoidance``); the strip's former pushes at the links' origins left this swing in collision."""
+    document = knees_plan()
+    assert validate_plan(document).ok
+    interpolated, _, _ = generate(document, "interpolation")
+    assert (interpolated.status, interpolated.failed_transition, interpolated.reason) == ("failed", 0, "self_collision")
+    assert "leg_left_4_link_0 with leg_right_4_link_0" in interpolated.message
+    result, stances, env = generate(document, "ces")
+    assert result.status == "ok", result.message
+    check_every_frame(fk, result, stances, env)
