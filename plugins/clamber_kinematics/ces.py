@@ -85,6 +85,37 @@ class CESSettings:
     self_recovery: float = 0.01
 
 
+class NearPairs:
+    """The collision pairs a waypoint's steps test: those within ``reach`` (m, beyond each pair's security
+    margin) of the waypoint, found once by testing every pair and again when it has moved more than
+    ``moved`` (rad or m, any coordinate of the configuration's difference) since; a step then tests those
+    few pairs only, not the hundreds of the model. Only the avoidance uses them: every frame's checks test
+    every pair."""
+
+    def __init__(self, model: Any, geometry: Any, margins: Sequence[float], reach: float = 0.1,
+                 moved: float = 0.05) -> None:
+        import pinocchio as pin
+
+        self.pin = pin
+        self.model, self.data, self.geometry = model, model.createData(), geometry
+        self.gdata = pin.GeometryData(geometry)
+        for request, margin in zip(self.gdata.collisionRequests, margins):
+            request.security_margin = float(margin) + reach
+        self.moved = moved
+        self._found: dict[int, tuple[Any, np.ndarray, list[int]]] = {}
+
+    def pairs(self, key: Any, q: np.ndarray) -> list[int]:
+        """The pair indices near waypoint ``key`` (its task) at ``q``."""
+        found = self._found.get(id(key))
+        if found is not None and found[0] is key and float(
+                np.max(np.abs(self.pin.difference(self.model, found[1], q)))) <= self.moved:
+            return found[2]
+        self.pin.computeCollisions(self.model, self.data, self.geometry, self.gdata, q, False)
+        near = [k for k, result in enumerate(self.gdata.collisionResults) if result.isCollision()]
+        self._found[id(key)] = (key, np.array(q, dtype=float), near)
+        return near
+
+
 class SelfAvoidance:
     """Self-collision avoidance as linear constraints on the joints (level 2 of the strip, hard).
 
@@ -128,17 +159,21 @@ class SelfAvoidance:
             if joint.nq == joint.nv:
                 self.columns[joint.idx_v:joint.idx_v + joint.nv] = np.arange(joint.idx_q, joint.idx_q + joint.nq)
 
-    def halfspaces(self, q: np.ndarray, recover: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def halfspaces(self, q: np.ndarray, recover: bool = True,
+                   pairs: Sequence[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
         """``A`` (k × nq) and ``b`` (k) of the constraints ``A q' ≤ b`` of the step from ``q`` (one trivial
         row, ``0 ≤ 1``, when no pair is within the activation distance); without ``recover``, overlapping
-        hulls need only not overlap more."""
+        hulls need only not overlap more. ``pairs``: test only these (:class:`NearPairs`), else every pair."""
         pin, model, data = self.pin, self.model, self.data
         pin.computeJointJacobians(model, data, q)
-        pin.computeCollisions(model, data, self.geometry, self.gdata, q, False)
+        if pairs is None:
+            pin.computeCollisions(model, data, self.geometry, self.gdata, q, False)
+            hits = [k for k, result in enumerate(self.gdata.collisionResults) if result.isCollision()]
+        else:
+            pin.updateGeometryPlacements(model, data, self.geometry, self.gdata)
+            hits = [k for k in pairs if pin.computeCollision(self.geometry, self.gdata, k)]
         rows, bounds = [], []
-        for k, result in enumerate(self.gdata.collisionResults):
-            if not result.isCollision():
-                continue
+        for k in hits:
             distance = pin.computeDistance(self.geometry, self.gdata, k)
             d = float(distance.min_distance)
             normal = np.asarray(distance.normal, dtype=float)
@@ -176,6 +211,7 @@ class StripIK(WholeBodyIK):
         super().__init__(body, settings)
         self.avoidance: SelfAvoidance | None = None
         self._halfspaces: Any = None
+        self._pairs: Sequence[int] | None = None
         #: the pelvis orientation the steps hold (the strip's rest, deformed), instead of the heading's
         self.orientation: np.ndarray | None = None
         # the strip's level 3 is its internal force alone: no preferred CoM height
@@ -189,11 +225,12 @@ class StripIK(WholeBodyIK):
             self.pelvis.R_world_frame = self.orientation
             self._heading = None             # the next problem sets its own
 
-    def avoid(self, q: np.ndarray, recover: bool = True) -> None:
+    def avoid(self, q: np.ndarray, recover: bool = True, pairs: Sequence[int] | None = None) -> None:
         """Set the self-collision constraints of a step (or a solve) from ``q`` (:meth:`SelfAvoidance.halfspaces`)."""
         if self.avoidance is None:
             return
-        A, b = self.avoidance.halfspaces(q, recover)
+        self._pairs = pairs
+        A, b = self.avoidance.halfspaces(q, recover, pairs)
         if self._halfspaces is None:
             self._halfspaces = self.solver.add_joint_space_half_spaces_constraint(A, b)
             self._halfspaces.configure("self_avoidance", "hard", 1.0)
@@ -210,16 +247,16 @@ class StripIK(WholeBodyIK):
                 raise
             self.robot.state.q = np.array(q0, dtype=float)
             self.robot.update_kinematics()
-            self.avoid(q0, recover=False)
+            self.avoid(q0, recover=False, pairs=self._pairs)
             self.solver.solve(True)
         return np.array(self.robot.state.q, dtype=float)
 
     def qp_step(self, q0: np.ndarray, targets: dict[str, np.ndarray], polygon: np.ndarray, com_z: float,
-                heading: float, pushes: dict[str, np.ndarray], loose: frozenset[str]) -> np.ndarray | None:
+                heading: float, pushes: dict[str, np.ndarray], loose: frozenset[str],
+                pairs: Sequence[int] | None = None) -> np.ndarray | None:
         """The configuration after one QP iteration from ``q0`` (the tasks of :meth:`solve`, the self-collision
-        constraints), None if it failed."""
-        robot = self.robot
-        self.avoid(q0)
+        constraints of ``pairs``), None if it failed."""
+        self.avoid(q0, pairs=pairs)
         self.set_problem(q0, targets, polygon, com_z, heading, None, loose)
         extra = []
         for frame, position in pushes.items():
@@ -333,9 +370,10 @@ class ElasticStrip:
             mine.security_margin = theirs.security_margin + s.push_activation
         #: per pair, the least distance (m) the checks allow (-clearance for an end-effector body)
         self._env_allowed = np.array([-float(r.security_margin) for r in scene.env_data.collisionRequests])
-        self._env = (pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(scene.model, scene.env_geometry,
-                                                                           self._env_data)
-                     if scene.has_environment else None)
+        self._env_near = NearPairs(scene.model, scene.env_geometry,
+                                   [r.security_margin for r in self._env_data.collisionRequests])
+        self._self_near = NearPairs(scene.model, scene.self_geometry, [s.self_activation] * len(
+            scene.self_geometry.collisionPairs))
         self._posture_weight = s.smoothing_weight
 
     # ------------------------------------------------------------------ generation
@@ -484,10 +522,12 @@ class ElasticStrip:
     def step(self, q: np.ndarray, task: FrameTask, smooth: np.ndarray) -> np.ndarray:
         """One CES step of a waypoint: a QP step (module docstring) scaled by its group's step."""
         targets = self._targets(task)
-        pushes = self._pushes(q, targets)
+        pushes = self._pushes(q, targets, task)
         self._set_smoothing(smooth)
         self._set_paths(None if task.touch_down else task.path)
-        stepped = self.ik.qp_step(q, targets, task.polygon, self._com_z(task), task.heading, pushes, task.loose)
+        pairs = self._self_near.pairs(task, q) if self.ik.avoidance is not None else None
+        stepped = self.ik.qp_step(q, targets, task.polygon, self._com_z(task), task.heading, pushes, task.loose,
+                                  pairs)
         if stepped is None or not np.all(np.isfinite(stepped)):
             return q
         group = len(task.contacts) + (1 if task.path else 0)
@@ -501,24 +541,28 @@ class ElasticStrip:
             height = self._heights[id(task)] = (task, self.solver.com_height(task.contacts))
         return height[1]
 
-    def _pushes(self, q: np.ndarray, targets: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """Environment-collision avoidance: ``{URDF frame: world target}`` of the links to move at ``q``.
-
-        The links in environment collision as the local repair moves them
-        (:meth:`CollisionScene.pushes`). (Self-collision avoidance is a
+    def _pushes(self, q: np.ndarray, targets: dict[str, np.ndarray], task: FrameTask) -> dict[str, np.ndarray]:
+        """Environment-collision avoidance: ``{URDF frame: world target}`` of the links to move at ``q``
+        (waypoint ``task``'s, its pairs near it: :class:`NearPairs`). (Self-collision avoidance is a
         constraint of the step: :class:`SelfAvoidance`.)
         """
-        motion = self.interpolation.settings
         scene, pin = self.scene, self.pin
         pushes: dict[str, np.ndarray] = {}
-        if motion.env_collision and self._env is not None and pin.computeCollisions(
-                scene.model, scene.data, self._env, q, False):
+        if not self.interpolation.settings.env_collision or not scene.has_environment:
+            return pushes
+        near = self._env_near.pairs(task, q)
+        if not near:
+            return pushes
+        geometry, data = scene.env_geometry, self._env_data
+        pin.updateGeometryPlacements(scene.model, scene.data, geometry, data, q)
+        hits = [k for k in near if pin.computeCollision(geometry, data, k)]
+        if hits:
             pin.updateFramePlacements(scene.model, scene.data)
-            self._env_pushes({i for ee in targets for i in scene.distal.get(ee, ())}, pushes)
+            self._env_pushes({i for ee in targets for i in scene.distal.get(ee, ())}, pushes, hits)
         return pushes
 
-    def _env_pushes(self, skip: set[int], pushes: dict[str, np.ndarray]) -> None:
-        """Add the pushes of the environment collisions the broad phase just found (then forget them).
+    def _env_pushes(self, skip: set[int], pushes: dict[str, np.ndarray], hits: Sequence[int]) -> None:
+        """Add the pushes of the environment pairs ``hits`` (closer than their push activation).
 
         A free hand or foot moves its end-effector frame, any other body its own
         link's frame (not the root link, as :meth:`CollisionScene.pushes` does: an
@@ -528,7 +572,6 @@ class ElasticStrip:
         """
         scene, pin = self.scene, self.pin
         geometry, data = scene.env_geometry, self._env_data
-        hits = [k for k, result in enumerate(data.collisionResults) if result.isCollision()]
         for k in hits:
             pair = geometry.collisionPairs[k]
             if pair.first in skip:
@@ -544,8 +587,6 @@ class ElasticStrip:
             clear = self._env_allowed[k] + self.settings.push_margin
             step = -normal / length * max(0.0, clear - float(result.min_distance))
             pushes[name] = pushes.get(name, current) + step
-        for k in hits:             # the broad phase sets only the pairs it tests: none stays set for the next query
-            data.collisionResults[k].clear()
 
     def _set_posture_weight(self, weight: float) -> None:
         """The weight of the pull towards a configuration (joints, pelvis position and orientation)."""
