@@ -5,7 +5,7 @@ Runs the ``ces`` motion generator (``clamber motion PLAN method=ces``, Ch. IV §
 of a folder (``p*.json`` by default, e.g. kinematics-checked PFS plans of ``random_surfaces``) and
 prints, per version, the success count, the failure reasons (``transition k (ee type), frame i/n:
 reason (links)``) and the CES seconds per plan (mean and median; a failed plan's time is counted up to
-its failure). Every successful trajectory is re-checked frame by frame by the generator's own checks
+its failure; and the median over the plans every version moves, the same work). Every successful trajectory is re-checked frame by frame by the generator's own checks
 (joint limits, balance, collisions) — they are what ``ok`` means.
 
 With ``--before FOLDER`` (a folder holding an older ``clamber_kinematics`` package, put first on
@@ -107,6 +107,11 @@ def main() -> int:
         process.stdin.close()  # type: ignore[union-attr]
         process.wait()
     summaries = {name: summary(rs) for name, rs in records.items()}
+    both = [k for k in range(len(plans)) if all(rs[k]["status"] == "ok" for rs in records.values())]
+    for name, rs in records.items():     # the time of the same work: the plans every version moves
+        seconds = [rs[k]["seconds"] for k in both]
+        summaries[name]["ok_by_all"] = len(both)
+        summaries[name]["median_s_ok_by_all"] = round(statistics.median(seconds), 2) if seconds else None
     print(json.dumps(summaries, indent=1))
     print(f"load average: {os.getloadavg()}")
     if args.out:

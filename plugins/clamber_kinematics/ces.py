@@ -88,7 +88,7 @@ class CESSettings:
 class NearPairs:
     """The collision pairs a waypoint's steps test: those within ``reach`` (m, beyond each pair's security
     margin) of the waypoint, found once by testing every pair and again when it has moved more than
-    ``moved`` (rad or m, any coordinate of the configuration's difference) since; a step then tests those
+    ``moved`` (rad or m, any coordinate of the configuration) since; a step then tests those
     few pairs only, not the hundreds of the model. Only the avoidance uses them: every frame's checks test
     every pair."""
 
@@ -107,8 +107,8 @@ class NearPairs:
     def pairs(self, key: Any, q: np.ndarray) -> list[int]:
         """The pair indices near waypoint ``key`` (its task) at ``q``."""
         found = self._found.get(id(key))
-        if found is not None and found[0] is key and float(
-                np.max(np.abs(self.pin.difference(self.model, found[1], q)))) <= self.moved:
+        # the coordinates' change (a quaternion's: about half the rotation's) bounds the configuration's
+        if found is not None and found[0] is key and float(np.max(np.abs(found[1] - q))) <= self.moved:
             return found[2]
         self.pin.computeCollisions(self.model, self.data, self.geometry, self.gdata, q, False)
         near = [k for k, result in enumerate(self.gdata.collisionResults) if result.isCollision()]
@@ -173,6 +173,7 @@ class SelfAvoidance:
             pin.updateGeometryPlacements(model, data, self.geometry, self.gdata)
             hits = [k for k in pairs if pin.computeCollision(self.geometry, self.gdata, k)]
         rows, bounds = [], []
+        jacobians: dict[int, np.ndarray] = {}
         for k in hits:
             distance = pin.computeDistance(self.geometry, self.gdata, k)
             d = float(distance.min_distance)
@@ -182,8 +183,8 @@ class SelfAvoidance:
                 continue
             normal /= length
             first, second = self.pairs[k]
-            gradient = (normal @ self._point_jacobian(second, np.asarray(distance.getNearestPoint2()))
-                        - normal @ self._point_jacobian(first, np.asarray(distance.getNearestPoint1())))
+            gradient = (normal @ self._point_jacobian(second, np.asarray(distance.getNearestPoint2()), jacobians)
+                        - normal @ self._point_jacobian(first, np.asarray(distance.getNearestPoint1()), jacobians))
             row = np.zeros(model.nq)
             joints = self.columns >= 0
             row[self.columns[joints]] = -gradient[joints]
@@ -194,12 +195,15 @@ class SelfAvoidance:
             return np.zeros((1, model.nq)), np.ones(1)
         return np.array(rows), np.array(bounds)
 
-    def _point_jacobian(self, body: int, point: np.ndarray) -> np.ndarray:
-        """World Jacobian (3 × nv) of a point fixed on a hull's joint (after :meth:`halfspaces`' kinematics)."""
+    def _point_jacobian(self, body: int, point: np.ndarray, jacobians: dict[int, np.ndarray]) -> np.ndarray:
+        """World Jacobian (3 × nv) of a point fixed on a hull's joint (after :meth:`halfspaces`' kinematics;
+        ``jacobians`` keeps each joint's of this configuration)."""
         pin, joint = self.pin, self.joints[body]
-        jacobian = pin.getJointJacobian(self.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED)
-        r = point - self.data.oMi[joint].translation
-        skew = np.array([[0.0, -r[2], r[1]], [r[2], 0.0, -r[0]], [-r[1], r[0], 0.0]])
+        jacobian = jacobians.get(joint)
+        if jacobian is None:
+            jacobian = jacobians[joint] = pin.getJointJacobian(self.model, self.data, joint, pin.LOCAL_WORLD_ALIGNED)
+        x, y, z = (point - self.data.oMi[joint].translation).tolist()
+        skew = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
         return jacobian[:3] - skew @ jacobian[3:]
 
 
