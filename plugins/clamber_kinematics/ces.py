@@ -656,9 +656,13 @@ class ElasticStrip:
         self._set_posture_weight(1.0)
         self._set_smoothing(q0)
         self._set_paths(path)
+        targets, com_z = self._targets(task), self._com_z(task)
+        on_contacts = self.ik.solve(q0, targets, task.polygon, com_z, task.heading, max_iterations=0,
+                                    loose=task.loose)
+        if on_contacts.converged:        # taken as it is: no step, no constraints to set
+            return on_contacts
         self.ik.avoid(q0)
-        return self.ik.solve(q0, self._targets(task), task.polygon, self.solver.com_height(task.contacts),
-                             task.heading, loose=task.loose)
+        return self.ik.solve(q0, targets, task.polygon, com_z, task.heading, loose=task.loose)
 
     def check(self, result: IKResult, task: FrameTask) -> str | None:
         """The interpolation's checks of a frame (after its local repair of a collision) and the yaw check."""
