@@ -1,11 +1,14 @@
 """Lazy Alg. 3 candidates of ``plan_library=sqlite`` (:class:`clamber_library.library.RetrievedCandidates`).
 
-``data/library_alg3_order.json`` holds the candidates the shipped library gave
+``data/library_alg3_order.json`` holds the candidates the shipped library gives
 for four test environments (``random_surfaces`` seeds 100000, 100002, 100003,
-100006; and 100002 with ``cluster_order=representative``) when
-``candidates()`` still built every plan at once (commit 47e0edb): per
-candidate ``[plan id, cluster, Ξ, (x, y, z, θ), a contact position of its
-last stance]``. The lazy candidates must give the same order and values.
+100006; and 100002 with ``cluster_order=representative``): per candidate
+``[plan id, cluster, Ξ, (x, y, z, θ), a contact position of its last stance]``.
+The lazy candidates gave exactly the order and values that ``candidates()`` gave
+when it still built every plan at once (commit 47e0edb, on the library shipped
+then); the file was recorded again from the lazy candidates when the shipped
+library was rebuilt with the whole-body IK check (``kinematics=true``). The lazy
+candidates must keep that order and those values.
 """
 from __future__ import annotations
 

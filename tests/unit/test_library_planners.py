@@ -1,7 +1,7 @@
 """planner=ra (Alg. 3) and planner=pfs_ra (PFS ∥ RA, §4.3) with the shipped Talos library and small ones.
 
 RA must solve a perturbed copy (surfaces moved 5 cm and tilted 5°) of the environment of one of the
-shipped library's plans (random_surfaces seed 35) and exhaust a one-plan library on an environment its
+shipped library's plans (random_surfaces seed 2) and exhaust a one-plan library on an environment its
 plan cannot fit; the race must return a valid plan, leave no child process and grow a library of its
 own by the novel PFS plan. The ``library`` data kind keeps the core's data-kind contract.
 """
@@ -31,7 +31,7 @@ from clamber_library.library import shipped_library
 from clamber_library.planner import LIBRARY_EXHAUSTED
 from clamber_library.store import PlanStore
 
-SEED = 35
+SEED = 2
 SHIPPED = shipped_library("talos")
 
 
@@ -48,7 +48,7 @@ def _plan(overrides: list[str], environment: Environment, time_limit: float = 20
 
 @pytest.fixture(scope="module")
 def stored() -> tuple[int, dict[str, Any]]:
-    """The shipped library's plan of random_surfaces seed 35: its id and its environment document."""
+    """The shipped library's plan of random_surfaces seed 2: its id and its environment document."""
     store = PlanStore(SHIPPED, robot="talos")
     try:
         for plan_id in store.ids:

@@ -9,6 +9,7 @@ adaptation of every candidate.
 """
 from __future__ import annotations
 
+import shutil
 from collections import Counter
 from pathlib import Path
 
@@ -22,10 +23,10 @@ from clamber.model.robot import load_robot
 from clamber.model.types import LEFT_FOOT, RIGHT_FOOT, Action, ActionType, Contact, Stance
 from clamber.scenes import load_scene
 
-from clamber_library.datagen import library_subset
-from clamber_library.library import SqliteConfig, SqlitePlanLibrary, shipped_library
+from clamber_library.library import SqliteConfig, SqlitePlanLibrary
 from clamber_library.planner import LIBRARY_EXHAUSTED
 from clamber_library.repair import StepCache, repair
+from clamber_library.store import PlanStore
 from clamber_library.trial_order import interleaved_order
 from tests.unit.test_library_planners import _plan
 
@@ -83,9 +84,17 @@ def test_the_lazy_candidates_give_their_clusters_unbuilt_and_build_out_of_order(
 
 @pytest.fixture(scope="module")
 def twenty(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """The shipped library's first 20 plans."""
+    """A copy of ``data/library_20_quasistatic.sqlite``: 20 plans of a fixed library, kept with the tests.
+
+    They are the first 20 plans of the library shipped until the library was rebuilt with the whole-body
+    IK check (quasi-static PFS plans of random_surfaces seeds 0–19), so that the counts below do not move
+    when the shipped library changes.
+    """
     path = tmp_path_factory.mktemp("library") / "twenty.sqlite"
-    assert library_subset(shipped_library("talos"), path, 20) == 20
+    shutil.copyfile(Path(__file__).parent / "data" / "library_20_quasistatic.sqlite", path)
+    store = PlanStore(path, robot="talos")
+    assert len(store) == 20
+    store.close()
     return path
 
 
