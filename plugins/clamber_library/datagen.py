@@ -130,12 +130,17 @@ def dataset_plans(dataset: Any) -> list[dict[str, Any]]:
 def train_library(dataset: Any, options: Mapping[str, Any]) -> int:
     """``clamber train library data=DIR out=LIB [limit=N] [plans_dir=]``: the SQLite library of a data folder.
 
+    ``out`` must not exist: the library (and its ``manifest``) is made from the data folder alone.
+
     The plans are taken in environment-seed order (the first ``limit`` when given); every plan is added through Alg. 2 (:meth:`SqlitePlanLibrary.add`: kept only when it is novel,
     d_min = 0.1) and the library is clustered (d_max = 0.5). ``plans_dir`` also writes each plan as a
     plan file ``<env_seed>.json``.
     """
     from clamber_library.store import build_library
 
+    if Path(str(options["out"])).exists():
+        raise InputError(f"train library: out={options['out']} exists; train writes a new library from the data "
+                         "alone (remove the file, or add plans to it with clamber library add)")
     documents = dataset_plans(dataset)
     if options["limit"]:
         documents = documents[:int(options["limit"])]
@@ -200,7 +205,7 @@ def library_manifest(dataset: Any, documents: list[dict[str, Any]], summary: Any
 
 
 TRAIN_OPTIONS = {
-    "out": Option("library.sqlite", str, help="the SQLite library file to write"),
+    "out": Option("library.sqlite", str, help="the SQLite library file to write (must not exist)"),
     "robot": Option("talos", str, help="robot the plans must be for"),
     "plans_dir": Option("", str, help="also write every plan as <env_seed>.json into this folder"),
     "limit": Option(0, int, ge=0, help="only the plans of the first environments (0: every plan)"),
