@@ -2,7 +2,9 @@
 from __future__ import annotations
 
 import io
+import shutil
 from collections import Counter
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -54,8 +56,9 @@ def _contacts(transitions: list) -> list[tuple]:  # type: ignore[type-arg]
                                                     for ee, c in t.child.stance.contacts.items())) for t in transitions]
 
 
-def test_repairs_sharing_a_step_cache_find_the_plans_of_uncached_ones() -> None:
-    """The first candidates of test environment 100004 (shipped library, the quasi-static pipeline), adapted
+def test_repairs_sharing_a_step_cache_find_the_plans_of_uncached_ones(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """The first candidates of test environment 100002 (the tests' fixed 20-plan library
+    ``data/library_20_quasistatic.sqlite``, the quasi-static pipeline), adapted
     and repaired with one :class:`StepCache` for all: every repair gives the transitions, bit for bit, that a
     repair with a cache of its own gives; the cache serves some expansions and verdicts; a repaired plan's
     transitions all pass the checkers afresh and the plan reaches the goal."""
@@ -69,14 +72,16 @@ def test_repairs_sharing_a_step_cache_find_the_plans_of_uncached_ones() -> None:
     from clamber_library.repair import StepCache, feasible, repair
     from clamber_library.sequence import world_sequence
 
+    library = tmp_path / "twenty.sqlite"
+    shutil.copyfile(Path(__file__).parent / "data" / "library_20_quasistatic.sqlite", library)
     cfg, registry = compose(["experiment=ch4_library", "feasibility=[quasistatic]", "planner=ra", "planner.motion=''",
-                             "seed=100004", "plot=null", "progress=false"])
+                             "seed=100002", f"plan_library.path={library}", "plot=null", "progress=false"])
     environment, robot = load_env(str(cfg.env), int(cfg.seed)), robot_of(cfg)
     planner = build_planner(cfg, registry, environment, robot)
     pipeline, regions = planner.pipeline, contact_regions(environment, robot)
     shared, repaired = StepCache(), 0
     adaptations = []
-    for retrieved in planner.library.candidates(environment)[:2]:
+    for retrieved in planner.library.candidates(environment)[:3]:
         sequence = world_sequence(retrieved.plan.stances)
         adaptations += [adapt(sequence, regions, environment), project_sequence(sequence, environment, robot)]
     for adapted in filter(None, adaptations):

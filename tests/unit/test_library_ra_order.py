@@ -71,8 +71,13 @@ def test_the_lazy_candidates_give_their_clusters_unbuilt_and_build_out_of_order(
     order = interleaved_order(clusters, 2)
     jumped = [candidates[k] for k in order[:12]]
     assert [c.cluster for c in jumped] == [clusters[k] for k in order[:12]]
-    built = set(candidates._built)   # what a jump builds: the plan read and the next of its cluster
-    assert built >= set(order[:12]) and len(built) < max(order[:12]) + 1
+    built = set(candidates._built)   # what a jump builds: the plan read and the next of its cluster in one batch
+    expected: set[int] = set()
+    for k in order[:12]:
+        if k not in expected:
+            expected |= {j for j in range(k, min(k + candidates.BATCH, len(clusters)))
+                         if j not in expected and clusters[j] == clusters[k]}
+    assert built == expected and len(built) < len(clusters)
     in_order = SqlitePlanLibrary(SqliteConfig(), PlanningContext(environment, load_robot("talos"))).candidates(
         environment)
     for k, got in zip(order[:12], jumped):
