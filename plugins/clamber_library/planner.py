@@ -19,9 +19,13 @@ visited in turn, ``planner.cluster_patience`` members at a time
 cluster's members in their order); an adapted plan that places contacts near dead ends of the
 earlier repairs (a step with no feasible way,
 :meth:`~clamber_library.repair.StepCache.near_dead_end`) is checked after all the others. The first
-candidate that passes wins; when none does (every adaptation of every candidate checked) the status
-is ``library_exhausted``, and ``timeout`` when the time
-limit or an interrupt comes first. The candidates' repairs share one
+candidate that passes wins. When a pass over every candidate finds none and time is left, RA deepens
+(anytime): up to ``planner.deepening`` further passes, each over the adaptations whose repair failed
+(``unrepaired``; an ``unplaced`` one cannot change) with a larger repair effort
+(:meth:`~clamber_library.repair.Effort.deeper`: a wider radius, more alternatives per step, more steps
+tried, farther foot nudges). When none passes after the deepest pass (every adaptation of every
+candidate checked, the repairable ones at the deepest effort) the status is ``library_exhausted``, and
+``timeout`` when the time limit or an interrupt comes first. The candidates' repairs share one
 :class:`~clamber_library.repair.StepCache` per environment (``stats.repair_cache_hits``).
 """
 from __future__ import annotations
@@ -50,7 +54,7 @@ from clamber.interfaces.options import option
 from clamber.interfaces.plan_library import PlanLibrary, RetrievedPlan
 from clamber.model.types import Action, Stance, Transition
 
-from clamber_library.repair import StepCache
+from clamber_library.repair import Effort, StepCache
 from clamber_library.trial_order import interleaved_order
 
 #: the adaptations of a candidate (:attr:`RaConfig.adaptations`)
@@ -92,6 +96,15 @@ class RaConfig(StrategyConfig):
     dead_end_count
         How many dead ends (counted with repetition, over all the contacts the plan places) must lie
         within ``dead_end_distance`` for the plan to be deferred.
+    deepening
+        Further passes (anytime deepening) when a pass over every candidate found no plan and time is
+        left: pass k (1, 2, …) repairs again, in the order they were tried, the adaptations the
+        previous pass left ``unrepaired``, with the effort of
+        :meth:`clamber_library.repair.Effort.deeper` — radius ``repair_radius + k ·
+        deepening_radius``, (k + 1) times the alternatives a step, the steps tried per plan step
+        and the foot nudges' reach; 0: one pass.
+    deepening_radius
+        Repair radius (m) added per deepening pass.
     """
 
     name: str = "ra"
@@ -101,6 +114,8 @@ class RaConfig(StrategyConfig):
     cluster_patience: int = option(2, ge=0)
     dead_end_distance: float = option(0.12, ge=0)
     dead_end_count: int = option(2, ge=1)
+    deepening: int = option(2, ge=0)
+    deepening_radius: float = option(0.05, ge=0)
 
     def __post_init__(self) -> None:
         unknown = [a for a in self.adaptations if a not in ADAPTATIONS]
@@ -185,7 +200,7 @@ class RetrieveAndAdapt(Planner):
         def outcome(status: str, message: str, stances: list[Stance], steps: list[PlanStep],
                     solutions: list[dict[str, float]]) -> PlanOutcome:
             stats["planning_time_s"] = time.monotonic() - started
-            stats["failures"] = dict(sorted(failures.items()))
+            stats["failures"] = dict(sorted((reason, n) for reason, n in failures.items() if n))
             stats["rejections"] = dict(sorted(self.rejections.items()))
             stats["optimisation_failures"] = sum(n for reason, n in failures.items() if reason.endswith(":motion"))
             stats["repair_cache_hits"] = cache.hits
@@ -197,7 +212,10 @@ class RetrieveAndAdapt(Planner):
         order = interleaved_order(cluster_ids if cluster_ids is not None else [c.cluster for c in candidates],
                                   self.config.cluster_patience)  # type: ignore[attr-defined]
         deferred: list[tuple[int, RetrievedPlan, str, tuple[list[Stance], list[Action]]]] = []
-        stats.update(deferred=0, deferred_tried=0)
+        unrepaired: list[tuple[int, RetrievedPlan, str, tuple[list[Stance], list[Action]]]] = []
+        effort = Effort(self.config.repair_radius)  # type: ignore[attr-defined]
+        passes: list[dict[str, Any]] = [{"level": 0, **effort.summary(), "tried": 0, "unrepaired": 0}]
+        stats.update(deferred=0, deferred_tried=0, passes=passes)
 
         def stopped() -> str | None:
             if limits.stop.is_set():
@@ -222,8 +240,9 @@ class RetrieveAndAdapt(Planner):
             retrieved = candidates[rank]
             stats["tried"] += 1
             before = len(deferred)
-            found = self._try(retrieved, regions, failures, cache, deadline,
-                              lambda method, adapted: deferred.append((rank, retrieved, method, adapted)))
+            found = self._try(retrieved, regions, failures, cache, deadline, effort,
+                              lambda method, adapted: deferred.append((rank, retrieved, method, adapted)),
+                              lambda method, adapted: unrepaired.append((rank, retrieved, method, adapted)))
             stats["deferred"] += len(deferred) - before
             if found is not None:
                 return success(rank, retrieved, found)
@@ -233,19 +252,42 @@ class RetrieveAndAdapt(Planner):
                                f"candidates and {stats['deferred_tried']} of the {stats['deferred']} adaptations "
                                "deferred near dead ends, none feasible", [start], [], [])
             stats["deferred_tried"] += 1
-            found = self._check(method, adapted, failures, cache, deadline)
+            found = self._check(method, adapted, failures, cache, deadline, effort,
+                                lambda method, adapted: unrepaired.append((rank, retrieved, method, adapted)))
             if found is not None:
                 self.adaptation["deferred"] = True  # type: ignore[index]
                 return success(rank, retrieved, found)
+        passes[0].update(tried=stats["tried"], unrepaired=len(unrepaired))
+        for level in range(1, self.config.deepening + 1):  # type: ignore[attr-defined]
+            if not unrepaired:   # nothing a larger effort could change
+                break
+            effort = Effort(self.config.repair_radius).deeper(level,  # type: ignore[attr-defined]
+                                                              self.config.deepening_radius)  # type: ignore[attr-defined]
+            todo, unrepaired = unrepaired, []
+            passes.append({"level": level, **effort.summary(), "tried": 0, "unrepaired": 0})
+            for rank, retrieved, method, adapted in todo:
+                if (reason := stopped()) is not None:
+                    return outcome("timeout", f"{reason} in deepening pass {level} after {passes[-1]['tried']} "
+                                   f"of the {len(todo)} adaptations left unrepaired, none feasible",
+                                   [start], [], [])
+                passes[-1]["tried"] += 1
+                failures[f"{method}:unrepaired"] -= 1   # its verdict is now this pass's
+                found = self._check(method, adapted, failures, cache, deadline, effort,
+                                    lambda method, adapted: unrepaired.append((rank, retrieved, method, adapted)))
+                if found is not None:
+                    self.adaptation["effort_level"] = level  # type: ignore[index]
+                    return success(rank, retrieved, found)
+            passes[-1]["unrepaired"] = len(unrepaired)
         if any(reason.endswith(":motion_stopped") for reason in failures):   # stopped, not refuted: no verdict
             return outcome("timeout", f"time limit of {limits.time_limit:g} s reached in the motion generation "
                            f"after {stats['tried']} of {len(candidates)} library candidates, none feasible",
                            [start], [], [])
         return outcome(LIBRARY_EXHAUSTED, f"library exhausted: none of {len(candidates)} candidates of "
-                       f"{len(self.library)} plans is feasible here", [start], [], [])
+                       f"{len(self.library)} plans is feasible here ({len(passes)} repair passes)", [start], [], [])
 
     def _try(self, retrieved: RetrievedPlan, regions: Any, failures: Counter[str], cache: StepCache,
-             deadline: float, defer: Callable[[str, tuple[list[Stance], list[Action]]], None]
+             deadline: float, effort: Effort, defer: Callable[[str, tuple[list[Stance], list[Action]]], None],
+             unrepaired: Callable[[str, tuple[list[Stance], list[Action]]], None]
              ) -> tuple[list[Stance], list[PlanStep]] | None:
         """Adapt one candidate (each adaptation of ``config.adaptations`` in turn), repair and check it.
 
@@ -255,7 +297,8 @@ class RetrieveAndAdapt(Planner):
         ``motion`` (an optimisation failure of the motion generator). An adapted plan that places
         contacts within ``config.dead_end_distance`` of ``config.dead_end_count`` dead ends of the
         environment's earlier repairs (:meth:`StepCache.near_dead_end`) is handed to ``defer``
-        instead, to be checked after every candidate (:meth:`_check`).
+        instead, to be checked after every candidate (:meth:`_check`). An adapted plan whose repair
+        at ``effort`` fails is handed to ``unrepaired`` (for a deeper pass).
         """
         from clamber_library.adaptation import adapt
         from clamber_library.projection import project_sequence
@@ -273,23 +316,26 @@ class RetrieveAndAdapt(Planner):
                                    self.config.dead_end_count):  # type: ignore[attr-defined]
                 defer(method, adapted)
                 continue
-            found = self._check(method, adapted, failures, cache, deadline)
+            found = self._check(method, adapted, failures, cache, deadline, effort, unrepaired)
             if found is not None:
                 return found
         return None
 
     def _check(self, method: str, adapted: tuple[list[Stance], list[Action]], failures: Counter[str],
-               cache: StepCache, deadline: float) -> tuple[list[Stance], list[PlanStep]] | None:
-        """Repair an adapted plan and pass it through the motion generator; its stances and steps, or
-        ``None`` with the failure counted (see :meth:`_try`)."""
+               cache: StepCache, deadline: float, effort: Effort,
+               unrepaired: Callable[[str, tuple[list[Stance], list[Action]]], None]
+               ) -> tuple[list[Stance], list[PlanStep]] | None:
+        """Repair an adapted plan with ``effort`` and pass it through the motion generator; its stances
+        and steps, or ``None`` with the failure counted (see :meth:`_try`; a failed repair is also
+        handed to ``unrepaired``)."""
         from clamber_library.repair import repair
 
         environment = self.context.environment
         repaired = repair(adapted[0], adapted[1], environment, self.context.robot, self.pipeline.transition,
-                          self.pipeline.checkers, self.config.repair_radius,  # type: ignore[attr-defined]
-                          self.rejections, cache=cache)
+                          self.pipeline.checkers, effort, self.rejections, cache=cache)
         if repaired is None:
             failures[f"{method}:unrepaired"] += 1
+            unrepaired(method, adapted)
             return None
         transitions, replaced = repaired
         stances = [environment.start, *(t.child.stance for t in transitions)]
@@ -300,7 +346,7 @@ class RetrieveAndAdapt(Planner):
                 failures[f"{method}:motion" if trajectory.reason != TIME_LIMIT else f"{method}:motion_stopped"] += 1
                 return None
             self.motion_note.update(status="ok", frames=len(trajectory.q))
-        self.adaptation = {"method": method, "steps_replaced": replaced, "deferred": False}
+        self.adaptation = {"method": method, "steps_replaced": replaced, "deferred": False, "effort_level": 0}
         return stances, self.pipeline.steps(transitions)
 
 

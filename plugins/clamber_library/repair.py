@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from dataclasses import dataclass
 from typing import Any, Sequence
 
 import numpy as np
@@ -58,20 +59,56 @@ BUDGET = 2
 """Steps a repair may try, per step of the plan."""
 
 
-def nudged_contacts(target: Contact, environment: Environment,
-                    robot: RobotModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The target foot moved by each of :data:`NUDGES` and placed on the surfaces (as a step is placed).
+@dataclass(frozen=True)
+class Effort:
+    """How hard a repair searches: RA's anytime deepening raises it pass after pass (:mod:`clamber_library.planner`).
+
+    Attributes
+    ----------
+    radius
+        Contact distance (Eq. 4.2, m) within which a replacement of an infeasible step is looked for.
+    alternatives
+        Feasible replacements of one step kept for backtracking.
+    budget
+        Steps a repair may try, per step of the plan.
+    nudge_reach
+        The foot nudges are :data:`NUDGES` scaled by 1, 2, …, ``nudge_reach`` (offsets and yaw): 1 is
+        up to 6 cm and 10°, 2 adds up to 12 cm and 20°.
+    """
+
+    radius: float
+    alternatives: int = ALTERNATIVES
+    budget: int = BUDGET
+    nudge_reach: int = 1
+
+    def deeper(self, level: int, radius_step: float) -> "Effort":
+        """The effort of deepening pass ``level`` (0: this one): the radius grown by ``radius_step`` a level,
+        the alternatives, budget and nudge reach multiplied by ``level + 1``."""
+        return Effort(self.radius + level * radius_step, self.alternatives * (level + 1),
+                      self.budget * (level + 1), self.nudge_reach * (level + 1))
+
+    def summary(self) -> dict[str, float | int]:
+        """This effort as plain values (for a plan's ``stats``)."""
+        return {"radius": self.radius, "alternatives": self.alternatives, "budget": self.budget,
+                "nudge_reach": self.nudge_reach}
+
+
+def nudged_contacts(target: Contact, environment: Environment, robot: RobotModel,
+                    reach: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The target foot moved by each of :data:`NUDGES` (scaled by 1, …, ``reach``) and placed on the
+    surfaces (as a step is placed).
 
     Returns the positions (m×3), frames (m×3×3) and surfaces (m,) of the
-    nudges that found a surface, in :data:`NUDGES` order.
+    nudges that found a surface, in :data:`NUDGES` order, scale after scale.
     """
     from clamber_library.projection import place_feet
 
+    nudges = np.concatenate([NUDGES * k for k in range(1, reach + 1)])
     yaw = math.atan2(target.rotation[1, 0], target.rotation[0, 0])
     c, s = math.cos(yaw), math.sin(yaw)
-    points = target.position + np.column_stack([c * NUDGES[:, 0] - s * NUDGES[:, 1],
-                                                s * NUDGES[:, 0] + c * NUDGES[:, 1], np.zeros(len(NUDGES))])
-    placed, frames, found = place_feet(points, yaw + NUDGES[:, 2], [target.end_effector] * len(NUDGES), environment,
+    points = target.position + np.column_stack([c * nudges[:, 0] - s * nudges[:, 1],
+                                                s * nudges[:, 0] + c * nudges[:, 1], np.zeros(len(nudges))])
+    placed, frames, found = place_feet(points, yaw + nudges[:, 2], [target.end_effector] * len(nudges), environment,
                                        robot)
     kept = np.flatnonzero(found >= 0)
     return placed[kept], frames[kept], found[kept]
@@ -218,13 +255,14 @@ def feasible(transitions: list[Transition], checkers: Sequence[FeasibilityChecke
 
 
 def _steps(state: State, action: Action, target: Stance, environment: Environment, robot: RobotModel,
-           transition: TransitionModel, checkers: Sequence[FeasibilityChecker], radius: float,
+           transition: TransitionModel, checkers: Sequence[FeasibilityChecker], effort: Effort,
            rejections: Counter[str], cache: StepCache) -> tuple[list[Transition], bool]:
     """The feasible ways to take one step of the plan from ``state``, best first; whether they replace it.
 
-    The adapted step itself when it is feasible (alone: it is kept), else up to :data:`ALTERNATIVES`
-    feasible replacements within ``radius`` of its contact, nearest first.
+    The adapted step itself when it is feasible (alone: it is kept), else up to ``effort.alternatives``
+    feasible replacements within ``effort.radius`` of its contact, nearest first.
     """
+    radius = effort.radius
     ee = action.end_effector
     child = state.stance.without(ee) if action.type is ActionType.BREAK else state.stance.replace(target[ee])
     kept = cache.feasible([Transition(state, action, State(child, ee))], checkers, rejections)
@@ -233,7 +271,7 @@ def _steps(state: State, action: Action, target: Stance, environment: Environmen
     options = [t for t in cache.steps(state, transition)
                if t.action.end_effector == ee and t.action.type is action.type]
     distance = contact_distance([t.child.stance[ee] for t in options], target[ee])
-    nudges = nudged_contacts(target[ee], environment, robot) if ee in FEET else None
+    nudges = nudged_contacts(target[ee], environment, robot, effort.nudge_reach) if ee in FEET else None
     if nudges is not None:   # their transitions are made only when checked
         distance = np.concatenate([distance, pose_distance(nudges[0], nudges[1], target[ee])])
     near = [int(i) for i in np.argsort(distance, kind="stable") if distance[i] <= radius]
@@ -248,15 +286,15 @@ def _steps(state: State, action: Action, target: Stance, environment: Environmen
     found: list[Transition] = []
     for start in range(0, len(near), 16):   # check the nearest first, 16 at a time, until enough pass
         found += cache.feasible([step(i) for i in near[start:start + 16]], checkers, rejections)
-        if len(found) >= ALTERNATIVES:
+        if len(found) >= effort.alternatives:
             break
     if not found:
         cache.add_dead_end(target[ee])
-    return found[:ALTERNATIVES], True
+    return found[:effort.alternatives], True
 
 
 def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: Environment, robot: RobotModel,
-           transition: TransitionModel, checkers: Sequence[FeasibilityChecker], radius: float,
+           transition: TransitionModel, checkers: Sequence[FeasibilityChecker], radius: float | Effort,
            rejections: Counter[str], budget: int | None = None,
            cache: StepCache | None = None) -> tuple[list[Transition], int] | None:
     """The adapted plan with its infeasible steps replaced (see the module docstring).
@@ -264,8 +302,9 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
     A depth-first replay: at each step the adapted step when feasible, else its nearest feasible
     replacements in turn; a dead end (no feasible way, or the goal missed at the end) backtracks to
     the last replaced step's next alternative, for at most ``budget`` steps tried in all (default:
-    :data:`BUDGET` times the plan's steps, so that a candidate that cannot be repaired fails fast
-    and the next one of Alg. 3's order is tried).
+    the effort's budget times the plan's steps, so that a candidate that cannot be repaired fails fast
+    and the next one of Alg. 3's order is tried). ``radius``: the repair radius (the default
+    :class:`Effort` with it) or an :class:`Effort`.
 
     Returns
     -------
@@ -277,7 +316,8 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
     checkers = sorted(checkers, key=lambda c: c.cost_rank)
     cache = StepCache() if cache is None else cache
     targets = list(zip(actions, stances[1:]))
-    budget = BUDGET * len(targets) if budget is None else budget
+    effort = radius if isinstance(radius, Effort) else Effort(float(radius))
+    budget = effort.budget * len(targets) if budget is None else budget
     path: list[Transition] = []
     choices: list[tuple[list[Transition], bool]] = []   # per step taken: the alternatives left, replaced?
     state, tried = State(environment.start), 0
@@ -288,7 +328,7 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
             options: list[Transition] = []
         elif tried < budget:
             tried += 1
-            options, replaced = _steps(state, *targets[len(path)], environment, robot, transition, checkers, radius,
+            options, replaced = _steps(state, *targets[len(path)], environment, robot, transition, checkers, effort,
                                        rejections, cache)
             if options:
                 path.append(options[0])
@@ -308,5 +348,5 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
         state = rest[0].child
 
 
-__all__ = ["ALTERNATIVES", "BUDGET", "NUDGES", "StepCache", "contact_distance", "feasible", "nudged_contacts",
+__all__ = ["ALTERNATIVES", "BUDGET", "NUDGES", "Effort", "StepCache", "contact_distance", "feasible", "nudged_contacts",
            "pose_distance", "repair"]
