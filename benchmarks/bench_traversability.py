@@ -11,15 +11,29 @@ fresh environment object (nothing cached between runs):
 * the ``features`` model's predictions for every window (one batched call, its
   features read from the same computation);
 * the A* of Eqs. 5.3–5.4 from (0.5, 0, 0) to (9.5, 0) (and, beside it, the same query with
-  ``search=dijkstra``, on the same tables).
+  ``search=dijkstra``, on the same tables);
+* beside it, how long a guiding path given a deadline 0.5 s away on
+  two_corridor (seed 0, ``features`` model) takes to stop (or to finish).
 
-    .venv/bin/python benchmarks/bench_traversability.py [--repeats 3] [--seed 0]
+``--baseline REV`` times the plugin of git revision ``REV`` in the same run:
+each repeat runs one measurement of this tree and one of ``REV``'s
+``plugins/clamber_traversability`` (``git archive``, ``PYTHONPATH``) in fresh
+processes, alternating, and prints both with the load averages.
+
+    .venv/bin/python benchmarks/bench_traversability.py [--repeats 3] [--seed 0] [--baseline REV]
 """
 from __future__ import annotations
 
 import argparse
+import json
 import math
+import os
+import subprocess
+import sys
+import tarfile
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -28,7 +42,8 @@ from clamber.interfaces import PlanningContext
 from clamber.model.robot import load_robot
 from clamber.scenes._build import box_top, deg, document, foot_stance, goal, ground, rubble_grid, rubble_wall
 from clamber_traversability.features import TraversabilityFeatures
-from clamber_traversability.guiding_path import GuidingPathPlanner, GuidingPathSettings, TorsoGrid
+from clamber.scenes import load_scene
+from clamber_traversability.guiding_path import GuidingPathPlanner, GuidingPathSettings, GuidingPathStopped, TorsoGrid
 from clamber_traversability.models import FeatureTraversability
 
 TARGET_S = 0.5
@@ -49,61 +64,109 @@ def scene(seed: int) -> dict:
     return document("bench_10x6", surfaces, foot_stance(0.5, 0.0, 0.0), goal(9.5, 0.0, 0.0))
 
 
+KEYS = ("features", "grids", "foot", "palm", "model+planner", "astar", "dijkstra", "total", "stop_0.5")
+LABELS = {"features": "features (grids + Alg. 5)", "grids": "  contact-point and foot grids",
+          "foot": "  foot scores S_f", "palm": "  palm scores S_p (rays)",
+          "model+planner": "features + predictions + planner", "astar": "A* query",
+          "dijkstra": "  search=dijkstra query", "total": "features + guiding path",
+          "stop_0.5": "two_corridor, deadline 0.5 s: stops at"}
+
+
+def measure(document_: dict, seed: int) -> tuple[dict[str, float], str]:
+    """One run of every stage on a fresh environment object; the stage times (s) and the path's summary."""
+    times: dict[str, float] = {}
+    environment = environment_from_document(document_)
+    windows = TorsoGrid.of(environment, 0.15, math.radians(30.0)).windows()
+    began = time.perf_counter()
+    computer = TraversabilityFeatures(environment)
+    built = time.perf_counter()
+    _, _, height = computer.foot_scores(windows)
+    feet = time.perf_counter()
+    computer.palm_scores(windows, height)
+    done = time.perf_counter()
+    times.update(features=done - began, grids=built - began, foot=feet - built, palm=done - feet)
+    environment = environment_from_document(document_)
+    context = PlanningContext(environment, load_robot("talos"), seed)
+    began = time.perf_counter()
+    model = FeatureTraversability(FeatureTraversability.Config(), context)
+    planner = GuidingPathPlanner(environment, model)
+    ready = time.perf_counter()
+    path = planner.plan((0.5, 0.0, 0.0), (9.5, 0.0))
+    done = time.perf_counter()
+    times.update({"model+planner": ready - began, "astar": done - ready, "total": done - began})
+    compiled = GuidingPathPlanner(environment, model, GuidingPathSettings(search="dijkstra"))
+    began = time.perf_counter()
+    compiled.plan((0.5, 0.0, 0.0), (9.5, 0.0))
+    times["dijkstra"] = time.perf_counter() - began
+    corridor = load_scene("two_corridor", 0)
+    model = FeatureTraversability(FeatureTraversability.Config(), PlanningContext(corridor, load_robot("talos"), 0))
+    began = time.monotonic()
+    try:
+        GuidingPathPlanner(corridor, model, deadline=began + 0.5)
+    except GuidingPathStopped:
+        pass
+    times["stop_0.5"] = time.monotonic() - began
+    if path is None:
+        return times, "path: none"
+    changes = int(np.count_nonzero(path.modes[1:] != path.modes[:-1]))
+    return times, (f"path: {len(path.poses)} cells, modes {sorted(set(path.modes.tolist()))}, {changes} mode "
+                   f"changes, mean dg_tr {path.traversability.mean():.3f}")
+
+
+def one_run(seed: int, pythonpath: str | None) -> dict:
+    """``measure`` in a fresh process (the plugin of ``pythonpath`` first on the path, if given)."""
+    env = dict(os.environ)
+    if pythonpath:
+        env["PYTHONPATH"] = os.pathsep.join(filter(None, [pythonpath, env.get("PYTHONPATH")]))
+    out = subprocess.run([sys.executable, __file__, "--seed", str(seed), "--json"], env=env, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--baseline", default=None, help="git revision whose plugin is timed alongside")
+    parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     document_ = scene(args.seed)
-    keys = ("features", "grids", "foot", "palm", "model+planner", "astar", "dijkstra", "total")
-    times: dict[str, list[float]] = {k: [] for k in keys}
-    path = None
-    for _ in range(args.repeats):
-        environment = environment_from_document(document_)
-        context = PlanningContext(environment, load_robot("talos"), args.seed)
-        windows = TorsoGrid.of(environment, 0.15, math.radians(30.0)).windows()
-        began = time.perf_counter()
-        computer = TraversabilityFeatures(environment)
-        built = time.perf_counter()
-        _, _, height = computer.foot_scores(windows)
-        feet = time.perf_counter()
-        computer.palm_scores(windows, height)
-        done = time.perf_counter()
-        times["features"].append(done - began)
-        times["foot"].append(feet - built)
-        times["palm"].append(done - feet)
-        times["grids"].append(built - began)
-        environment = environment_from_document(document_)
-        context = PlanningContext(environment, load_robot("talos"), args.seed)
-        began = time.perf_counter()
-        model = FeatureTraversability(FeatureTraversability.Config(), context)
-        planner = GuidingPathPlanner(environment, model)
-        ready = time.perf_counter()
-        path = planner.plan((0.5, 0.0, 0.0), (9.5, 0.0))
-        done = time.perf_counter()
-        times["model+planner"].append(ready - began)
-        times["astar"].append(done - ready)
-        times["total"].append(done - began)
-        compiled = GuidingPathPlanner(environment, model, GuidingPathSettings(search="dijkstra"))
-        began = time.perf_counter()
-        compiled.plan((0.5, 0.0, 0.0), (9.5, 0.0))
-        times["dijkstra"].append(time.perf_counter() - began)
-    best = {k: min(v) for k, v in times.items() if v}
-    print(f"map 10 m x 6 m, {len(document_['surfaces'])} surfaces, {len(windows)} windows (0.15 m, 30 deg)")
-    print(f"features (grids + Alg. 5)        {best['features']:.3f} s")
-    print(f"  contact-point and foot grids   {best['grids']:.3f} s")
-    print(f"  foot scores S_f                {best['foot']:.3f} s")
-    print(f"  palm scores S_p (rays)         {best['palm']:.3f} s")
-    print(f"features + predictions + planner {best['model+planner']:.3f} s")
-    print(f"A* query                         {best['astar']:.3f} s   (search=dijkstra: {best['dijkstra']:.3f} s)")
-    print(f"features + guiding path          {best['total']:.3f} s   (target <= {TARGET_S} s: "
-          f"{'met' if best['total'] <= TARGET_S else 'NOT met'})")
-    if path is not None:
-        changes = int(np.count_nonzero(path.modes[1:] != path.modes[:-1]))
-        print(f"path: {len(path.poses)} cells, modes {sorted(set(path.modes.tolist()))}, {changes} mode changes, "
-              f"mean dg_tr {path.traversability.mean():.3f}")
-    else:
-        print("path: none")
+    if args.json:
+        times, summary = measure(document_, args.seed)
+        print(json.dumps({"times": times, "summary": summary}))
+        return
+    runs: dict[str, list[dict]] = {"this tree": []}
+    with tempfile.TemporaryDirectory() as folder:
+        plugins = None
+        if args.baseline:
+            runs[f"baseline {args.baseline}"] = []
+            root = Path(__file__).resolve().parents[1]
+            archive = subprocess.run(["git", "-C", str(root), "archive", args.baseline, "plugins/clamber_traversability"],
+                                     check=True, capture_output=True).stdout
+            with tarfile.open(fileobj=__import__("io").BytesIO(archive)) as tar:
+                tar.extractall(folder, filter="data")
+            plugins = str(Path(folder) / "plugins")
+        load_before = os.getloadavg()
+        for _ in range(args.repeats):
+            for name in runs:
+                runs[name].append(one_run(args.seed, plugins if name != "this tree" else None))
+        load_after = os.getloadavg()
+    best = {name: {k: min(r["times"][k] for r in rs) for k in KEYS} for name, rs in runs.items()}
+    print(f"map 10 m x 6 m, {len(document_['surfaces'])} surfaces, 0.15 m x 30 deg windows; best of {args.repeats}, "
+          f"alternating; load average (1, 5, 15 min) {' '.join(f'{v:.2f}' for v in load_before)} before, "
+          f"{' '.join(f'{v:.2f}' for v in load_after)} after")
+    names = list(runs)
+    print(f"{'stage':40s}" + "".join(f"{n:>22s}" for n in names) + ("   ratio" if len(names) > 1 else ""))
+    for key in KEYS:
+        row = f"{LABELS[key]:40s}" + "".join(f"{best[n][key]:20.3f} s" for n in names)
+        if len(names) > 1:
+            row += f"   {best[names[0]][key] / best[names[1]][key]:.2f}"
+        print(row)
+    total = best[names[0]]["total"]
+    print(f"target: features + guiding path <= {TARGET_S} s: {'met' if total <= TARGET_S else 'NOT met'} "
+          f"({total:.3f} s)")
+    for name in names:
+        print(f"{name}: {runs[name][-1]['summary']}")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ heading, one sparse product for the sums over A(v), batched ray casts.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -42,6 +43,9 @@ from clamber_traversability.contact_points import (
     foot_score_grid,
 )
 from clamber_traversability.step_model import TranslationTuples, core_step_model, translation_tuples
+
+#: Windows per chunk of :meth:`TraversabilityFeatures.compute` (a deadline is checked between chunks).
+CHUNK = 4096
 
 #: Which palm quadrants each mode's vector holds (Eq. 5.7), by mode index of ``CONTACT_MODES``.
 MODE_QUADRANTS: tuple[tuple[int, ...], ...] = ((), (0, 1), (2, 3), (0, 1, 2, 3))
@@ -120,6 +124,10 @@ class WindowFeatures:
         return np.column_stack([np.ones_like(left), left, right, left & right])
 
 
+class FeaturesStopped(Exception):
+    """The deadline of :meth:`TraversabilityFeatures.compute` passed between two chunks of windows."""
+
+
 class TraversabilityFeatures:
     """The feature computer of one environment: its contact-point grids, foot grid and A(v), built once."""
 
@@ -148,18 +156,42 @@ class TraversabilityFeatures:
                                       shape=(g * d, len(unique)))
         self._sum.sum_duplicates()
         assert np.all(self._combo_feet[self.tuples.combination] == tuple_feet[:, :2])
+        # the palm surfaces and every surface's world bounding box (lower, upper), for the ray casts of each chunk
+        self._palms = np.array([p.kind in PALM_KINDS for p in environment.surfaces], dtype=bool)
+        self._bounds = np.array([np.r_[p.vertices.min(axis=0), p.vertices.max(axis=0)]
+                                 for p in environment.surfaces]).reshape(-1, 6)
 
     @property
     def directions(self) -> np.ndarray:
         """``(D, 2)`` the torso directions v (m, torso frame)."""
         return self.tuples.directions
 
-    def compute(self, windows: np.ndarray) -> WindowFeatures:
-        """The features of ``windows`` ``(n, 3)`` ``(x, y, θ)`` (m, m, rad)."""
+    def compute(self, windows: np.ndarray, deadline: float | None = None, chunk: int = CHUNK) -> WindowFeatures:
+        """The features of ``windows`` ``(n, 3)`` ``(x, y, θ)`` (m, m, rad), ``chunk`` windows at a time.
+
+        Raises :class:`FeaturesStopped` when the ``deadline`` (``time.monotonic()``
+        seconds) has passed before a chunk: nothing is returned then. Where the
+        windows of one position are contiguous (:meth:`TorsoGrid.windows` order)
+        the features do not depend on ``chunk``.
+        """
         windows = np.asarray(windows, dtype=float).reshape(-1, 3)
-        foot, combinations, height = self.foot_scores(windows)
-        palm, reach = self.palm_scores(windows, height)
-        return WindowFeatures(foot, palm, combinations, reach)
+        # chunks begin where the window position changes, so that a cell's headings (the twins of
+        # :meth:`palm_scores`) stay together and the chunks give the features of the one batch
+        firsts = np.r_[0, np.flatnonzero(np.any(windows[1:, :2] != windows[:-1, :2], axis=1)) + 1, len(windows)]
+        cuts = np.unique(np.r_[firsts[np.searchsorted(firsts, np.arange(0, len(windows), max(int(chunk), 1)))],
+                               len(windows)])
+        parts = []
+        for begin, end in zip(cuts[:-1], cuts[1:]):
+            if deadline is not None and time.monotonic() >= deadline:
+                raise FeaturesStopped(f"time limit reached after {begin} of {len(windows)} windows' features")
+            part = windows[begin:end]
+            foot, combinations, height = self.foot_scores(part)
+            palm, reach = self.palm_scores(part, height)
+            parts.append((foot, palm, combinations, reach))
+        if not parts:
+            return WindowFeatures(np.zeros((0, len(self.directions))), np.zeros((0, 4)), np.zeros(0, dtype=np.intp),
+                                  np.zeros((0, 2), dtype=bool))
+        return WindowFeatures(*(np.concatenate(arrays) for arrays in zip(*parts)))
 
     def foot_scores(self, windows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Alg. 5 lines 4–11: ``S_f`` ``(n, D)``, ``|Γ|`` ``(n,)`` and the ground height (m, NaN: none) ``(n,)``.
@@ -250,9 +282,7 @@ class TraversabilityFeatures:
         low, high = settings.palm_length
         sx, sy, sz = settings.shoulders[hand]
         side = 1.0 if hand == 0 else -1.0
-        surfaces = self.environment.surfaces
-        palms = np.array([p.kind in PALM_KINDS for p in surfaces], dtype=bool)
-        bounds = np.array([np.r_[p.vertices.min(axis=0), p.vertices.max(axis=0)] for p in surfaces]).reshape(-1, 6)
+        palms, bounds = self._palms, self._bounds
         span = high + math.hypot(sx, sy)
         for rows in np.split(ground, breaks):
             x, y, theta = windows[rows, 0], windows[rows, 1], windows[rows, 2]
@@ -285,13 +315,14 @@ class TraversabilityFeatures:
 _CACHE: list[tuple[Environment, FeatureSettings, TraversabilityFeatures, bytes | None, WindowFeatures | None]] = []
 
 
-def window_features(environment: Environment, windows: np.ndarray,
-                    settings: FeatureSettings | None = None) -> tuple[TraversabilityFeatures, WindowFeatures]:
+def window_features(environment: Environment, windows: np.ndarray, settings: FeatureSettings | None = None,
+                    deadline: float | None = None) -> tuple[TraversabilityFeatures, WindowFeatures]:
     """The feature computer of ``environment`` and the features of ``windows``, remembered for the last query.
 
     The guiding path and a feature-based model read the same windows of the
     same environment one after the other; the second call is a look-up. The
-    computer of the two most recent environments is kept.
+    computer of the two most recent environments is kept. ``deadline``: see
+    :meth:`TraversabilityFeatures.compute` (a stopped computation leaves nothing remembered but the computer).
     """
     settings = settings or FeatureSettings()
     windows = np.ascontiguousarray(windows, dtype=float).reshape(-1, 3)
@@ -299,13 +330,14 @@ def window_features(environment: Environment, windows: np.ndarray,
     for position, (env, known, computer, last, result) in enumerate(_CACHE):
         if env is environment and known == settings:
             if last != key or result is None:
-                result, last = computer.compute(windows), key
+                result, last = computer.compute(windows, deadline), key
                 _CACHE[position] = (env, known, computer, last, result)
             return computer, result
     computer = TraversabilityFeatures(environment, settings)
-    result = computer.compute(windows)
-    _CACHE.insert(0, (environment, settings, computer, key, result))
+    _CACHE.insert(0, (environment, settings, computer, None, None))
     del _CACHE[2:]
+    result = computer.compute(windows, deadline)
+    _CACHE[0] = (environment, settings, computer, key, result)
     return computer, result
 
 
@@ -353,4 +385,4 @@ def cast_rays(index: SurfaceIndex, candidates: np.ndarray, origins: np.ndarray, 
 
 
 __all__ = ["CONTACT_MODES", "FeatureSettings", "MODE_QUADRANTS", "TraversabilityFeatures", "WindowFeatures",
-           "cast_rays", "window_features"]
+           "FeaturesStopped", "cast_rays", "window_features"]

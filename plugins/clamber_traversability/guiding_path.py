@@ -38,7 +38,7 @@ from clamber.interfaces.segmenter import CONTACT_MODES, GuidingPath
 from clamber.interfaces.traversability_model import TraversabilityModel
 from clamber.model.types import Environment
 from clamber_traversability.contact_points import FOOT_KINDS
-from clamber_traversability.features import FeatureSettings, window_features
+from clamber_traversability.features import FeatureSettings, FeaturesStopped, window_features
 from clamber_traversability.step_model import window_moves
 
 
@@ -98,7 +98,8 @@ class TorsoGrid:
 
 
 class GuidingPathStopped(Exception):
-    """The ``deadline`` of :class:`GuidingPathPlanner` passed between two of its stages (features, predictions)."""
+    """The ``deadline`` of :class:`GuidingPathPlanner` passed: between two chunks of the features' windows or
+    between two of its stages (features, predictions)."""
 
 
 class GuidingPathPlanner:
@@ -125,7 +126,10 @@ class GuidingPathPlanner:
         if features is None:   # the plugin's models name the feature geometry they read: compute it once
             own = getattr(model, "settings", None)
             features = own() if callable(own) else None
-        _, window = window_features(environment, windows, features)
+        try:
+            _, window = window_features(environment, windows, features, deadline)
+        except FeaturesStopped as stop:
+            raise GuidingPathStopped(f"{stop} (the guiding path's features)") from stop
         check("features")
         self.valid = window.combinations > 0
         self.allowed = window.mode_allowed()
