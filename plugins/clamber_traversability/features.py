@@ -297,8 +297,8 @@ class TraversabilityFeatures:
             azimuth = theta[:, None] + side * (math.pi / 2 - pitch[None, :])          # (r, rays)
             direction = np.stack([np.cos(azimuth) * np.cos(yaw), np.sin(azimuth) * np.cos(yaw),
                                   np.broadcast_to(np.sin(yaw), azimuth.shape)], axis=-1)
-            found, points, distance = cast_rays(self.environment.index, candidates, np.repeat(origin, rays, axis=0),
-                                                direction.reshape(-1, 3), high, bounds[candidates])
+            found, points, distance = cast_rays(self.environment.index, candidates, origin, direction.reshape(-1, 3),
+                                                high, bounds[candidates], rays)
             hit = np.flatnonzero((found >= 0) & (distance >= low))
             if not len(hit):
                 continue
@@ -342,9 +342,10 @@ def window_features(environment: Environment, windows: np.ndarray, settings: Fea
 
 
 def cast_rays(index: SurfaceIndex, candidates: np.ndarray, origins: np.ndarray, directions: np.ndarray,
-              length: float, bounds: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The first of the ``candidates`` surfaces each ray (unit ``directions``) hits from its free side
-    within ``length``; ``bounds`` ``(k, 6)`` are the candidates' world bounding boxes (lower, upper).
+              length: float, bounds: np.ndarray, shared: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The first of the ``candidates`` surfaces each ray (unit ``directions`` ``(r, 3)``, ray ``i`` from
+    ``origins[i // shared]``) hits from its free side within ``length``; ``bounds`` ``(k, 6)`` are the
+    candidates' world bounding boxes (lower, upper).
 
     Returns surface indices (−1 where none), hit points (NaN where none) and
     distances (+inf where none), as :meth:`SurfaceIndex.raycast_batch` does,
@@ -353,17 +354,28 @@ def cast_rays(index: SurfaceIndex, candidates: np.ndarray, origins: np.ndarray, 
     normals = index.normals[candidates]
     offsets = np.einsum("ij,ij->i", index.origins[candidates], normals)
     # every (ray, plane) pair in float32 without a division: t = reach / facing ∈ [0, length] with facing < 0
-    # is reach ≤ 0 and reach ≥ length · facing (a margin of 1e-4 m each side); the pairs kept are redone exactly
+    # is reach ≤ 0 and reach ≥ length · facing (a margin of 1e-4 m each side); the pairs kept are redone exactly.
+    # reach is one per (origin, plane): the ``shared`` rays of an origin read it broadcast
     normals32 = normals.astype(np.float32)
-    facing = directions.astype(np.float32) @ normals32.T                                     # (r, k)
-    reach = offsets.astype(np.float32)[None, :] - origins.astype(np.float32) @ normals32.T
-    ray, which = np.divmod(np.flatnonzero((facing < -1e-7) & (reach <= 1e-4) & (reach >= (length + 1e-4) * facing)),
+    facing = (directions.astype(np.float32) @ normals32.T).reshape(len(origins), shared, len(candidates))
+    reach = (offsets.astype(np.float32)[None, :] - origins.astype(np.float32) @ normals32.T)[:, None, :]
+    # and the plane counts only where the surface's bounding box lies within ``length`` of the origin and
+    # overlaps the heights the rays reach (every ray of the origin, with a margin of 1e-4 m)
+    gap = np.maximum(np.maximum(bounds[None, :, :3] - origins[:, None, :], origins[:, None, :] - bounds[None, :, 3:]),
+                     0.0)
+    rise = length * np.array([min(directions[:, 2].min(), 0.0), max(directions[:, 2].max(), 0.0)])
+    near = ((np.einsum("wkc,wkc->wk", gap, gap) <= (length + 1e-4) ** 2)
+            & (bounds[None, :, 5] >= origins[:, None, 2] + rise[0] - 1e-4)
+            & (bounds[None, :, 2] <= origins[:, None, 2] + rise[1] + 1e-4))
+    reach = np.where(near[:, None, :], reach, np.float32(1.0))
+    ray, which = np.divmod(np.flatnonzero((reach <= 1e-4) & (facing < -1e-7) & (reach >= (length + 1e-4) * facing)),
                            len(candidates))   # (flat indices: several times faster than a 2-D nonzero)
+    start = origins[ray // shared]
     facing64 = np.einsum("ij,ij->i", directions[ray], normals[which])
-    distance = (offsets[which] - np.einsum("ij,ij->i", origins[ray], normals[which])) / facing64
+    distance = (offsets[which] - np.einsum("ij,ij->i", start, normals[which])) / facing64
     exact = (facing64 < -1e-9) & (distance >= 0.0) & (distance <= length)
     ray, which, distance = ray[exact], which[exact], distance[exact]
-    points = origins[ray] + distance[:, None] * directions[ray]
+    points = start[exact] + distance[:, None] * directions[ray]
     # the polygon's bounding box first (cheap), its half-planes only for the points inside it
     box = bounds[which]
     near = np.all((points >= box[:, :3] - 1e-6) & (points <= box[:, 3:] + 1e-6), axis=1)
@@ -375,9 +387,9 @@ def cast_rays(index: SurfaceIndex, candidates: np.ndarray, origins: np.ndarray, 
     order = np.lexsort((surface, distance, ray))
     ray, distance, points, surface = ray[order], distance[order], points[order], surface[order]
     first = np.r_[True, ray[1:] != ray[:-1]] if len(ray) else np.zeros(0, dtype=bool)
-    found = np.full(len(origins), -1)
-    hits = np.full((len(origins), 3), np.nan)
-    distances = np.full(len(origins), np.inf)
+    found = np.full(len(directions), -1)
+    hits = np.full((len(directions), 3), np.nan)
+    distances = np.full(len(directions), np.inf)
     found[ray[first]] = surface[first]
     hits[ray[first]] = points[first]
     distances[ray[first]] = distance[first]
