@@ -25,6 +25,7 @@ processes, alternating, and prints both with the load averages.
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
 import os
@@ -141,9 +142,9 @@ def main() -> None:
         if args.baseline:
             runs[f"baseline {args.baseline}"] = []
             root = Path(__file__).resolve().parents[1]
-            archive = subprocess.run(["git", "-C", str(root), "archive", args.baseline, "plugins/clamber_traversability"],
-                                     check=True, capture_output=True).stdout
-            with tarfile.open(fileobj=__import__("io").BytesIO(archive)) as tar:
+            archive = subprocess.run(["git", "-C", str(root), "archive", args.baseline,
+                                      "plugins/clamber_traversability"], check=True, capture_output=True).stdout
+            with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
                 tar.extractall(folder, filter="data")
             plugins = str(Path(folder) / "plugins")
         load_before = os.getloadavg()

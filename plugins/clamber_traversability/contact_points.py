@@ -39,8 +39,10 @@ def clearance_score(clearance: np.ndarray, r_ins: float, r_cir: float) -> np.nda
     return np.clip((np.asarray(clearance, dtype=float) - r_ins) / (r_cir - r_ins), 0.0, 1.0)
 
 
-def _covered(environment: Environment, surface: int, points: np.ndarray, cover: float) -> np.ndarray:
-    """Whether the normal segment ``[p, p + cover n]`` of each point of ``surface`` meets anything else."""
+def _covered(environment: Environment, surface: int, points: np.ndarray, cover: float,
+             bounds: np.ndarray) -> np.ndarray:
+    """Whether the normal segment ``[p, p + cover n]`` of each point of ``surface`` meets anything else;
+    ``bounds`` ``(S, 6)``: every surface's world bounding box (lower, upper)."""
     index = environment.index
     normal = index.normals[surface]
     hit = np.zeros(len(points), dtype=bool)
@@ -48,7 +50,9 @@ def _covered(environment: Environment, surface: int, points: np.ndarray, cover: 
     lo = np.minimum(points.min(axis=0), ends.min(axis=0))
     hi = np.maximum(points.max(axis=0), ends.max(axis=0))
     others = index.near_indices(lo[:2], hi[:2])
-    others = others[others != surface]
+    # a crossing lies in both the segments' box and the other polygon's box
+    others = others[(others != surface) & np.all(bounds[others, :3] <= hi + 1e-6, axis=1)
+                    & np.all(bounds[others, 3:] >= lo - 1e-6, axis=1)]
     facing = index.normals[others] @ normal                                          # (k,)
     others, facing = others[np.abs(facing) >= 1e-9], facing[np.abs(facing) >= 1e-9]
     if len(others):
@@ -109,6 +113,8 @@ def contact_point_grids(environment: Environment, resolution: float = 0.025,
     """The contact-point grid and clearance of every surface (Fig. 5.4)."""
     chunks, offsets, shapes, lowers = [], [], [], []
     total = 0
+    bounds = np.array([np.r_[s.vertices.min(axis=0), s.vertices.max(axis=0)]
+                       for s in environment.surfaces]).reshape(-1, 6)
     for surface in environment.surfaces:
         lo = surface.vertices_2d.min(axis=0) - resolution
         counts = np.floor((surface.vertices_2d.max(axis=0) + resolution - lo) / resolution).astype(int) + 1
@@ -118,7 +124,7 @@ def contact_point_grids(environment: Environment, resolution: float = 0.025,
         free = np.all(local @ a.T <= b + 1e-9, axis=1)
         world = surface.origin + local @ surface.rotation[:, :2].T
         if free.any():
-            free[np.flatnonzero(free)] = ~_covered(environment, surface.index, world[free], cover)
+            free[np.flatnonzero(free)] = ~_covered(environment, surface.index, world[free], cover, bounds)
         steps = distance_transform_edt(free.reshape(counts))
         chunks.append((np.maximum(steps - 0.5, 0.0) * resolution).ravel())
         offsets.append(total)

@@ -15,7 +15,7 @@ from clamber.app.compose import build_planner, finish_plan, robot_of
 from clamber.interfaces import SearchLimits
 from clamber.model.spatial import SurfaceIndex
 from clamber.scenes import load_scene
-from clamber_traversability.contact_points import PALM_KINDS, clearance_score
+from clamber_traversability.contact_points import PALM_KINDS, _covered, clearance_score
 from clamber_traversability.features import FeaturesStopped, TraversabilityFeatures
 from clamber_traversability.guiding_path import TorsoGrid
 
@@ -99,8 +99,9 @@ def former_hand_scores(computer: TraversabilityFeatures, windows: np.ndarray, he
         azimuth = theta[:, None] + side * (math.pi / 2 - pitch[None, :])          # (r, rays)
         direction = np.stack([np.cos(azimuth) * np.cos(yaw), np.sin(azimuth) * np.cos(yaw),
                               np.broadcast_to(np.sin(yaw), azimuth.shape)], axis=-1)
-        found, points, distance = former_cast_rays(computer.environment.index, candidates, np.repeat(origin, rays, axis=0),
-                                            direction.reshape(-1, 3), high, bounds[candidates])
+        found, points, distance = former_cast_rays(computer.environment.index, candidates,
+                                                   np.repeat(origin, rays, axis=0),
+                                                   direction.reshape(-1, 3), high, bounds[candidates])
         hit = np.flatnonzero((found >= 0) & (distance >= low))
         if not len(hit):
             continue
@@ -129,7 +130,8 @@ def former_palm_scores(computer: TraversabilityFeatures, windows: np.ndarray,
 
 
 @pytest.mark.parametrize("name,seed,stride", SCENES)
-def test_chunked_features_with_shared_ray_origins_equal_the_former_computation(name: str, seed: int, stride: int) -> None:
+def test_chunked_features_with_shared_ray_origins_equal_the_former_computation(name: str, seed: int,
+                                                                               stride: int) -> None:
     environment = load_scene(name, seed)
     computer = TraversabilityFeatures(environment)
     windows = TorsoGrid.of(environment, 0.15, math.radians(30.0)).windows()[::stride]
@@ -164,3 +166,19 @@ def test_a_deadline_inside_the_features_stops_the_segmented_planner_with_the_sta
     assert done < total == len(TorsoGrid.of(environment, 0.15, math.radians(30.0)).windows())
     assert len(document["stances"]) == 1 and document["transitions"] == [] and "guiding_path" not in document
     assert document["stats"]["guiding_path"] == "stopped" and document["stats"]["segment_count"] == 0
+
+
+@pytest.mark.parametrize("name,seed", [("two_corridor", 0), ("two_staircase", 1)])
+def test_the_covering_test_pruned_by_bounding_boxes_equals_the_unpruned_one(name: str, seed: int) -> None:
+    environment = load_scene(name, seed)
+    unbounded = np.tile(np.r_[np.full(3, -np.inf), np.full(3, np.inf)], (len(environment.surfaces), 1))
+    bounds = np.array([np.r_[s.vertices.min(axis=0), s.vertices.max(axis=0)] for s in environment.surfaces])
+    covered = 0
+    for surface in environment.surfaces:
+        lo, hi = surface.vertices_2d.min(axis=0), surface.vertices_2d.max(axis=0)
+        i, j = np.meshgrid(np.linspace(lo[0], hi[0], 12), np.linspace(lo[1], hi[1], 12), indexing="ij")
+        world = surface.origin + np.column_stack([i.ravel(), j.ravel()]) @ surface.rotation[:, :2].T
+        pruned = _covered(environment, surface.index, world, 0.5, bounds)
+        assert np.array_equal(pruned, _covered(environment, surface.index, world, 0.5, unbounded))
+        covered += int(pruned.sum())
+    assert covered > 100     # the scenes' surfaces do cover one another
