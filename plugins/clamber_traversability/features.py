@@ -183,7 +183,7 @@ class TraversabilityFeatures:
         parts = []
         for begin, end in zip(cuts[:-1], cuts[1:]):
             if deadline is not None and time.monotonic() >= deadline:
-                raise FeaturesStopped(f"time limit reached after {begin} of {len(windows)} windows' features")
+                raise FeaturesStopped(f"time limit reached after {begin} of {len(windows)} windows")
             part = windows[begin:end]
             foot, combinations, height = self.foot_scores(part)
             palm, reach = self.palm_scores(part, height)

@@ -129,7 +129,7 @@ class GuidingPathPlanner:
         try:
             _, window = window_features(environment, windows, features, deadline)
         except FeaturesStopped as stop:
-            raise GuidingPathStopped(f"{stop} (the guiding path's features)") from stop
+            raise GuidingPathStopped(f"{stop} of the guiding path's features") from stop
         check("features")
         self.valid = window.combinations > 0
         self.allowed = window.mode_allowed()

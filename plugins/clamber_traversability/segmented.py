@@ -245,7 +245,7 @@ class Segmented(Planner):
 
     def guiding_path(self, deadline: float | None = None) -> tuple[GuidingPathPlanner, GuidingPath | None]:
         """The Eq. 5.3-optimal torso path from the start stance's torso pose to the goal (§5.4); raises
-        :class:`GuidingPathStopped` when ``deadline`` passes between its stages."""
+        :class:`GuidingPathStopped` when ``deadline`` passes between its stages or its features' chunks."""
         config: SegmentedConfig = self.config  # type: ignore[assignment]
         environment = self.context.environment
         settings = GuidingPathSettings(w_s=config.w_s, w_m=config.w_m, w_tr=config.w_tr,
@@ -277,7 +277,7 @@ class Segmented(Planner):
         environment = self.context.environment
         try:
             grid, path = self.guiding_path(started + limits.time_limit)
-        except GuidingPathStopped as stop:   # past the deadline between the guiding path's stages
+        except GuidingPathStopped as stop:   # past the deadline in the features or between the stages
             elapsed = time.monotonic() - started
             status = "timeout" if limits.stop.is_set() else "no_plan"
             return PlanOutcome(status, f"time limit of {limits.time_limit:g} s reached before any segment was "

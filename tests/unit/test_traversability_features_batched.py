@@ -162,7 +162,7 @@ def test_a_deadline_inside_the_features_stops_the_segmented_planner_with_the_sta
     document, report = finish_plan(outcome, cfg, registry, environment, robot)
     assert report.ok, report.summary()
     assert document["status"] == "no_plan"      # timeout only for an interrupted run (docs: segmented planner)
-    done, total = (int(v) for v in re.search(r"after (\d+) of (\d+) windows' features", document["message"]).groups())
+    done, total = (int(v) for v in re.search(r"after (\d+) of (\d+) windows of the guiding path's features", document["message"]).groups())
     assert done < total == len(TorsoGrid.of(environment, 0.15, math.radians(30.0)).windows())
     assert len(document["stances"]) == 1 and document["transitions"] == [] and "guiding_path" not in document
     assert document["stats"]["guiding_path"] == "stopped" and document["stats"]["segment_count"] == 0
