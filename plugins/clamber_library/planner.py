@@ -101,8 +101,8 @@ class RaConfig(StrategyConfig):
         left: pass k (1, 2, …) repairs again, in the order they were tried, the adaptations the
         previous pass left ``unrepaired``, with the effort of
         :meth:`clamber_library.repair.Effort.deeper` — radius ``repair_radius + k ·
-        deepening_radius``, (k + 1) times the alternatives a step, the steps tried per plan step
-        and the foot nudges' reach; 0: one pass.
+        deepening_radius``, k + 1 times the foot nudges' reach, and max(1, k) times the
+        alternatives a step and the steps tried per plan step; 0: one pass.
     deepening_radius
         Repair radius (m) added per deepening pass.
     """
@@ -114,7 +114,7 @@ class RaConfig(StrategyConfig):
     cluster_patience: int = option(2, ge=0)
     dead_end_distance: float = option(0.12, ge=0)
     dead_end_count: int = option(2, ge=1)
-    deepening: int = option(2, ge=0)
+    deepening: int = option(3, ge=0)
     deepening_radius: float = option(0.05, ge=0)
 
     def __post_init__(self) -> None:
@@ -200,6 +200,9 @@ class RetrieveAndAdapt(Planner):
         def outcome(status: str, message: str, stances: list[Stance], steps: list[PlanStep],
                     solutions: list[dict[str, float]]) -> PlanOutcome:
             stats["planning_time_s"] = time.monotonic() - started
+            if len(passes) == 1:   # ended in the first pass
+                passes[0]["tried"] = stats["tried"]
+            passes[-1]["unrepaired"] = len(unrepaired)   # those the last pass left, up to its end
             stats["failures"] = dict(sorted((reason, n) for reason, n in failures.items() if n))
             stats["rejections"] = dict(sorted(self.rejections.items()))
             stats["optimisation_failures"] = sum(n for reason, n in failures.items() if reason.endswith(":motion"))
@@ -226,6 +229,7 @@ class RetrieveAndAdapt(Planner):
 
         def success(rank: int, retrieved: RetrievedPlan, found: tuple[list[Stance], list[PlanStep]]) -> PlanOutcome:
             stances, steps = found
+            self.adaptation["stances_cut"] = len(retrieved.plan.stances) - len(stances)  # type: ignore[index]
             cost = float(sum(sum(step.cost_terms.values()) for step in steps))
             stats.update(plan_id=retrieved.plan_id, cluster=retrieved.cluster, score=retrieved.score,
                          alg3_rank=rank, transform=list(retrieved.transform), adaptation=self.adaptation)

@@ -82,10 +82,13 @@ class Effort:
     nudge_reach: int = 1
 
     def deeper(self, level: int, radius_step: float) -> "Effort":
-        """The effort of deepening pass ``level`` (0: this one): the radius grown by ``radius_step`` a level,
-        the alternatives, budget and nudge reach multiplied by ``level + 1``."""
-        return Effort(self.radius + level * radius_step, self.alternatives * (level + 1),
-                      self.budget * (level + 1), self.nudge_reach * (level + 1))
+        """The effort of deepening pass ``level`` (0: this one): the radius grown by ``radius_step`` a level and
+        the nudge reach multiplied by ``level + 1`` — what finds the plans the first pass missed — and from
+        level 2 on the alternatives and the budget multiplied by ``level`` (they cost more than they find:
+        on RA's tuning seeds, either one doubled alone found none of the plans a deeper pass found)."""
+        more = max(1, level)
+        return Effort(self.radius + level * radius_step, self.alternatives * more, self.budget * more,
+                      self.nudge_reach * (level + 1))
 
     def summary(self) -> dict[str, float | int]:
         """This effort as plain values (for a plan's ``stats``)."""

@@ -33,7 +33,8 @@ def twenty(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_an_effort_level_widens_the_radius_and_multiplies_the_rest() -> None:
     base = Effort(0.15)
     assert base == Effort(0.15, ALTERNATIVES, BUDGET, 1) and base.deeper(0, 0.05) == base
-    assert base.deeper(2, 0.05) == Effort(pytest.approx(0.25), 3 * ALTERNATIVES, 3 * BUDGET, 3)
+    assert base.deeper(1, 0.05) == Effort(pytest.approx(0.20), ALTERNATIVES, BUDGET, 2)
+    assert base.deeper(3, 0.05) == Effort(pytest.approx(0.30), 3 * ALTERNATIVES, 3 * BUDGET, 4)
 
 
 def test_a_farther_nudge_reach_adds_the_scaled_nudges_after_the_first() -> None:
@@ -62,16 +63,20 @@ def test_a_candidate_the_first_pass_leaves_unrepaired_is_found_by_a_deeper_pass(
     assert stats["passes"][1]["radius"] == pytest.approx(0.15)
     _, alone = _plan([*overrides, "planner.deepening=0"], environment)   # the first pass alone: exhausted
     assert alone.status == LIBRARY_EXHAUSTED and len(alone.stats["passes"]) == 1
+    first, at_once = _plan([*overrides, "planner.repair_radius=0.15"], environment)   # found in the first pass
+    assert at_once.status == "success" and first["stats"]["validation"] == "passed"
+    assert at_once.stats["adaptation"]["effort_level"] == 0 and len(at_once.stats["passes"]) == 1
+    assert at_once.stats["passes"][0]["tried"] == at_once.stats["tried"] >= 1
 
 
 def test_exhaustion_comes_after_the_deepest_pass_with_a_verdict_for_every_adaptation(twenty: Path) -> None:
-    environment = load_scene("random_surfaces", 100007)   # none of the 20 plans fits under the IK check
+    environment = load_scene("random_surfaces", 100000)   # none of the 20 plans fits under the IK check
     plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
                            f"plan_library.path={twenty}", "planner.deepening=2"], environment)
     stats = outcome.stats
     assert outcome.status == LIBRARY_EXHAUSTED and plan["stats"]["validation"] == "passed"
-    assert stats["tried"] == stats["candidates"] == 13
-    assert sum(stats["failures"].values()) == 2 * 13   # one final verdict per adaptation of every candidate
+    assert stats["tried"] == stats["candidates"] == 11
+    assert sum(stats["failures"].values()) == 2 * 11   # one final verdict per adaptation of every candidate
     passes = stats["passes"]
     assert [p["level"] for p in passes] == [0, 1, 2]   # both deeper passes ran to their end
     for before, after in zip(passes, passes[1:]):
@@ -97,7 +102,7 @@ def test_a_stop_during_a_deeper_pass_is_a_timeout_not_an_exhaustion(twenty: Path
     planned = RetrieveAndAdapt.plan
     monkeypatch.setattr(RetrieveAndAdapt, "_check", check)
     monkeypatch.setattr(RetrieveAndAdapt, "plan", plan)
-    environment = load_scene("random_surfaces", 100007)
+    environment = load_scene("random_surfaces", 100000)
     plan_document, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
                                     f"plan_library.path={twenty}", "planner.deepening=2"], environment)
     assert outcome.status == "timeout" and plan_document["stats"]["validation"] == "passed"
