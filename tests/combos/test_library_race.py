@@ -1,8 +1,9 @@
 """Ctrl-C during ``planner=pfs_ra``: the best plan so far is written, as PFS alone does, and no RA child is left.
 
-The race runs on ``walk_flat_with_wall`` with the shipped Talos library (its plans span 2–4 m, so
-RA finds none here: it exhausts the library, or is still trying candidates at the interrupt and is
-terminated) and anytime PFS (ANA*), which keeps improving until the interrupt.
+The race runs on ``walk_flat_with_wall`` with an empty library of its own (RA exhausts it at once:
+the shipped library's plans, cut where they reach the goal, solve this scene before PFS's first
+solution) and anytime PFS (ANA*), which keeps improving until the interrupt; the plan PFS returns at
+the interrupt is valid and novel, so the library grows by it.
 """
 from __future__ import annotations
 
@@ -17,9 +18,10 @@ CLAMBER = [sys.executable, "-m", "clamber.app.cli"]
 
 
 def test_sigint_during_the_race_writes_the_best_plan_and_leaves_no_child(tmp_path: Path) -> None:
-    out = tmp_path / "plan.json"
+    out, library = tmp_path / "plan.json", tmp_path / "empty.sqlite"
     process = subprocess.Popen([*CLAMBER, "plan", "planner=pfs_ra", "planner.motion=''", "search=ana_star",
-                                "env=walk_flat_with_wall", "time_limit=300", f"out={out}", "plot=null"],
+                                "plan_library=sqlite", f"plan_library.path={library}", "env=walk_flat_with_wall",
+                                "time_limit=300", f"out={out}", "plot=null"],
                                cwd=tmp_path, stderr=subprocess.PIPE, text=True)
     assert process.stderr is not None
     children = Path(f"/proc/{process.pid}/task/{process.pid}/children")
@@ -38,10 +40,8 @@ def test_sigint_during_the_race_writes_the_best_plan_and_leaves_no_child(tmp_pat
     assert document["status"] == "success" and document["stats"]["end_reason"] == "interrupted"
     assert document["stats"]["winner"] == "pfs" and document["stats"]["validation"] == "passed"
     race = document["stats"]["race"]
-    # RA either exhausted the library before the interrupt or was still trying its candidates then (its
-    # outcome lost with the child, which the parent terminated)
-    assert race["ra_status"] in ("library_exhausted", None)
-    assert "not added" in str(document["stats"]["library_added"])   # the shipped library is never written
+    assert race["ra_status"] == "library_exhausted"
+    assert document["stats"]["library_added"] == 1   # the interrupted PFS plan is the empty library's first
     seen.add(race["ra_pid"])
     assert all(not Path(f"/proc/{pid}").exists() for pid in seen), f"left running: {seen}"
     assert returned <= 3.0, f"returned {returned:.2f} s after the interrupt"

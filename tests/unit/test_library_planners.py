@@ -179,6 +179,20 @@ def test_race_returns_a_valid_plan_leaves_no_child_and_grows_its_library(one_pla
     store.close()
 
 
+def test_the_race_never_writes_the_shipped_library() -> None:
+    import hashlib
+
+    digest = hashlib.sha256(SHIPPED.read_bytes()).hexdigest()
+    environment = load_scene("walk_flat_with_wall", 0)
+    cfg, registry = compose(["plot=null", "progress=false", "planner=pfs_ra", "planner.motion=''"])
+    planner = build_planner(cfg, registry, environment, robot_of(cfg))
+    pfs = planner.pfs.plan(SearchLimits(time_limit=20.0))
+    assert pfs.status == "success"
+    assert planner._grow(pfs) == ("not added: the shipped library is read-only "
+                                  "(give plan_library.path=FILE to grow one)")
+    assert hashlib.sha256(SHIPPED.read_bytes()).hexdigest() == digest
+
+
 def test_the_library_data_kind_keeps_the_contract() -> None:
     check_dataset_spec(LIBRARY_DATA, size=1, options={"scene": "walk_flat_with_wall", "time_limit": 30.0})
 
