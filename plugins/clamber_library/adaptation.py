@@ -82,18 +82,6 @@ def plan_actions(stances: Sequence[Stance]) -> list[Action]:
     return actions
 
 
-def end_at_goal(stances: list[Stance], environment: Environment) -> list[Stance] | None:
-    """The adapted stances ending at the goal: as they are when the last reaches it, else up to the
-    first one that does (a retrieved plan longer than this environment's way: the goal test of the
-    search, Alg. 1, would have ended it there), else ``None``."""
-    if environment.reached_goal(stances[-1]):
-        return stances
-    for number, stance in enumerate(stances[1:], start=1):
-        if environment.reached_goal(stance):
-            return stances[:number + 1]
-    return None
-
-
 def adapt(retrieved_sequence: ContactSequence, regions: ContactRegions,
           environment: Environment) -> tuple[list[Stance], list[Action]] | None:
     """The retrieved plan's world stances and actions, its contacts moved into their regions.
@@ -106,9 +94,8 @@ def adapt(retrieved_sequence: ContactSequence, regions: ContactRegions,
     Returns
     -------
     ``(stances, actions)``, or ``None`` when a contact has no region in range,
-    the first stance holds other end effectors than the start stance, no
-    stance reaches the goal (the plan ends at the first that does when its
-    last does not, :func:`end_at_goal`), or a step lands (to 1 mm) on the
+    the first stance holds other end effectors than the start stance, the
+    last stance does not reach the goal, or a step lands (to 1 mm) on the
     contact it left.
     """
     projected = project_contacts(retrieved_sequence, regions)
@@ -125,13 +112,11 @@ def adapt(retrieved_sequence: ContactSequence, regions: ContactRegions,
         contacts[k] = start[contacts[k].end_effector]
     stances = [Stance({contacts[k].end_effector: contacts[k] for k in indices})
                for indices in retrieved_sequence.stance_contacts]
-    ended = end_at_goal(stances, environment)
-    if ended is None:
+    if not environment.reached_goal(stances[-1]):
         return None
-    stances = ended
     if any(before.key() == after.key() for before, after in zip(stances, stances[1:])):
         return None   # a step projected onto the contact it left: no transition is left
     return stances, plan_actions(stances)
 
 
-__all__ = ["adapt", "align_normals", "end_at_goal", "plan_actions", "project_contacts"]
+__all__ = ["adapt", "align_normals", "plan_actions", "project_contacts"]

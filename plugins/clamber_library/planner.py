@@ -229,7 +229,6 @@ class RetrieveAndAdapt(Planner):
 
         def success(rank: int, retrieved: RetrievedPlan, found: tuple[list[Stance], list[PlanStep]]) -> PlanOutcome:
             stances, steps = found
-            self.adaptation["stances_cut"] = len(retrieved.plan.stances) - len(stances)  # type: ignore[index]
             cost = float(sum(sum(step.cost_terms.values()) for step in steps))
             stats.update(plan_id=retrieved.plan_id, cluster=retrieved.cluster, score=retrieved.score,
                          alg3_rank=rank, transform=list(retrieved.transform), adaptation=self.adaptation)

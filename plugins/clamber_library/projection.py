@@ -32,7 +32,7 @@ from clamber.model.geometry import frame_from_normal_up, rectangle_corners
 from clamber.model.robot import RobotModel
 from clamber.model.types import FEET, Action, Contact, Environment, Stance
 
-from clamber_library.adaptation import end_at_goal, plan_actions
+from clamber_library.adaptation import plan_actions
 from clamber_library.regions import palm_surface
 from clamber_library.sequence import EFFECTORS, ContactSequence
 
@@ -101,8 +101,8 @@ def project_sequence(sequence: ContactSequence, environment: Environment,
     Returns
     -------
     ``(stances, actions)``, or ``None`` when a foot has no surface under it, a palm none in range,
-    the first stance holds other end effectors than the start stance, no stance reaches the goal
-    (:func:`~clamber_library.adaptation.end_at_goal`), or two consecutive stances no longer differ in exactly one end effector.
+    the first stance holds other end effectors than the start stance, the last stance does not
+    reach the goal, or two consecutive stances no longer differ in exactly one end effector.
     """
     start = environment.start
     first = set(sequence.stance_contacts[0])
@@ -126,10 +126,8 @@ def project_sequence(sequence: ContactSequence, environment: Environment,
         contacts[row] = Contact(EFFECTORS[int(sequence.effectors[row])], palm[0], palm[1], palm[2])
     stances = [Stance({contacts[k].end_effector: contacts[k] for k in indices})
                for indices in sequence.stance_contacts]
-    ended = end_at_goal(stances, environment)
-    if ended is None:
+    if not environment.reached_goal(stances[-1]):
         return None
-    stances = ended
     try:
         return stances, plan_actions(stances)
     except ValueError:   # two contacts of one end effector projected onto the same pose

@@ -104,11 +104,11 @@ def twenty(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_with_clusters_interleaved_ra_still_tries_every_candidate_before_it_is_exhausted(twenty: Path) -> None:
-    environment = load_scene("random_surfaces", 100000)   # none of the 20 plans fits in the first pass
-    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''", "planner.deepening=0",
+    environment = load_scene("walk_flat_with_wall", 0)   # goal 1.2 m ahead: no 2-4 m plan fits it
+    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
                            f"plan_library.path={twenty}", "planner.cluster_patience=2"], environment)
     assert outcome.status == LIBRARY_EXHAUSTED and plan["stats"]["validation"] == "passed"
-    assert outcome.stats["candidates"] == 11 and outcome.stats["tried"] == 11
+    assert outcome.stats["candidates"] == 14 and outcome.stats["tried"] == 14
 
 
 def _foot(ee: str, x: float, y: float = 0.0) -> Contact:
@@ -152,14 +152,14 @@ def test_a_failed_repair_records_the_step_it_found_no_way_for_as_a_dead_end() ->
 
 
 def test_deferred_adaptations_are_checked_before_the_library_is_exhausted(twenty: Path) -> None:
-    environment = load_scene("random_surfaces", 100000)   # none of the 20 plans fits in the first pass
-    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''", "planner.deepening=0",
+    environment = load_scene("random_surfaces", 100007)   # none of the 20 plans fits; 1 adaptation deferred
+    plan, outcome = _plan(["experiment=ch4_library", "planner=ra", "planner.motion=''",
                            f"plan_library.path={twenty}"], environment)
     stats = outcome.stats
     assert outcome.status == LIBRARY_EXHAUSTED and plan["stats"]["validation"] == "passed"
-    assert stats["tried"] == stats["candidates"] == 11
-    assert stats["deferred"] == stats["deferred_tried"] == 7
-    assert sum(stats["failures"].values()) == 2 * 11   # every adaptation of every candidate failed, for a reason
+    assert stats["tried"] == stats["candidates"] == 13
+    assert stats["deferred"] == stats["deferred_tried"] == 1
+    assert sum(stats["failures"].values()) == 2 * 13   # every adaptation of every candidate failed, for a reason
 
 
 def test_a_deferred_adaptation_can_be_the_plan_found(twenty: Path) -> None:
