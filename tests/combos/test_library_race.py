@@ -1,9 +1,9 @@
 """Ctrl-C during ``planner=pfs_ra``: the best plan so far is written, as PFS alone does, and no RA child is left.
 
-The race runs on ``walk_flat_with_wall`` with an empty library of its own (RA exhausts it at once:
-the shipped library's plans, cut where they reach the goal, solve this scene before PFS's first
-solution) and anytime PFS (ANA*), which keeps improving until the interrupt; the plan PFS returns at
-the interrupt is valid and novel, so the library grows by it.
+The race runs on ``walk_flat_with_wall`` with an empty library of its own, so that RA exhausts it at
+once and cannot win before the interrupt (with the shipped library, RA may win there: its outcome
+would then depend on timing), and anytime PFS (ANA*), which keeps improving until the interrupt; the
+plan PFS returns at the interrupt is valid and novel, so the library grows by it.
 """
 from __future__ import annotations
 
