@@ -68,8 +68,9 @@ class PfsRaConfig(StrategyConfig):
     motion
         The motion generator every plan must pass, RA's candidates and PFS's plan alike (``ces``;
         ``""`` for none), as :attr:`~clamber_library.planner.RaConfig.motion`.
-    adaptations, repair_radius
-        RA's adaptations and repair radius, as :class:`~clamber_library.planner.RaConfig`.
+    adaptations, repair_radius, deepening, deepening_radius
+        RA's adaptations, repair radius and anytime deepening, as
+        :class:`~clamber_library.planner.RaConfig`.
     grow
         Add a novel PFS plan to the library (Alg. 2). The shipped library is never written.
     """
@@ -78,6 +79,8 @@ class PfsRaConfig(StrategyConfig):
     motion: str = "ces"
     adaptations: list[str] = field(default_factory=lambda: list(ADAPTATIONS))
     repair_radius: float = option(0.15, ge=0)
+    deepening: int = option(3, ge=0)
+    deepening_radius: float = option(0.05, ge=0)
     grow: bool = True
 
 
@@ -178,7 +181,8 @@ class PfsRa(Planner):
         self.pfs = Pfs(PfsConfig(), context, search=search, transition=transition, feasibility=feasibility,
                        edge_cost=edge_cost, heuristic=heuristic)
         ra_config = RaConfig(motion=config.motion, adaptations=list(config.adaptations),
-                             repair_radius=config.repair_radius)
+                             repair_radius=config.repair_radius, deepening=config.deepening,
+                             deepening_radius=config.deepening_radius)
         self.ra = RetrieveAndAdapt(ra_config, context, plan_library=plan_library, transition=transition,
                                    feasibility=feasibility, edge_cost=edge_cost)
         self.motion: MotionGenerator | None = self.ra.pipeline.motion   # the one RA built through the registry

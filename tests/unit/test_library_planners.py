@@ -227,3 +227,15 @@ def test_the_experiment_checks_with_kinematics_and_ras_plan_replays_through_a_fr
         replayed = Transition(state, t.action, State(t.child.stance, t.action.end_effector))
         assert [checker.reject([replayed])[0] for checker in checkers] == [None, None], k
         state = replayed.child
+
+
+def test_the_race_hands_its_deepening_options_to_ra_and_checks_their_range() -> None:
+    from clamber.errors import InputError
+
+    environment = load_scene("walk_flat_with_wall", 0)
+    cfg, registry = compose(["plot=null", "progress=false", "planner=pfs_ra", "planner.motion=''",
+                             "planner.deepening=1", "planner.deepening_radius=0.1"])
+    ra = build_planner(cfg, registry, environment, robot_of(cfg)).ra
+    assert (ra.config.deepening, ra.config.deepening_radius) == (1, 0.1)
+    with pytest.raises(InputError, match="^planner.deepening must be ≥ 0, got -1$"):   # checked when composed
+        compose(["plot=null", "progress=false", "planner=pfs_ra", "planner.deepening=-1"])
