@@ -211,6 +211,29 @@ def markdown(result: dict[str, Any]) -> str:
     return "\n".join(rows) + "\n\ntargets: " + json.dumps(result["summary"]["targets"]) + "\n"
 
 
+def merge(folders: list[Path], out: Path) -> int:
+    """One table and one pair of plots from runs over disjoint seeds (same planners and time limit)."""
+    parts = [json.loads((folder / "results.json").read_text()) for folder in folders]
+    limits = {part["options"]["time_limit"] for part in parts}
+    seeds = [seed for part in parts for seed in part["seeds"]]
+    if len(limits) != 1 or len(set(seeds)) != len(seeds):
+        raise SystemExit("bench_library: --merge needs runs with one time limit over disjoint seeds")
+    records: dict[str, dict[int, dict[str, Any]]] = {}
+    for part in parts:
+        for name, runs in part["records"].items():
+            records.setdefault(name, {}).update({int(s): r for s, r in runs.items()})
+    result = {"machine": [part["machine"] for part in parts], "options": [part["options"] for part in parts],
+              "libraries": parts[0]["libraries"], "seeds": seeds,
+              "elapsed_s": [part["elapsed_s"] for part in parts], "merged": [str(f) for f in folders],
+              "summary": summary(records, seeds),
+              "records": {n: {str(s): r for s, r in runs.items()} for n, runs in records.items()}}
+    (out / "results.json").write_text(json.dumps(result, indent=1, default=str) + "\n")
+    (out / "results.md").write_text(markdown(result))
+    plots(records, seeds, limits.pop(), out)
+    print(markdown(result))
+    return 0
+
+
 def main() -> int:
     from clamber_library.datagen import TEST_SEEDS
 
@@ -225,9 +248,14 @@ def main() -> int:
                         "(default: the experiment's, quasistatic,kinematics)")
     parser.add_argument("--library", default="", help="the library the subsets are taken from (default: shipped)")
     parser.add_argument("--out", default="bench-library")
+    parser.add_argument("--merge", nargs="+", default=[], metavar="DIR",
+                        help="plan nothing: merge the results.json of these output folders (runs over disjoint "
+                             "seeds, e.g. --skip 0 and --skip 15 run side by side) into --out")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    if args.merge:
+        return merge([Path(folder) for folder in args.merge], out)
     sizes = make_libraries(args.library, out)
     print(f"bench_library: libraries {sizes} in {out}", file=sys.stderr)
     if args.libraries_only:
