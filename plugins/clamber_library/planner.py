@@ -227,6 +227,9 @@ class RetrieveAndAdapt(Planner):
                 return f"time limit of {limits.time_limit:g} s reached"
             return None
 
+        def repair_stop() -> bool:   # asked by the repairs before each step
+            return stopped() is not None
+
         def success(rank: int, retrieved: RetrievedPlan, found: tuple[list[Stance], list[PlanStep]]) -> PlanOutcome:
             stances, steps = found
             cost = float(sum(sum(step.cost_terms.values()) for step in steps))
@@ -243,7 +246,7 @@ class RetrieveAndAdapt(Planner):
             retrieved = candidates[rank]
             stats["tried"] += 1
             before = len(deferred)
-            found = self._try(retrieved, regions, failures, cache, deadline, effort,
+            found = self._try(retrieved, regions, failures, cache, deadline, repair_stop, effort,
                               lambda method, adapted: deferred.append((rank, retrieved, method, adapted)),
                               lambda method, adapted: unrepaired.append((rank, retrieved, method, adapted)))
             stats["deferred"] += len(deferred) - before
@@ -255,7 +258,7 @@ class RetrieveAndAdapt(Planner):
                                f"candidates and {stats['deferred_tried']} of the {stats['deferred']} adaptations "
                                "deferred near dead ends, none feasible", [start], [], [])
             stats["deferred_tried"] += 1
-            found = self._check(method, adapted, failures, cache, deadline, effort,
+            found = self._check(method, adapted, failures, cache, deadline, repair_stop, effort,
                                 lambda method, adapted: unrepaired.append((rank, retrieved, method, adapted)))
             if found is not None:
                 self.adaptation["deferred"] = True  # type: ignore[index]
@@ -275,21 +278,23 @@ class RetrieveAndAdapt(Planner):
                                    [start], [], [])
                 passes[-1]["tried"] += 1
                 failures[f"{method}:unrepaired"] -= 1   # its verdict is now this pass's
-                found = self._check(method, adapted, failures, cache, deadline, effort,
+                found = self._check(method, adapted, failures, cache, deadline, repair_stop, effort,
                                     lambda method, adapted: unrepaired.append((rank, retrieved, method, adapted)))
                 if found is not None:
                     self.adaptation["effort_level"] = level  # type: ignore[index]
                     return success(rank, retrieved, found)
             passes[-1]["unrepaired"] = len(unrepaired)
-        if any(reason.endswith(":motion_stopped") for reason in failures):   # stopped, not refuted: no verdict
-            return outcome("timeout", f"time limit of {limits.time_limit:g} s reached in the motion generation "
-                           f"after {stats['tried']} of {len(candidates)} library candidates, none feasible",
-                           [start], [], [])
+        if any(n and reason.endswith((":motion_stopped", ":repair_stopped"))   # stopped, not refuted: no verdict
+               for reason, n in failures.items()):
+            return outcome("timeout", f"time limit of {limits.time_limit:g} s reached in a repair or the motion "
+                           f"generation after {stats['tried']} of {len(candidates)} library candidates, none "
+                           "feasible", [start], [], [])
         return outcome(LIBRARY_EXHAUSTED, f"library exhausted: none of {len(candidates)} candidates of "
                        f"{len(self.library)} plans is feasible here ({len(passes)} repair passes)", [start], [], [])
 
     def _try(self, retrieved: RetrievedPlan, regions: Any, failures: Counter[str], cache: StepCache,
-             deadline: float, effort: Effort, defer: Callable[[str, tuple[list[Stance], list[Action]]], None],
+             deadline: float, stop: Callable[[], bool], effort: Effort,
+             defer: Callable[[str, tuple[list[Stance], list[Action]]], None],
              unrepaired: Callable[[str, tuple[list[Stance], list[Action]]], None]
              ) -> tuple[list[Stance], list[PlanStep]] | None:
         """Adapt one candidate (each adaptation of ``config.adaptations`` in turn), repair and check it.
@@ -297,7 +302,9 @@ class RetrieveAndAdapt(Planner):
         The plan of the first adaptation that passes, or ``None`` with each failure counted as
         ``<adaptation>:<reason>``: ``unplaced`` (a contact without a place, or the goal not reached),
         ``unrepaired`` (a step with no feasible replacement, :func:`clamber_library.repair.repair`),
-        ``motion`` (an optimisation failure of the motion generator). An adapted plan that places
+        ``motion`` (an optimisation failure of the motion generator); ``repair_stopped`` and
+        ``motion_stopped`` are no verdict (``stop`` — the deadline or an interrupt — came within the
+        repair, or the motion generator reached ``deadline``). An adapted plan that places
         contacts within ``config.dead_end_distance`` of ``config.dead_end_count`` dead ends of the
         environment's earlier repairs (:meth:`StepCache.near_dead_end`) is handed to ``defer``
         instead, to be checked after every candidate (:meth:`_check`). An adapted plan whose repair
@@ -319,23 +326,27 @@ class RetrieveAndAdapt(Planner):
                                    self.config.dead_end_count):  # type: ignore[attr-defined]
                 defer(method, adapted)
                 continue
-            found = self._check(method, adapted, failures, cache, deadline, effort, unrepaired)
+            found = self._check(method, adapted, failures, cache, deadline, stop, effort, unrepaired)
             if found is not None:
                 return found
         return None
 
     def _check(self, method: str, adapted: tuple[list[Stance], list[Action]], failures: Counter[str],
-               cache: StepCache, deadline: float, effort: Effort,
+               cache: StepCache, deadline: float, stop: Callable[[], bool], effort: Effort,
                unrepaired: Callable[[str, tuple[list[Stance], list[Action]]], None]
                ) -> tuple[list[Stance], list[PlanStep]] | None:
         """Repair an adapted plan with ``effort`` and pass it through the motion generator; its stances
         and steps, or ``None`` with the failure counted (see :meth:`_try`; a failed repair is also
         handed to ``unrepaired``)."""
-        from clamber_library.repair import repair
+        from clamber_library.repair import RepairStopped, repair
 
         environment = self.context.environment
-        repaired = repair(adapted[0], adapted[1], environment, self.context.robot, self.pipeline.transition,
-                          self.pipeline.checkers, effort, self.rejections, cache=cache)
+        try:
+            repaired = repair(adapted[0], adapted[1], environment, self.context.robot, self.pipeline.transition,
+                              self.pipeline.checkers, effort, self.rejections, cache=cache, stop=stop)
+        except RepairStopped:   # the deadline or an interrupt within the repair: no verdict on this plan
+            failures[f"{method}:repair_stopped"] += 1
+            return None
         if repaired is None:
             failures[f"{method}:unrepaired"] += 1
             unrepaired(method, adapted)

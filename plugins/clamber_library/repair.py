@@ -40,7 +40,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -296,10 +296,14 @@ def _steps(state: State, action: Action, target: Stance, environment: Environmen
     return found[:effort.alternatives], True
 
 
+class RepairStopped(Exception):
+    """A repair stopped by its ``stop`` test (the planner's deadline or an interrupt): no verdict on the plan."""
+
+
 def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: Environment, robot: RobotModel,
            transition: TransitionModel, checkers: Sequence[FeasibilityChecker], radius: float | Effort,
-           rejections: Counter[str], budget: int | None = None,
-           cache: StepCache | None = None) -> tuple[list[Transition], int] | None:
+           rejections: Counter[str], budget: int | None = None, cache: StepCache | None = None,
+           stop: Callable[[], bool] | None = None) -> tuple[list[Transition], int] | None:
     """The adapted plan with its infeasible steps replaced (see the module docstring).
 
     A depth-first replay: at each step the adapted step when feasible, else its nearest feasible
@@ -314,7 +318,8 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
     ``(transitions, replaced)`` — the feasible transitions from the start stance and how many
     steps were replaced — or ``None`` when no replay within the budget reaches the goal.
     ``rejections`` counts the checkers' reasons. ``cache``: the environment's
-    :class:`StepCache` shared by its repairs (default: one for this repair).
+    :class:`StepCache` shared by its repairs (default: one for this repair). ``stop``: asked before
+    each step is expanded; when it says so the repair raises :class:`RepairStopped` (it has no verdict).
     """
     checkers = sorted(checkers, key=lambda c: c.cost_rank)
     cache = StepCache() if cache is None else cache
@@ -325,6 +330,8 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
     choices: list[tuple[list[Transition], bool]] = []   # per step taken: the alternatives left, replaced?
     state, tried = State(environment.start), 0
     while True:
+        if stop is not None and stop():
+            raise RepairStopped(f"repair stopped after {tried} steps tried")
         if len(path) == len(targets):
             if environment.reached_goal(state.stance):
                 return path, sum(replaced for _, replaced in choices)
@@ -351,5 +358,5 @@ def repair(stances: Sequence[Stance], actions: Sequence[Action], environment: En
         state = rest[0].child
 
 
-__all__ = ["ALTERNATIVES", "BUDGET", "NUDGES", "Effort", "StepCache", "contact_distance", "feasible", "nudged_contacts",
-           "pose_distance", "repair"]
+__all__ = ["ALTERNATIVES", "BUDGET", "NUDGES", "Effort", "RepairStopped", "StepCache", "contact_distance", "feasible",
+           "nudged_contacts", "pose_distance", "repair"]

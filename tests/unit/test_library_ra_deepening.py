@@ -89,11 +89,11 @@ def test_a_stop_during_a_deeper_pass_is_a_timeout_not_an_exhaustion(twenty: Path
     checked: list[float] = []
     original = RetrieveAndAdapt._check
 
-    def check(self, method, adapted, failures, cache, deadline, effort, unrepaired):   # noqa: ANN001
+    def check(self, method, adapted, failures, cache, deadline, stop, effort, unrepaired):   # noqa: ANN001
         checked.append(effort.radius)
         if effort.radius > 0.15:            # the first check of the deeper pass: stop after it
             self._stop.set()
-        return original(self, method, adapted, failures, cache, deadline, effort, unrepaired)
+        return original(self, method, adapted, failures, cache, deadline, stop, effort, unrepaired)
 
     def plan(self, limits):   # noqa: ANN001
         self._stop = limits.stop
@@ -109,3 +109,57 @@ def test_a_stop_during_a_deeper_pass_is_a_timeout_not_an_exhaustion(twenty: Path
     assert "deepening pass 1 after 1 of the" in outcome.message and "interrupted" in outcome.message
     assert [p["level"] for p in outcome.stats["passes"]] == [0, 1] and outcome.stats["passes"][1]["tried"] == 1
     assert checked.count(pytest.approx(0.2)) == 1
+
+
+def test_a_repair_asks_its_stop_before_each_step_and_stops_without_a_verdict() -> None:
+    from collections import Counter
+
+    from clamber.app.cli import compose
+    from clamber.app.compose import build_planner, robot_of
+    from clamber.model.types import Action, ActionType, Contact
+    from clamber_library.repair import RepairStopped, StepCache, repair
+
+    environment = load_scene("walk_flat_with_wall", 0)
+    cfg, registry = compose(["plot=null", "progress=false", "experiment=ch4_library", "feasibility=[quasistatic]",
+                             "planner=ra", "planner.motion=''"])
+    planner = build_planner(cfg, registry, environment, robot_of(cfg))
+    pipeline = planner.pipeline
+    start = environment.start
+    far = start.replace(Contact(LEFT_FOOT, start[LEFT_FOOT].position + np.array([0.0, 3.0, 0.0]),
+                                start[LEFT_FOOT].rotation, 0))   # out of reach: a repair that fails
+    asked: list[int] = []
+    args = ([start, far], [Action(LEFT_FOOT, ActionType.MOVE)], environment, planner.context.robot,
+            pipeline.transition, pipeline.checkers, 0.15)
+    assert repair(*args, Counter(), cache=StepCache(), stop=lambda: asked.append(1) is not None) is None
+    assert len(asked) >= 1   # asked before the step was expanded
+    with pytest.raises(RepairStopped, match="after 0 steps tried"):
+        repair(*args, Counter(), cache=StepCache(), stop=lambda: True)
+
+
+def test_an_interrupt_inside_a_repair_stops_it_without_a_verdict(twenty: Path, monkeypatch) -> None:
+    """The stop comes while a repair is checking steps (at the 40th call of the quasi-static checker): the
+    repair stops before its next step (``repair_stopped``: no verdict on that plan) and RA times out."""
+    from clamber.builtin.quasistatic.checker import QuasiStatic
+
+    calls: list[int] = []
+    stops: list = []   # the planner's stop event
+    checked, planned = QuasiStatic.reject, RetrieveAndAdapt.plan
+
+    def reject(self, transitions):   # noqa: ANN001
+        calls.append(len(transitions))
+        if len(calls) == 40:
+            stops[0].set()
+        return checked(self, transitions)
+
+    def plan(self, limits):   # noqa: ANN001
+        stops.append(limits.stop)
+        return planned(self, limits)
+
+    monkeypatch.setattr(QuasiStatic, "reject", reject)
+    monkeypatch.setattr(RetrieveAndAdapt, "plan", plan)
+    environment = load_scene("random_surfaces", 100000)
+    plan_document, outcome = _plan(["experiment=ch4_library", "feasibility=[quasistatic]", "planner=ra",
+                                    "planner.motion=''", f"plan_library.path={twenty}"], environment)
+    assert outcome.status == "timeout" and "interrupted" in outcome.message
+    assert plan_document["stats"]["validation"] == "passed"
+    assert sum(n for reason, n in outcome.stats["failures"].items() if reason.endswith(":repair_stopped")) == 1
