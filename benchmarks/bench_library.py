@@ -214,10 +214,13 @@ def markdown(result: dict[str, Any]) -> str:
 def merge(folders: list[Path], out: Path) -> int:
     """One table and one pair of plots from runs over disjoint seeds (same planners and time limit)."""
     parts = [json.loads((folder / "results.json").read_text()) for folder in folders]
-    limits = {part["options"]["time_limit"] for part in parts}
+    own = ("skip", "environments", "out", "merge")   # what may differ between the parts
+    settings = [{k: v for k, v in part["options"].items() if k not in own} for part in parts]
     seeds = [seed for part in parts for seed in part["seeds"]]
-    if len(limits) != 1 or len(set(seeds)) != len(seeds):
-        raise SystemExit("bench_library: --merge needs runs with one time limit over disjoint seeds")
+    if any(setting != settings[0] for setting in settings) or len(set(seeds)) != len(seeds):
+        raise SystemExit("bench_library: --merge needs runs with the same options (planners, time limit, motion, "
+                         "feasibility, library) over disjoint seeds")
+    limits = {settings[0]["time_limit"]}
     records: dict[str, dict[int, dict[str, Any]]] = {}
     for part in parts:
         for name, runs in part["records"].items():

@@ -37,6 +37,10 @@ class NearPairs:
         self.moved = moved
         self._found: dict[int, tuple[Any, np.ndarray, list[int]]] = {}
 
+    def clear(self) -> None:
+        """Forget every waypoint (a new sequence: its tasks are new objects)."""
+        self._found.clear()
+
     def pairs(self, key: Any, q: np.ndarray) -> list[int]:
         """The pair indices near waypoint ``key`` (its task) at ``q``."""
         found = self._found.get(id(key))

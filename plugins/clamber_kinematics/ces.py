@@ -283,6 +283,8 @@ class ElasticStrip:
             return initial
         tasks = initial.tasks
         self._problems, self._heights = {}, {}
+        self._env_near.clear()
+        self._self_near.clear()
         strip = Strip(sorted(set(self.waypoints(tasks)) | {f for f, _, _, _ in initial.failures}), initial)
         out = MotionResult("ok")
         if not self.optimise(strip.q, [tasks[i] for i in strip.frames], strip.frames, deadline, strip.rest):

@@ -13,7 +13,10 @@ search, RA's replay) and then the motion generator ``planner.motion`` (the seed'
 contact plan that fails the whole-body optimisation is an *optimisation failure*, Fig. 4.6). PFS's
 plan goes through the same generator as RA's (the one RA's planner built through the registry), in a
 second forked process, on the command's deadline, so that an RA plan arriving meanwhile or an
-interrupt ends it at once. A PFS plan that fails its motion loses: the race waits for RA.
+interrupt ends it at once. With a motion generator PFS stops at its first solution (an anytime search
+would otherwise return at the deadline, leaving no time for the motion). A PFS plan that fails its
+motion loses: the race waits for RA; a motion process that dies without a verdict makes the race an
+``error`` unless RA wins.
 
 A valid PFS plan is *novel* when it is at least d_min from every stored plan (Alg. 2): it is added
 to the library (the library grows with use) — unless the library is the read-only one shipped in
@@ -212,7 +215,7 @@ class PfsRa(Planner):
         watcher.start()
         motion: dict[str, Any] | None = None
         try:
-            pfs = self.pfs.plan(replace(limits, stop=pfs_stop))
+            pfs = self.pfs.plan(self._pfs_limits(limits, pfs_stop))
             pfs_at = searched_at = time.monotonic()
             pfs_stop.set()
             watcher.join()   # one thread from here on: the motion process is forked from it
@@ -234,6 +237,20 @@ class PfsRa(Planner):
             self._end(process)
             receiver.close()
         return self._winner(pfs, searched_at, pfs_at, motion, ra.outcome, ra.at, started, process.pid)
+
+    def _pfs_limits(self, limits: SearchLimits, pfs_stop: threading.Event) -> SearchLimits:
+        """PFS's limits in the race: stopped by ``pfs_stop``; with a motion generator, at its first solution —
+        an anytime search would otherwise return at the deadline, leaving its plan no time for the motion."""
+        if self.motion is None:
+            return replace(limits, stop=pfs_stop)
+        reported = limits.on_solution
+
+        def first_solution(solution: Any) -> None:
+            if reported is not None:
+                reported(solution)
+            pfs_stop.set()
+
+        return replace(limits, stop=pfs_stop, on_solution=first_solution)
 
     def _pfs_motion(self, pfs: PlanOutcome, deadline: float, ra: _RaChild, stop: threading.Event) -> dict[str, Any]:
         """PFS's plan through the motion generator in a forked process: its :func:`motion_verdict`, or a
@@ -272,7 +289,7 @@ class PfsRa(Planner):
         or the best plan so far of an interrupted run (returned as PFS alone returns it)."""
         if pfs.status != "success" or motion is None:
             return pfs.status == "success"
-        return motion["status"] == "ok" or motion["reason"] == "interrupted"
+        return motion["status"] == "ok" or (motion["status"] == "stopped" and motion["reason"] == "interrupted")
 
     @staticmethod
     def _end(child: Any) -> None:
@@ -320,8 +337,8 @@ class PfsRa(Planner):
                    + ("optimisation failure" if motion["status"] == "failed" else motion["status"])
                    + f" at transition {motion['failed_transition']} ({motion['reason']}: {motion['message']})"
                    + ra_message)
-        return PlanOutcome("timeout" if stopped else "no_plan", message, [self.context.environment.start], [], [],
-                           stats)
+        status = "error" if motion["status"] == "error" else "timeout" if stopped else "no_plan"
+        return PlanOutcome(status, message, [self.context.environment.start], [], [], stats)
 
     def _grow(self, pfs: PlanOutcome) -> Any:
         """Alg. 2 on PFS's plan: the new plan's id, ``None`` when not novel, or why it was not tried."""

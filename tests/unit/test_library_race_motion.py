@@ -268,3 +268,14 @@ def test_the_benchmark_applies_the_motion_generator_to_pfs_alone(registry: Regis
     assert bench_library.category(out_of_time) == "timeout"
     summary = bench_library.summary({"pfs": {0: refused, 1: accepted, 2: out_of_time}}, [0, 1, 2])["pfs"]
     assert (summary["found"], summary["optimisation_failure"], summary["timeout"]) == (1, 1, 1)
+
+
+def test_with_a_motion_generator_an_anytime_pfs_stops_at_its_first_plan_and_moves_it(registry: Registry,
+                                                                                     tmp_path: Path) -> None:
+    """ANA* would search to the deadline and leave its plan no time for the motion: in the race with a
+    motion generator PFS stops at its first solution, whose motion then passes."""
+    document, outcome = race(registry, ["planner.motion=any_stride", "search=ana_star",
+                                        f"plan_library.path={tmp_path / 'empty.sqlite'}"], time_limit=10.0)
+    assert outcome.status == "success" and outcome.stats["winner"] == "pfs"
+    assert outcome.stats["race"]["pfs_motion"]["status"] == "ok"
+    assert len(outcome.solutions) == 1
