@@ -158,7 +158,9 @@ def test_a_deadline_inside_the_features_stops_the_segmented_planner_with_the_sta
     cfg, registry = compose(["env=two_corridor", "seed=0", "planner=segmented", "traversability=features",
                              "planner.ra_planner=null", "plot=null", "progress=false", "time_limit=0.2"])
     environment, robot = load_scene("two_corridor", 0), robot_of(cfg)
-    outcome = build_planner(cfg, registry, environment, robot).plan(SearchLimits(time_limit=0.2))
+    planner = build_planner(cfg, registry, environment, robot)
+    # the clock started 0.2 s ago: the deadline has passed when the features begin, on any machine
+    outcome = planner.plan(SearchLimits(time_limit=0.2, started=time.monotonic() - 0.2))
     document, report = finish_plan(outcome, cfg, registry, environment, robot)
     assert report.ok, report.summary()
     assert document["status"] == "no_plan"      # timeout only for an interrupted run (docs: segmented planner)
