@@ -200,8 +200,7 @@ class RetrieveAndAdapt(Planner):
         def outcome(status: str, message: str, stances: list[Stance], steps: list[PlanStep],
                     solutions: list[dict[str, float]]) -> PlanOutcome:
             stats["planning_time_s"] = time.monotonic() - started
-            if len(passes) == 1:   # ended in the first pass
-                passes[0]["tried"] = stats["tried"]
+            passes[0]["tried"] = stats["tried"]   # the first pass tries candidates, the deeper ones adaptations
             passes[-1]["unrepaired"] = len(unrepaired)   # those the last pass left, up to its end
             stats["failures"] = dict(sorted((reason, n) for reason, n in failures.items() if n))
             stats["rejections"] = dict(sorted(self.rejections.items()))
@@ -263,7 +262,7 @@ class RetrieveAndAdapt(Planner):
             if found is not None:
                 self.adaptation["deferred"] = True  # type: ignore[index]
                 return success(rank, retrieved, found)
-        passes[0].update(tried=stats["tried"], unrepaired=len(unrepaired))
+        passes[0]["unrepaired"] = len(unrepaired)
         for level in range(1, self.config.deepening + 1):  # type: ignore[attr-defined]
             if not unrepaired:   # nothing a larger effort could change
                 break
