@@ -129,7 +129,7 @@ def test_ra_with_ces_stops_at_its_time_limit(stored: tuple[int, dict[str, Any]])
 
 def test_ra_whose_last_candidate_is_stopped_by_the_deadline_times_out_not_exhausted(
         stored: tuple[int, dict[str, Any]], tmp_path: Path) -> None:
-    """A library of the seed-35 plan alone on the perturbed copy: the plan passes repair, CES (seconds) then
+    """A library of the seed-2 plan alone on the perturbed copy: the plan passes repair, CES (seconds) then
     stops at the 1 s deadline, no verdict on the one candidate, so RA reports the time limit. It claims
     ``library_exhausted`` only where both adaptations got a verdict (CES failing fast, under other load)."""
     plan_id, env = stored
